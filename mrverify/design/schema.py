@@ -1,0 +1,185 @@
+"""What a design file may say: the validated, immutable :class:`Design`.
+
+A design is everything the pipeline needs: the control-affine system
+``x_dot = f(x) + g(x) w`` (w = u + v), the linear planning model, the timing,
+the constraint sets, the error set S_e and how its polytopic outer bound is
+built, the tube-MPC weights and feedback gain, the CLF-CBF QP parameters, the
+simulation start and a bounded verification domain.
+
+Matrices are stored as read-only ``numpy`` arrays. Sets are stored as
+:class:`HalfSpaces` (``A x <= b``; no rows means the whole space) so that this
+floor of the package does not depend on the set library.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy
+
+
+def frozen_array(a: object) -> np.ndarray:
+    """Return a read-only float copy of ``a``."""
+    arr = np.array(a, dtype=float)
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True)
+class HalfSpaces:
+    """An H-representation ``{x : A x <= b}``; zero rows is R^n."""
+
+    A: np.ndarray
+    b: np.ndarray
+
+    @property
+    def dim(self) -> int:
+        return int(self.A.shape[1])
+
+    @property
+    def is_universe(self) -> bool:
+        return self.A.shape[0] == 0
+
+    @classmethod
+    def universe(cls, n: int) -> HalfSpaces:
+        return cls(frozen_array(np.zeros((0, n))), frozen_array(np.zeros(0)))
+
+    @classmethod
+    def from_box(cls, lower: np.ndarray, upper: np.ndarray) -> HalfSpaces:
+        """Box ``lower <= x <= upper``; infinite sides give no row."""
+        n = len(lower)
+        rows, rhs = [], []
+        for i in range(n):
+            if np.isfinite(upper[i]):
+                r = np.zeros(n)
+                r[i] = 1.0
+                rows.append(r)
+                rhs.append(upper[i])
+            if np.isfinite(lower[i]):
+                r = np.zeros(n)
+                r[i] = -1.0
+                rows.append(r)
+                rhs.append(-lower[i])
+        A = np.array(rows).reshape(len(rows), n)
+        return cls(frozen_array(A), frozen_array(np.array(rhs, dtype=float)))
+
+    def to_polytope(self):
+        """The set as a :class:`mrverify.sets.Polytope`."""
+        from mrverify.sets import Polytope
+
+        return Polytope(self.A, self.b)
+
+
+@dataclass(frozen=True)
+class ErrorSetSpec:
+    """S_e = {e : h_e(e) >= 0}.
+
+    ``kind`` is ``"ellipsoid"`` (then ``Q_e`` is set and h_e = 1 - e' Q_e e)
+    or ``"expression"`` (then ``h_e`` is a sympy expression in the error
+    symbols ``e_<state>``).
+    """
+
+    kind: str
+    h_e: sympy.Expr
+    Q_e: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class OuterBoundSpec:
+    """How S_e_bar (the polytope containing S_e) is built.
+
+    ``kind``: ``"box"`` (bounding box of the ellipsoid), ``"polytope"``
+    (``facets`` supporting half-spaces of the ellipsoid) or ``"given"``
+    (``given`` is the polytope itself, as in the published code).
+    """
+
+    kind: str
+    facets: int | None = None
+    given: HalfSpaces | None = None
+
+
+@dataclass(frozen=True)
+class GainSpec:
+    """The tube feedback gain K, in the paper's convention v = v_bar + K x.
+
+    Either ``K`` is given (already converted to the paper's convention;
+    ``source`` records the convention it was written in) or ``lqr`` holds
+    (Q, R, state indices) for a discrete LQR computed by the tube floor.
+    """
+
+    K: np.ndarray | None
+    source: str
+    lqr_Q: np.ndarray | None = None
+    lqr_R: np.ndarray | None = None
+    lqr_states: tuple[int, ...] | None = None
+
+
+@dataclass(frozen=True)
+class LowLevelSpec:
+    """CLF-CBF QP parameters: min ||u||^2 + c1 gamma^2, class-K gains linear."""
+
+    c1: float
+    c2: float
+    Q_v: np.ndarray
+    alpha_x: float
+    alpha_e: float
+
+
+@dataclass(frozen=True)
+class Design:
+    """A validated design (see ``examples/segway/example1.toml``)."""
+
+    name: str
+    description: str
+    path: str
+    sha256: str
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    f: sympy.Matrix
+    g: sympy.Matrix
+    A: np.ndarray
+    B: np.ndarray
+    planning_model_source: str
+    planner_period: float
+    low_level_period: float
+    reset_T: np.ndarray
+    reset_p: np.ndarray
+    X_c: HalfSpaces
+    X_d: HalfSpaces
+    U: HalfSpaces
+    V: HalfSpaces
+    h_x: sympy.Expr | None
+    S_e: ErrorSetSpec
+    S_e_outer: OuterBoundSpec
+    horizon: int
+    Q: np.ndarray
+    R: np.ndarray
+    Q_F: np.ndarray
+    goal: np.ndarray
+    gain: GainSpec
+    low_level: LowLevelSpec
+    initial_state: np.ndarray
+    duration: float
+    domain_lower: np.ndarray
+    domain_upper: np.ndarray
+    extra: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def n(self) -> int:
+        return len(self.states)
+
+    @property
+    def d(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def steps_per_period(self) -> int:
+        """Low-level samples per planner period (an exact integer)."""
+        return int(round(self.planner_period / self.low_level_period))
+
+    def __repr__(self) -> str:
+        return (
+            f"Design(name={self.name!r}, n={self.n}, d={self.d}, "
+            f"T={self.planner_period}, dt={self.low_level_period}, N={self.horizon})"
+        )
