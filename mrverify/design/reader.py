@@ -7,6 +7,7 @@ that were never read, so a typo ("horizn") is an error rather than ignored.
 
 from __future__ import annotations
 
+import difflib
 import math
 from typing import Any
 
@@ -47,7 +48,9 @@ class Table:
         self._used.add(name)
         if name not in self.data:
             if default is _MISSING:
-                raise self.error(name, "is required but missing")
+                close = difflib.get_close_matches(name, [k for k in self.data if k not in self._used], n=1)
+                hint = f" (found unknown key {close[0]!r}: a typo?)" if close else ""
+                raise self.error(name, f"is required but missing{hint}")
             return default
         return self.data[name]
 

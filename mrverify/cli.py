@@ -1,0 +1,148 @@
+"""Command-line interface (see ``shared/docs/INTERFACE.md`` for the contract).
+
+Exit codes: 0 = holds / succeeded; 1 = the design does not satisfy what was
+asked; 2 = bad input or usage (message on stderr naming the file and the key,
+no traceback, no output file written); 3 = a certificate was rejected.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from mrverify import __version__
+
+logger = logging.getLogger("mrverify")
+
+EXIT_OK, EXIT_FAILS, EXIT_BAD_INPUT, EXIT_REJECTED = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """Bad command-line input detected after argument parsing (exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse's own exit code is already 2
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"mrverify: error: {message}\n")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``mrverify`` argument parser."""
+    p = _Parser(prog="mrverify", description=(
+        "Certify and simulate multi-rate safety controllers: a tube MPC planner on a linear "
+        "model plus a CLF-CBF QP low level on the nonlinear model (Rosolia & Ames)."))
+    p.add_argument("--version", action="version", version=f"mrverify {__version__}")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv: debug)")
+    p.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    s = sub.add_parser("sets", help="compute S_e_bar, the tube E_k, the tightened constraints and X_F",
+                       description="Compute the polytopic outer bound of S_e, the tube E_k, the "
+                                   "tightened constraints and the terminal set X_F of a design.")
+    s.add_argument("design", help="design file (TOML)")
+    s.add_argument("--format", choices=("table", "json"), default="table")
+    s.add_argument("-o", "--output", help="write to this file (atomically) instead of stdout")
+
+    m = sub.add_parser("simulate", help="closed-loop run of a design",
+                       description="Closed-loop run: the proposed strategy (tube MPC + CLF-CBF QP) "
+                                   "or a baseline with no low-level controller.")
+    m.add_argument("design", help="design file (TOML)")
+    m.add_argument("--controller", choices=("proposed", "linear-mpc", "nonlinear-mpc"),
+                   default="proposed")
+    m.add_argument("--planner-rate", type=_positive_float, metavar="HZ",
+                   help="planner rate (default: 1 / the design's planner period)")
+    m.add_argument("--horizon", type=_positive_int, metavar="N",
+                   help="planner horizon (default: the design's)")
+    m.add_argument("--duration", type=_positive_float, metavar="S",
+                   help="simulated seconds (default: the design's)")
+    m.add_argument("-o", "--output", metavar="TRAJ.csv", help="write the trajectory CSV here")
+    m.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
+    m.add_argument("--integrator", choices=("rk4", "euler10"), default="rk4",
+                   help="rk4: classical Runge-Kutta, 2 sub-steps per low-level period (default); "
+                        "euler10: forward Euler with 10 sub-steps, as the published code")
+
+    d = sub.add_parser("demo", help="the main job on the embedded Segway design",
+                       description="Run the embedded default design (the paper's Segway, Example 1) "
+                                   "end to end: sets, closed loop, plots; say where the files went.")
+    d.add_argument("--out", default="mrverify-out", metavar="DIR",
+                   help="output directory (default: ./mrverify-out)")
+    d.add_argument("--duration", type=_positive_float, metavar="S", help="simulated seconds")
+    return p
+
+
+def _configure_logging(verbose: int, quiet: bool) -> None:
+    level = logging.WARNING if quiet else (logging.DEBUG if verbose >= 2 else logging.INFO)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s" if verbose >= 2
+                                           else "%(message)s"))
+    root = logging.getLogger("mrverify")
+    root.handlers[:] = [handler]
+    root.setLevel(level)
+    root.propagate = False
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mrverify`` console script; returns the exit code."""
+    from mrverify.design import DesignError
+
+    args = build_parser().parse_args(argv)
+    _configure_logging(args.verbose, args.quiet)
+    try:
+        if args.command == "sets":
+            from mrverify.commands.sets import run_sets
+
+            return run_sets(args)
+        if args.command == "simulate":
+            from mrverify.commands.simulate import run_simulate
+
+            return run_simulate(args)
+        if args.command == "demo":
+            from mrverify.commands.demo import run_demo
+
+            return run_demo(args)
+        raise UsageError(f"unknown command {args.command!r}; expected sets, simulate or demo")
+    except DesignError as exc:
+        print(f"mrverify: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except UsageError as exc:
+        print(f"mrverify: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("mrverify: interrupted", file=sys.stderr)
+        return 130
+
+
+def entry() -> None:  # pragma: no cover - thin wrapper
+    sys.exit(main())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    entry()
+
+
+__all__ = ["main", "build_parser", "UsageError", "Path"]

@@ -1,0 +1,120 @@
+"""``mrverify sets DESIGN``: the computed sets, as a table or as INTERFACE.md JSON."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import sys
+
+import numpy as np
+
+from mrverify.design import load_design
+from mrverify.io import atomic_write_text
+
+logger = logging.getLogger(__name__)
+
+
+def _finite(obj):
+    """Replace non-finite floats by None so the JSON is standard."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def sets_json(ds) -> dict:
+    """The INTERFACE.md keys of ``mrverify sets --format json`` (plus extras)."""
+    d = ds.design
+    rpi = ds.terminal
+    X_F = None
+    if rpi.set is not None and rpi.status == "converged":
+        X_F = {"A": np.asarray(rpi.set.A).tolist(), "b": np.asarray(rpi.set.b).tolist(),
+               "bounded": bool(rpi.bounded)}
+    out = {
+        "design": {"name": d.name, "path": d.path, "sha256": d.sha256},
+        "states": list(d.states),
+        "inputs": list(d.inputs),
+        "planner_period": ds.period,
+        "A_bar": ds.A_bar.tolist(),
+        "B_bar": ds.B_bar.tolist(),
+        "K": ds.K.tolist(),
+        "K_source": d.gain.source,
+        "A_K": ds.A_K.tolist(),
+        "spectral_radius": ds.spectral_radius,
+        "S_e": {"kind": d.S_e.kind, "h_e": str(d.S_e.h_e),
+                "Q_e": None if d.S_e.Q_e is None else d.S_e.Q_e.tolist()},
+        "S_e_outer": {"A": np.asarray(ds.S_e_outer.A).tolist(), "b": np.asarray(ds.S_e_outer.b).tolist(),
+                      "kind": d.S_e_outer.kind},
+        "tube": ds.tube_table(),
+        "tightened": {
+            "state_A": ds.state_rows.tolist(), "state_b": ds.state_rhs.tolist(),
+            "input_A": ds.input_rows.tolist(), "input_b": ds.input_rhs.tolist(),
+            "terminal_A": None if ds.terminal_rows is None else ds.terminal_rows.tolist(),
+            "terminal_b": None if ds.terminal_rhs is None else ds.terminal_rhs.tolist(),
+            "empty": [{"kind": e.kind, "k": e.k, "rows": list(e.rows), "reason": e.reason}
+                      for e in ds.tightening.empty],
+        },
+        "X_F": X_F,
+        "X_F_status": rpi.status,
+        "X_F_iterations": rpi.iterations,
+    }
+    if X_F is None:
+        out["X_F_reason"] = rpi.reason
+    else:
+        out["X_F_note"] = rpi.reason
+    return _finite(out)
+
+
+def _fmt(x: float) -> str:
+    return f"{x:10.4g}"
+
+
+def sets_table(ds) -> str:
+    """A human-readable summary."""
+    d = ds.design
+    lines = [f"design {d.name}  ({d.path})", f"  planner period T = {ds.period} s, horizon N = {ds.horizon}",
+             f"  K (v = v_bar + K x) = {np.array2string(ds.K, precision=5)}   [{d.gain.source}]",
+             f"  spectral radius of A_K = {ds.spectral_radius:.6g}",
+             f"  S_e: {d.S_e.kind}; S_e_bar: {d.S_e_outer.kind} with {ds.S_e_outer.n_facets} facets"]
+    tube = ds.tube_table()
+    names = list(d.states) + [f"K.{u}" for u in d.inputs]
+    lines.append("")
+    lines.append("  support of the tube E_k (along +e_i; last column: K E_k along +1)")
+    lines.append("   k " + "".join(f"{n:>10}" for n in names))
+    for k in range(tube["N"] + 1):
+        row = tube["state_support_pos"][k] + tube["input_support"][k]
+        lines.append(f"  {k:2d} " + "".join(_fmt(v) for v in row))
+    lines.append("")
+    if ds.tightening.empty:
+        for e in ds.tightening.empty:
+            lines.append(f"  EMPTY tightened {e.kind} set at k = {e.k}: {e.reason}")
+    else:
+        lines.append("  tightened constraints: nonempty for k = 0..N")
+    rpi = ds.terminal
+    lines.append(f"  terminal set X_F: {rpi.status} after {rpi.iterations} iterations"
+                 + (f", {rpi.set.n_facets} facets, {'bounded' if rpi.bounded else 'unbounded'}"
+                    if rpi.set is not None and rpi.status == "converged" else ""))
+    lines.append(f"    {rpi.reason}")
+    return "\n".join(lines) + "\n"
+
+
+def run_sets(args) -> int:
+    from mrverify.cli import UsageError
+    from mrverify.pipeline import UnsupportedDesign, compute_sets
+
+    design = load_design(args.design)
+    try:
+        ds = compute_sets(design)
+    except UnsupportedDesign as exc:
+        raise UsageError(f"{args.design}: {exc}") from None
+    text = (json.dumps(sets_json(ds), indent=1) + "\n") if args.format == "json" else sets_table(ds)
+    if args.output:
+        atomic_write_text(args.output, text)
+        logger.info("wrote %s", args.output)
+    else:
+        sys.stdout.write(text)
+    return 0

@@ -1,0 +1,132 @@
+"""``mrverify simulate DESIGN``: closed-loop runs of the proposed strategy or a baseline."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from mrverify.design import Design, load_design
+
+logger = logging.getLogger(__name__)
+
+CONTROLLERS = ("proposed", "linear-mpc", "nonlinear-mpc")
+
+
+def _rate_period(design: Design, rate_hz: float | None) -> float:
+    from mrverify.cli import UsageError
+
+    if rate_hz is None:
+        return design.planner_period
+    period = 1.0 / rate_hz
+    ratio = period / design.low_level_period
+    if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+        raise UsageError(f"--planner-rate {rate_hz:g} Hz: expected a rate whose period is a whole "
+                         f"multiple of the low-level period {design.low_level_period:g} s")
+    return round(ratio) * design.low_level_period
+
+
+def build_controller(design: Design, controller: str, *, rate_hz: float | None = None,
+                     horizon: int | None = None):
+    """(planner, low_level or None, label) for one of :data:`CONTROLLERS`."""
+    from mrverify.cli import UsageError
+
+    period = _rate_period(design, rate_hz)
+    N = design.horizon if horizon is None else horizon
+    if controller == "proposed":
+        from mrverify.control.cbf_qp import CbfQp
+        from mrverify.control.tube_mpc import TubeMpc
+        from mrverify.pipeline import compute_sets
+
+        sets = compute_sets(design, period=period, horizon=N)
+        return (TubeMpc.from_design(design, sets), CbfQp.from_design(design),
+                f"proposed ({1 / period:g} Hz, N = {N})")
+    if controller == "linear-mpc":
+        from mrverify.control.baselines import LinearMpc
+
+        return (LinearMpc.from_design(design, rate_hz=1 / period, horizon=N), None,
+                f"linear MPC ({1 / period:g} Hz, N = {N})")
+    if controller == "nonlinear-mpc":
+        from mrverify.control.baselines import NonlinearMpc
+
+        try:
+            planner = NonlinearMpc.from_design(design, rate_hz=1 / period, horizon=N)
+        except ImportError as exc:
+            raise UsageError(str(exc)) from None
+        return planner, None, f"nonlinear MPC ({1 / period:g} Hz, N = {N})"
+    raise UsageError(f"--controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
+
+
+def run_one(design: Design, controller: str, *, rate_hz=None, horizon=None, duration=None,
+            integrator: str = "rk4"):
+    """Build a controller and simulate it with progress; returns (trajectory, label)."""
+    from mrverify.loop.hybrid import simulate
+    from mrverify.progress import Progress
+
+    planner, low, label = build_controller(design, controller, rate_hz=rate_hz, horizon=horizon)
+    logger.info("simulating %s for %g s: %s", design.name, duration or design.duration, label)
+    traj = simulate(design, planner, low, duration=duration, integrator=integrator,
+                    progress=Progress(label, logger=logger))
+    return traj, label
+
+
+def summarise(traj, design: Design, label: str) -> tuple[str, bool]:
+    """Text summary and whether the run stayed within every monitored property."""
+    from mrverify.loop.properties import monitor_properties
+
+    props = monitor_properties(traj, design)
+    lines = [f"{label}: {len(traj.t)} samples, {len(traj.plan_t)} planner solves "
+             f"({int(np.sum(~traj.plan_ok))} not optimal), wall time {traj.wall_time:.2f} s"]
+    if traj.stopped:
+        lines.append(f"  run stopped early: {traj.stop_reason}")
+    lines.append(f"  final state {np.array2string(traj.x_end, precision=4)} at t = {traj.t_end:g} s")
+    for name, res in props.items():
+        verdict = "ok" if res.passed else "VIOLATED"
+        at = "" if res.t is None else f" at t = {res.t:.3f} s ({res.where})"
+        lines.append(f"  {name}: {verdict}, worst margin {res.worst_margin:.4g}{at}")
+    kinds: dict[str, int] = {}
+    for e in traj.events:
+        kinds[e.kind] = kinds.get(e.kind, 0) + 1
+    for kind, count in kinds.items():
+        first = traj.events_of(kind)[0]
+        lines.append(f"  event {kind} x{count}, first at t = {first.t:.3f} s: {first.message}")
+    ok = all(r.passed for r in props.values()) and not traj.stopped
+    lines.append("  (monitors of this one run: evidence, not a proof)")
+    return "\n".join(lines), ok
+
+
+def write_plots(runs: dict, design: Design, directory: str | Path, *, stem: str) -> list[Path]:
+    """States, inputs (first run), error and, when X_d bounds a state, the constraint figure."""
+    from mrverify import plots
+
+    directory = Path(directory)
+    first = next(iter(runs.values()))
+    out = [plots.states_figure(runs, directory / f"{stem}_states.png", title=design.name),
+           plots.inputs_figure(first, directory / f"{stem}_inputs.png", title=design.name)]
+    if np.any(np.isfinite(first.h_e)) and not np.all(np.isnan(first.gamma)):
+        out.append(plots.error_figure(first, directory / f"{stem}_h_e.png", title=design.name))
+    for i, s in enumerate(design.states):
+        only_i = [r for r in range(len(design.X_d.b))
+                  if design.X_d.A[r, i] != 0 and np.count_nonzero(design.X_d.A[r]) == 1]
+        if only_i:
+            bound = float(np.min(design.X_d.b[only_i] / np.abs(design.X_d.A[only_i, i])))
+            out.append(plots.constraint_figure(runs, s, bound, directory / f"{stem}_{s}.png",
+                                               title=design.name))
+    return out
+
+
+def run_simulate(args) -> int:
+    design = load_design(args.design)
+    traj, label = run_one(design, args.controller, rate_hz=args.planner_rate, horizon=args.horizon,
+                          duration=args.duration, integrator=args.integrator)
+    text, ok = summarise(traj, design, label)
+    sys.stdout.write(text + "\n")
+    if args.output:
+        traj.to_csv(args.output, design)
+        logger.info("wrote %s", args.output)
+    if args.plot:
+        for p in write_plots({label: traj}, design, args.plot, stem=f"{design.name}_{args.controller}"):
+            logger.info("wrote %s", p)
+    return 0 if ok else 1

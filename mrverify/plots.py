@@ -1,0 +1,99 @@
+"""Figures of closed-loop runs (PNG, matplotlib's Agg backend; no screen needed).
+
+``states_figure`` compares the states of several runs (the paper's Figure 3),
+``inputs_figure`` shows the high-level input v (piecewise constant), the
+low-level input u and their sum (Figure 4), ``constraint_figure`` one state
+against its bound (Figure 5: theta and |theta| <= 0.78), and
+``error_figure`` h_e(x - x_bar) (Property 2) over time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from mrverify.io import atomic_open  # noqa: E402
+
+_STYLES = ("-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1)))
+
+
+def _save(fig, path: str | Path) -> Path:
+    path = Path(path)
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def states_figure(runs: Mapping[str, object], path: str | Path, *, title: str = "") -> Path:
+    """One panel per state, one line per run (label -> Trajectory)."""
+    first = next(iter(runs.values()))
+    n = len(first.states)
+    fig, axes = plt.subplots(n, 1, figsize=(7, 1.9 * n), sharex=True)
+    axes = np.atleast_1d(axes)
+    for (label, tr), style in zip(runs.items(), _STYLES * 4, strict=False):
+        for i, ax in enumerate(axes):
+            ax.plot(tr.t, tr.x[:, i], linestyle=style, label=label)
+    for i, ax in enumerate(axes):
+        ax.set_ylabel(first.states[i])
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    if title:
+        axes[0].set_title(title)
+    return _save(fig, path)
+
+
+def inputs_figure(tr, path: str | Path, *, title: str = "") -> Path:
+    """High-level v (red, held over each planner period), low-level u (blue), total w."""
+    d = len(tr.inputs)
+    fig, axes = plt.subplots(d, 1, figsize=(7, 2.6 * d), sharex=True, squeeze=False)
+    for j in range(d):
+        ax = axes[j, 0]
+        ax.step(tr.t, tr.v[:, j], where="post", color="tab:red", label="v (high level)")
+        ax.plot(tr.t, tr.u[:, j], color="tab:blue", lw=0.8, label="u (low level)")
+        ax.plot(tr.t, tr.w[:, j], color="k", lw=0.6, alpha=0.6, label="w = u + v")
+        ax.set_ylabel(tr.inputs[j])
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    if title:
+        axes[0, 0].set_title(title)
+    return _save(fig, path)
+
+
+def constraint_figure(runs: Mapping[str, object], state: str, bound: float, path: str | Path, *,
+                      title: str = "") -> Path:
+    """One state of several runs against the constraint |state| <= bound."""
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    for (label, tr), style in zip(runs.items(), _STYLES * 4, strict=False):
+        i = tr.states.index(state)
+        ax.plot(tr.t, tr.x[:, i], linestyle=style, label=label)
+    ax.axhline(bound, color="k", lw=1)
+    ax.axhline(-bound, color="k", lw=1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(state)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    if title:
+        ax.set_title(title)
+    return _save(fig, path)
+
+
+def error_figure(tr, path: str | Path, *, title: str = "") -> Path:
+    """h_e(x - x_bar) over time: Property 2 holds while it stays >= 0."""
+    fig, ax = plt.subplots(figsize=(7, 2.8))
+    ax.plot(tr.t, tr.h_e, lw=0.8)
+    ax.axhline(0.0, color="k", lw=1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("h_e(x - x_bar)")
+    ax.grid(alpha=0.3)
+    if title:
+        ax.set_title(title)
+    return _save(fig, path)
