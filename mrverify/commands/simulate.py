@@ -46,13 +46,17 @@ def build_controller(design: Design, controller: str, *, rate_hz: float | None =
     if controller == "linear-mpc":
         from mrverify.control.baselines import LinearMpc
 
-        return (LinearMpc.from_design(design, rate_hz=1 / period, horizon=N), None,
+        # the tube E_j of the design's planner period, applied at the same times (a tube
+        # rebuilt at a faster rate would add all of S_e_bar every step: see README)
+        return (LinearMpc.from_design(design, rate_hz=1 / period, horizon=N,
+                                      tightening="design-time"), None,
                 f"linear MPC ({1 / period:g} Hz, N = {N})")
     if controller == "nonlinear-mpc":
         from mrverify.control.baselines import NonlinearMpc
 
         try:
-            planner = NonlinearMpc.from_design(design, rate_hz=1 / period, horizon=N)
+            planner = NonlinearMpc.from_design(design, rate_hz=1 / period, horizon=N,
+                                               tightening="design-time")
         except ImportError as exc:
             raise UsageError(str(exc)) from None
         return planner, None, f"nonlinear MPC ({1 / period:g} Hz, N = {N})"

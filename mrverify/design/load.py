@@ -239,6 +239,7 @@ def _build(top: Table, file: str, sha: str) -> Design:
     R = _weight(pl, "R", d, definite=True)
     Q_F = _weight(pl, "Q_F", n, definite=False)
     goal = frozen_array(pl.vector("goal", n))
+    cost_convention = pl.string("cost_convention", "paper", choices=("paper", "published"))
     kt = pl.table("K")
     if kt.has("gain") == kt.has("lqr"):
         raise kt.error("gain", "give exactly one of 'gain' (with 'convention') or 'lqr'")
@@ -292,7 +293,7 @@ def _build(top: Table, file: str, sha: str) -> Design:
         reset_T=frozen_array(reset_T), reset_p=frozen_array(reset_p),
         X_c=X_c, X_d=X_d, U=U, V=V, h_x=h_x, S_e=S_e,
         S_e_outer=OuterBoundSpec(kind, facets, given),
-        horizon=N, Q=Q, R=R, Q_F=Q_F, goal=goal, gain=gain, low_level=low,
+        horizon=N, Q=Q, R=R, Q_F=Q_F, goal=goal, gain=gain, cost_convention=cost_convention, low_level=low,
         initial_state=x_init, duration=duration,
         domain_lower=frozen_array(lo), domain_upper=frozen_array(hi),
     )

@@ -158,12 +158,18 @@ class Design:
     Q_F: np.ndarray
     goal: np.ndarray
     gain: GainSpec
+    cost_convention: str
     low_level: LowLevelSpec
     initial_state: np.ndarray
     duration: float
     domain_lower: np.ndarray
     domain_upper: np.ndarray
     extra: dict = field(default_factory=dict, compare=False)
+
+    # cost_convention: "paper" = sum_{k=0}^{N} (|x_k - x_g|_Q + |v_bar_k|_R) + |x_N - x_g|_{Q_F}
+    # (eq. ftocp read literally: R weighs the planner's correction v_bar); "published" =
+    # sum_{k=0}^{N-1} (|x_k - x_g|_Q + |v_bar_k + K x_k|_R) + |x_N - x_g|_{Q_F} (the authors'
+    # code: R weighs the total planned input).
 
     @property
     def n(self) -> int:

@@ -1,0 +1,175 @@
+"""Per-solve wall time of the planners: tube MPC, linear and nonlinear MPC baselines.
+
+Run from the repository root::
+
+    python benchmarks/bench_planners.py [--solves 30]
+
+Every planner is built once and then asked to plan along its own nominal
+closed loop from the design's initial state (the linear ones on their
+planning model, the nonlinear one on its RK4 model), so that the states are
+the ones a simulation would see. "wall" is the whole ``plan`` call, "solver"
+the solver's own time. The tube MPC is also timed with its cvxpy form built
+once and with a cvxpy problem rebuilt at every solve (as the published code did).
+
+Sets: ``mrverify.pipeline.compute_sets`` when available, otherwise a stand-in
+tube of the box S_e_bar under A_K (no terminal set), said in the output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mrverify.control._qp_mpc import build_cvxpy_problem, solve_cvxpy
+from mrverify.control.baselines import LinearMpc, NonlinearMpc, casadi_installed
+from mrverify.control.mpc_sets import MpcSets, resample_tightening
+from mrverify.control.tube_mpc import TubeMpc
+from mrverify.design import load_design
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "segway"
+
+
+def stand_in_sets(design) -> MpcSets:
+    """Tube of the box S_e_bar (half-widths from the ellipsoid) under A_K, no terminal set."""
+    N = design.horizon
+    s = MpcSets.untightened(design, period=design.planner_period, horizon=N)
+    r = 1.0 / np.sqrt(np.diag(design.S_e.Q_e))
+
+    def support(C):
+        out, D = np.zeros((N + 1, C.shape[0])), C.copy()
+        for k in range(1, N + 1):
+            out[k] = out[k - 1] + np.abs(D) @ r
+            D = D @ s.A_K
+        return out
+
+    return dataclasses.replace(s, state_rhs=s.state_rhs - support(s.state_rows),
+                               input_rhs=s.input_rhs - support(s.input_rows @ s.K))
+
+
+def design_sets(design) -> tuple[MpcSets, str]:
+    try:
+        from mrverify.pipeline import compute_sets
+    except ImportError:
+        return stand_in_sets(design), "stand-in box tube"
+    return MpcSets.coerce(compute_sets(design)), "compute_sets"
+
+
+def linear_loop(mpc, x0: np.ndarray, solves: int) -> list:
+    s = mpc.sets
+    A_bar = s.A_K - s.B_K @ s.K
+    x, out = x0.copy(), []
+    for k in range(solves):
+        r = mpc.plan(x, k * mpc.period)
+        out.append(r)
+        x = A_bar @ x + s.B_K @ r.v
+    return out
+
+
+def nonlinear_loop(mpc, x0: np.ndarray, solves: int) -> list:
+    x, out = x0.copy(), []
+    for k in range(solves):
+        r = mpc.plan(x, k * mpc.period)
+        out.append(r)
+        x = np.asarray(mpc.step(x, r.v)).ravel()
+    return out
+
+
+def cvxpy_rebuilt_loop(mpc: TubeMpc, x0: np.ndarray, solves: int) -> list:
+    s = mpc.sets
+    A_bar = s.A_K - s.B_K @ s.K
+    x, out = x0.copy(), []
+    for _ in range(solves):
+        start = time.perf_counter()
+        problem, p, X, V = build_cvxpy_problem(s, mpc.weights)
+        p.value = x
+        sol = solve_cvxpy(problem, X, V)
+        wall = time.perf_counter() - start
+        out.append((sol.ok, wall, sol.solve_time))
+        x = A_bar @ x + s.B_K @ (sol.v[0] + s.K @ sol.x[0])
+    return out
+
+
+def row(table, planner, example, rate, N, build, results) -> None:
+    if results and not isinstance(results[0], tuple):
+        results = [(r.ok, r.wall_time, r.solve_time) for r in results]
+    ok = sum(1 for r in results if r[0])
+    wall = np.array([r[1] for r in results]) * 1e3
+    solver = np.array([r[2] for r in results]) * 1e3
+    table.append((planner, example, f"{rate:g}", str(N), f"{build * 1e3:.1f}",
+                  f"{np.median(wall):.2f}", f"{wall.max():.2f}", f"{np.nanmedian(solver):.2f}",
+                  f"{ok}/{len(results)}"))
+
+
+def timed(build):
+    start = time.perf_counter()
+    obj = build()
+    return obj, time.perf_counter() - start
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--solves", type=int, default=30, help="solves per planner (QP)")
+    ap.add_argument("--nmpc-solves", type=int, default=10, help="solves per nonlinear MPC")
+    args = ap.parse_args()
+    logging.getLogger("mrverify").setLevel(logging.ERROR)  # fallbacks are counted in "ok"
+    ex1 = load_design(EXAMPLES / "example1.toml")
+    ex2 = load_design(EXAMPLES / "example2.toml")
+    table, notes = [], []
+    sets = {}
+    for d in (ex1, ex2):
+        sets[d.name], source = design_sets(d)
+        notes.append(f"{d.name}: tube sets from {source}")
+        for backend in ("clarabel", "cvxpy"):
+            mpc, tb = timed(lambda d=d, b=backend: TubeMpc.from_design(d, sets[d.name], backend=b))
+            label = "tube MPC, Clarabel direct" if backend == "clarabel" else "tube MPC, cvxpy built once"
+            row(table, label, d.name[-8:], 1 / d.planner_period, d.horizon, tb,
+                linear_loop(mpc, d.initial_state, args.solves))
+        row(table, "tube MPC, cvxpy rebuilt per solve", d.name[-8:], 1 / d.planner_period,
+            d.horizon, 0.0, cvxpy_rebuilt_loop(mpc, d.initial_state, args.solves))
+    # Example 1: no state constraints, the paper's baselines without tightening
+    for rate, N in ((20, 100), (100, 500)):
+        mpc, tb = timed(lambda r=rate, n=N: LinearMpc.from_design(ex1, rate_hz=r, horizon=n,
+                                                                  tightening=False))
+        row(table, "linear MPC, no tightening", "example1", rate, N, tb,
+            linear_loop(mpc, ex1.initial_state, args.solves))
+    # Example 2: 1 s windows, the 10 Hz tube applied at the same times
+    for rate, N in ((10, 10), (20, 20), (100, 100)):
+        base = MpcSets.untightened(ex2, period=1 / rate, horizon=N)
+        s = resample_tightening(sets[ex2.name], design_period=ex2.planner_period, base=base,
+                                period=1 / rate)
+        mpc, tb = timed(lambda r=rate, n=N, s=s: LinearMpc.from_design(
+            ex2, rate_hz=r, horizon=n, sets=s, tightening="design-time"))
+        row(table, "linear MPC, design-time tightening", "example2", rate, N, tb,
+            linear_loop(mpc, ex2.initial_state, args.solves))
+    try:  # the tube rebuilt at the baseline's period (W added at every fine step)
+        for rate, N in ((20, 20), (100, 100)):
+            mpc, tb = timed(lambda r=rate, n=N: LinearMpc.from_design(ex2, rate_hz=r, horizon=n,
+                                                                      tightening="rate"))
+            row(table, "linear MPC, rate tightening", "example2", rate, N, tb,
+                linear_loop(mpc, ex2.initial_state, args.solves))
+        notes.append("rate tightening: build includes compute_sets at that period; "
+                     "ok = 0 means the tightened problem is infeasible (fallback used)")
+    except ImportError as exc:
+        notes.append(f"rate tightening skipped: {exc}")
+    if casadi_installed():
+        for rate, N in ((20, 100), (100, 500)):
+            mpc, tb = timed(lambda r=rate, n=N: NonlinearMpc.from_design(ex1, rate_hz=r, horizon=n))
+            row(table, "nonlinear MPC (IPOPT)", "example1", rate, N, tb,
+                nonlinear_loop(mpc, ex1.initial_state, args.nmpc_solves))
+    else:
+        notes.append("casadi not installed: nonlinear MPC skipped (pip install mrverify[nmpc])")
+    head = ("planner", "example", "Hz", "N", "build ms", "median ms", "max ms", "solver ms", "ok")
+    widths = [max(len(str(r[i])) for r in [head, *table]) for i in range(len(head))]
+    for r in [head, tuple("-" * w for w in widths), *table]:
+        print("  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)))
+    for note in notes:
+        print("note:", note)
+
+
+if __name__ == "__main__":
+    main()

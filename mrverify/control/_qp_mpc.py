@@ -1,0 +1,267 @@
+"""The FTOCP of Rosolia & Ames (eq. ftocp) as a QP built once, two backends.
+
+Decision variables are the nominal states and inputs of one prediction,
+``z = [x_0, ..., x_N, v_0, ..., v_N]`` (the paper's cost sums to ``t + N``, so
+there are ``N + 1`` inputs; ``v_N`` enters only the cost and its constraint).
+
+    min  sum_{k=0}^{N} (||x_k - x_g||_Q + ||v_k||_R) + ||x_N - x_g||_{Q_F}
+    s.t. x_0 = x,   x_{k+1} = A_K x_k + B_K v_k          (k < N)
+         state_rows @ x_k <= state_rhs[k]                (k <= N)
+         input_rows @ (v_k + K x_k) <= input_rhs[k]      (k <= N)
+         terminal_rows @ x_N <= terminal_rhs             (when given)
+
+with ``||y||_M = y' M y`` as in the paper.
+
+Backends
+--------
+``"clarabel"``
+    Sparse ``P, q, A, b`` assembled once; the state ``x`` enters ``b`` only and
+    is changed with Clarabel's data update (presolve is disabled so that the
+    update is allowed; otherwise the solver is rebuilt from the cached matrices).
+``"cvxpy"``
+    The same problem written independently with cvxpy expressions, ``x`` a
+    ``cp.Parameter`` (DPP), solved by Clarabel through cvxpy. Kept as the
+    cross-check of the hand-assembled matrices and for the benchmarks.
+
+Only Clarabel's ``Solved`` and cvxpy's ``optimal`` count as a solution; every
+other status is returned with ``ok=False`` and no primal values.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import clarabel
+import cvxpy as cp
+import numpy as np
+from scipy import sparse
+
+from mrverify.control.mpc_sets import MpcSets
+
+__all__ = ["ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpSolution", "build_cvxpy_problem",
+           "make_qp", "project_onto_polytope"]
+
+BACKENDS = ("clarabel", "cvxpy")
+
+
+def _psd(M: Any, name: str, size: int) -> np.ndarray:
+    arr = np.array(np.atleast_2d(np.asarray(M, dtype=float)))
+    if arr.shape != (size, size):
+        raise ValueError(f"weight {name} must have shape ({size}, {size}), got {arr.shape}")
+    if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(arr).max())):
+        raise ValueError(f"weight {name} must be symmetric")
+    if np.linalg.eigvalsh(arr).min() < -1e-12 * max(1.0, np.abs(arr).max()):
+        raise ValueError(f"weight {name} must be positive semidefinite")
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True)
+class MpcWeights:
+    """Cost weights ``Q`` (n, n), ``R`` (d, d), ``Q_F`` (n, n) and the goal ``x_g`` (n,)."""
+
+    Q: np.ndarray
+    R: np.ndarray
+    Q_F: np.ndarray
+    goal: np.ndarray
+
+    @classmethod
+    def checked(cls, Q: Any, R: Any, Q_F: Any, goal: Any, *, n: int, d: int) -> MpcWeights:
+        g = np.array(goal, dtype=float).reshape(-1)
+        if g.shape != (n,) or not np.all(np.isfinite(g)):
+            raise ValueError(f"goal must be a finite vector of length {n}, got shape {np.shape(goal)}")
+        g.flags.writeable = False
+        return cls(_psd(Q, "Q", n), _psd(R, "R", d), _psd(Q_F, "Q_F", n), g)
+
+
+@dataclass(frozen=True)
+class QpSolution:
+    """One solve: ``x`` (N + 1, n) and ``v`` (N + 1, d) only when ``ok``.
+
+    ``solve_time``: seconds of the data update and solve (direct Clarabel), or
+    the solver time cvxpy reports (without its canonicalisation).
+    """
+
+    status: str
+    ok: bool
+    x: np.ndarray | None
+    v: np.ndarray | None
+    objective: float
+    solve_time: float
+
+
+class ClarabelMpcQp:
+    """The FTOCP assembled once as a sparse QP and solved by Clarabel directly."""
+
+    def __init__(self, sets: MpcSets, weights: MpcWeights, *, settings: dict | None = None):
+        s, w = sets, weights
+        n, d, N1 = s.n, s.d, s.horizon + 1
+        self._shape = (N1, n, d)
+        nx = N1 * n
+        I_N1 = sparse.identity(N1, format="csc")
+        last = sparse.csc_matrix(([1.0], ([N1 - 1], [N1 - 1])), shape=(N1, N1))
+        Px = sparse.kron(I_N1, w.Q) + sparse.kron(last, w.Q_F)
+        P = 2.0 * sparse.block_diag([Px, sparse.kron(I_N1, w.R)])
+        qx = np.tile(w.Q @ w.goal, N1)
+        qx[-n:] += w.Q_F @ w.goal
+        self._q = np.concatenate([-2.0 * qx, np.zeros(N1 * d)])
+        self._const = float(N1 * w.goal @ w.Q @ w.goal + w.goal @ w.Q_F @ w.goal)
+        sub = sparse.eye(N1, N1, k=-1, format="csc")
+        Aeq = sparse.hstack([sparse.kron(I_N1, sparse.identity(n)) - sparse.kron(sub, s.A_K),
+                             -sparse.kron(sub, s.B_K)])
+        GK = s.input_rows @ s.K
+        blocks = [sparse.hstack([sparse.kron(I_N1, s.state_rows),
+                                 sparse.csc_matrix((N1 * s.state_rows.shape[0], N1 * d))]),
+                  sparse.hstack([sparse.kron(I_N1, GK), sparse.kron(I_N1, s.input_rows)])]
+        rhs = [s.state_rhs.ravel(), s.input_rhs.ravel()]
+        if s.terminal_rows is not None:
+            m_f = s.terminal_rows.shape[0]
+            Tx = sparse.hstack([sparse.csc_matrix((m_f, nx - n)), s.terminal_rows,
+                                sparse.csc_matrix((m_f, N1 * d))])
+            blocks.append(Tx)
+            rhs.append(s.terminal_rhs)
+        Ain = sparse.vstack(blocks)
+        self._P = sparse.triu(P, format="csc")
+        self._A = sparse.vstack([Aeq, Ain], format="csc")
+        self._b = np.concatenate([np.zeros(nx)] + rhs)
+        self._cones = [clarabel.ZeroConeT(nx)]
+        if Ain.shape[0]:
+            self._cones.append(clarabel.NonnegativeConeT(Ain.shape[0]))
+        self._settings = clarabel.DefaultSettings()
+        self._settings.verbose = False
+        self._settings.presolve_enable = False
+        for key, value in (settings or {}).items():
+            if not hasattr(self._settings, key):
+                raise ValueError(f"unknown Clarabel setting {key!r}")
+            setattr(self._settings, key, value)
+        self._solver = self._new_solver()
+        self.updates_in_place = bool(self._solver.is_data_update_allowed())
+
+    def _new_solver(self) -> clarabel.DefaultSolver:
+        return clarabel.DefaultSolver(self._P, self._q, self._A, self._b, self._cones,
+                                      self._settings)
+
+    @property
+    def size(self) -> tuple[int, int, int]:
+        """(variables, equality rows, inequality rows)."""
+        nx = self._shape[0] * self._shape[1]
+        return self._A.shape[1], nx, self._A.shape[0] - nx
+
+    def solve(self, x0: np.ndarray) -> QpSolution:
+        """Solve from the initial state ``x0`` (only ``b`` changes)."""
+        N1, n, d = self._shape
+        self._b[:n] = x0
+        start = time.perf_counter()
+        if self.updates_in_place:
+            self._solver.update(b=self._b)
+        else:
+            self._solver = self._new_solver()
+        sol = self._solver.solve()
+        # measured here: Clarabel's own solve_time also counts work outside this call
+        elapsed = time.perf_counter() - start
+        status = str(sol.status)
+        if status != "Solved":
+            return QpSolution(status, False, None, None, float("nan"), elapsed)
+        z = np.asarray(sol.x)
+        x = z[: N1 * n].reshape(N1, n)
+        v = z[N1 * n:].reshape(N1, d)
+        return QpSolution(status, True, x, v, float(sol.obj_val) + self._const, elapsed)
+
+
+def _sqrt_psd(M: np.ndarray) -> np.ndarray:
+    """``L`` with ``L @ L.T == M`` for a symmetric PSD ``M``."""
+    lam, V = np.linalg.eigh(M)
+    return V * np.sqrt(np.clip(lam, 0.0, None))
+
+
+def build_cvxpy_problem(sets: MpcSets, weights: MpcWeights
+                        ) -> tuple[cp.Problem, cp.Parameter, cp.Variable, cp.Variable]:
+    """The FTOCP as a DPP cvxpy problem: ``(problem, x0, x, v)``.
+
+    ``x0`` is the parameter to set; ``x`` has shape (N + 1, n), ``v`` (N + 1, d).
+    """
+    s, w = sets, weights
+    N1, n, d = s.horizon + 1, s.n, s.d
+    x = cp.Variable((N1, n), name="x")
+    v = cp.Variable((N1, d), name="v")
+    x0 = cp.Parameter(n, name="x0")
+    g = w.goal
+    cost = (cp.sum_squares((x - np.tile(g, (N1, 1))) @ _sqrt_psd(w.Q))
+            + cp.sum_squares(v @ _sqrt_psd(w.R))
+            + cp.sum_squares(_sqrt_psd(w.Q_F).T @ (x[N1 - 1] - g)))
+    cons = [x[0] == x0, x[1:] == x[:-1] @ s.A_K.T + v[:-1] @ s.B_K.T]
+    if s.state_rows.shape[0]:
+        cons.append(x @ s.state_rows.T <= s.state_rhs)
+    if s.input_rows.shape[0]:
+        cons.append((v + x @ s.K.T) @ s.input_rows.T <= s.input_rhs)
+    if s.terminal_rows is not None:
+        cons.append(s.terminal_rows @ x[N1 - 1] <= s.terminal_rhs)
+    return cp.Problem(cp.Minimize(cost), cons), x0, x, v
+
+
+class CvxpyMpcQp:
+    """The FTOCP as a cvxpy problem built once (``x0`` a parameter), Clarabel inside."""
+
+    def __init__(self, sets: MpcSets, weights: MpcWeights):
+        self._problem, self._x0, self._x, self._v = build_cvxpy_problem(sets, weights)
+        if not self._problem.is_dpp():
+            raise RuntimeError("internal error: the FTOCP cvxpy problem is not DPP")
+
+    def solve(self, x0: np.ndarray) -> QpSolution:
+        self._x0.value = np.asarray(x0, dtype=float)
+        return solve_cvxpy(self._problem, self._x, self._v)
+
+
+def solve_cvxpy(problem: cp.Problem, x: cp.Variable, v: cp.Variable) -> QpSolution:
+    """Solve a problem from :func:`build_cvxpy_problem` (parameter already set)."""
+    try:
+        problem.solve(solver=cp.CLARABEL)
+    except cp.SolverError as exc:
+        return QpSolution(f"solver_error: {exc}", False, None, None, float("nan"), float("nan"))
+    stats = problem.solver_stats
+    t = float(stats.solve_time) if stats is not None and stats.solve_time is not None else float("nan")
+    if problem.status != cp.OPTIMAL:
+        return QpSolution(str(problem.status), False, None, None, float("nan"), t)
+    return QpSolution(str(problem.status), True, np.array(x.value), np.array(v.value),
+                      float(problem.value), t)
+
+
+def make_qp(backend: str, sets: MpcSets, weights: MpcWeights) -> ClarabelMpcQp | CvxpyMpcQp:
+    """The FTOCP with the named backend (``"clarabel"`` or ``"cvxpy"``)."""
+    if backend == "clarabel":
+        return ClarabelMpcQp(sets, weights)
+    elif backend == "cvxpy":
+        return CvxpyMpcQp(sets, weights)
+    else:
+        raise ValueError(f"unknown MPC backend {backend!r}; accepted: {', '.join(BACKENDS)}")
+
+
+
+def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Euclidean projection of ``y`` onto ``{u : G u <= h}`` (Clarabel).
+
+    Interior-point accuracy: the result may lie outside by about 1e-9.
+
+    Raises
+    ------
+    RuntimeError
+        When the set is empty or the solve fails.
+
+    Examples
+    --------
+    >>> u = project_onto_polytope(np.array([30.0]), np.array([[1.0], [-1.0]]), np.array([20.0, 20.0]))
+    >>> np.round(u, 6).tolist()
+    [20.0]
+    """
+    m = y.shape[0]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solver = clarabel.DefaultSolver(sparse.identity(m, format="csc") * 2.0, -2.0 * y,
+                                    sparse.csc_matrix(G), np.asarray(h, dtype=float),
+                                    [clarabel.NonnegativeConeT(G.shape[0])], settings)
+    sol = solver.solve()
+    if str(sol.status) != "Solved":
+        raise RuntimeError(f"projection onto the input set failed: {sol.status}")
+    return np.asarray(sol.x)

@@ -1,0 +1,206 @@
+"""The high-level planner of Rosolia & Ames, Section IV: a tube MPC (eq. ftocp, eq. vPolicy).
+
+At each reset time ``t_k`` the planner solves the FTOCP from the reset state
+``x = x^+(t_k)`` (the paper's reset sets ``x_bar^+ = x^+``) on the pre-stabilised
+nominal model ``x_{k+1} = A_K x_k + B_K v_k``, ``A_K = T (A_bar + B_bar K)``, and
+applies ``pi^v(x) = v*_0 + K x*_0``, held for one planner period.
+
+Readings of the paper
+---------------------
+* **Input constraint on the applied input.** The paper writes
+  ``v_{k|t} in V ⊖ K E_k``. The input the plant receives is ``v_k + K x_k``
+  (eq. vPolicy), and it is that input which must stay in ``V`` for every state
+  of the tube ``x_k ⊕ E_k``; so the constraint imposed here is
+  ``input_rows @ (v_k + K x_k) <= input_rhs[k]`` with ``input_rhs[k] = b - h(K E_k, a_j)``.
+  Read literally (on ``v_k`` alone) the tube argument would not bound the applied input.
+* **Cost.** The paper's sum runs over ``k = t, ..., t + N`` and adds the
+  terminal term, so ``x_N`` is weighted by ``Q + Q_F`` and there are ``N + 1``
+  inputs; ``v_N`` moves no state and is only charged and constrained. This is
+  followed literally. ``||y||_M = y' M y``.
+* **Constraints at k = 0.** ``x_0 = x`` must satisfy the state rows
+  (``E_0 = {0}``): a reset state outside ``X_d ∩ S_x`` makes the problem infeasible.
+
+Fallback
+--------
+A solver status other than optimal is never used as a plan. ``plan`` then
+returns ``ok=False`` with the solver's own status and a ``note``, logs a warning,
+and applies:
+
+* with a previous optimal plan solved at ``s``, ``j = round((t - s) / T)``
+  periods ago: ``v = v*_{j|s} + K x`` for ``0 <= j <= N`` -- the shifted nominal
+  input of that plan with the tube feedback on the *current* reset state (the
+  candidate of the recursive-feasibility argument of time-varying tube MPC,
+  Chisci et al. 2001); for ``j > N`` the plan is exhausted and ``v = K x``
+  (``v_bar = 0``, the terminal law of Assumption 3). Consecutive failures keep
+  walking down the same optimal plan. ``predicted`` is the nominal roll-out of
+  that input sequence from ``x``.
+* with no previous plan (or ``t`` before it): ``v = 0``, ``predicted = None``.
+
+A state so far off that the optimisation failed can make ``v*_{j|s} + K x``
+leave ``V``; as Proposition 1 needs ``v in V``, a fallback input outside ``V``
+(``input_rows @ v <= input_rhs[0]``, untightened since ``E_0 = {0}``) is
+replaced by its Euclidean projection onto ``V`` and the note says so.
+
+Status strings are the solver's own: direct Clarabel ``"Solved"``,
+``"PrimalInfeasible"``, ...; the cvxpy backend ``"optimal"``, ``"infeasible"``, ...
+Test ``ok``, not the string.
+
+``reset()`` forgets the previous plan (call it between simulations).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mrverify.control._qp_mpc import MpcWeights, QpSolution, make_qp, project_onto_polytope
+from mrverify.control.base import PlanResult
+from mrverify.control.mpc_sets import MpcSets, compute_mpc_sets
+
+__all__ = ["TubeMpc"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class _Plan:
+    t: float
+    v_bar: np.ndarray  # (N + 1, d), nominal inputs of the last optimal solve
+
+
+class TubeMpc:
+    """Tube MPC planner (implements :class:`mrverify.control.base.Planner`).
+
+    Parameters
+    ----------
+    sets : MpcSets or object with the ``compute_sets`` fields
+        Model ``A_K, B_K, K`` and tightened constraints at the planner period.
+    Q, R, Q_F : array_like
+        Cost weights, shapes (n, n), (d, d), (n, n).
+    goal : array_like, shape (n,)
+    period : float
+        Planner period ``T`` in seconds.
+    backend : {"clarabel", "cvxpy"}
+        Direct Clarabel on matrices built once (default) or a cvxpy problem
+        built once with the state as a parameter.
+    name : str
+        Used in log messages.
+
+    Examples
+    --------
+    >>> from mrverify.design import load_embedded
+    >>> design = load_embedded()
+    >>> sets = MpcSets.untightened(design, period=design.planner_period, horizon=10)
+    >>> mpc = TubeMpc.from_design(design, sets)
+    >>> r = mpc.plan(design.goal, 0.0)
+    >>> r.ok, bool(abs(r.v[0]) < 1e-6)
+    (True, True)
+    """
+
+    def __init__(self, sets: Any, *, Q: Any, R: Any, Q_F: Any, goal: Any, period: float,
+                 backend: str = "clarabel", name: str = "tube-mpc"):
+        self.sets = MpcSets.coerce(sets)
+        self.weights = MpcWeights.checked(Q, R, Q_F, goal, n=self.sets.n, d=self.sets.d)
+        period = float(period)
+        if not np.isfinite(period) or period <= 0:
+            raise ValueError(f"period must be a positive number of seconds, got {period!r}")
+        self.period = period
+        self.backend = backend
+        self.name = name
+        self._qp = make_qp(backend, self.sets, self.weights)
+        self._last: _Plan | None = None
+
+    @classmethod
+    def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel") -> TubeMpc:
+        """The planner of ``design`` at its planner period and horizon.
+
+        ``sets`` defaults to ``mrverify.pipeline.compute_sets(design)``.
+        """
+        if sets is None:
+            sets = compute_mpc_sets(design)
+        sets = MpcSets.coerce(sets)
+        if sets.horizon != design.horizon:
+            logger.info("%s: sets have horizon %d, design says %d; using the sets'",
+                        design.name, sets.horizon, design.horizon)
+        return cls(sets, Q=design.Q, R=design.R, Q_F=design.Q_F, goal=design.goal,
+                   period=design.planner_period, backend=backend)
+
+    @property
+    def horizon(self) -> int:
+        return self.sets.horizon
+
+    @property
+    def K(self) -> np.ndarray:
+        return self.sets.K
+
+    def reset(self) -> None:
+        """Forget the previous plan (used by the fallback)."""
+        self._last = None
+
+    def solve(self, x: Any) -> QpSolution:
+        """Solve the FTOCP from ``x`` without touching the planner's state."""
+        return self._qp.solve(self._state(x))
+
+    def plan(self, x: Any, t: float) -> PlanResult:
+        """Plan from the reset state ``x`` at time ``t``: ``v = v*_0 + K x*_0``."""
+        start = time.perf_counter()
+        x = self._state(x)
+        sol = self._qp.solve(x)
+        if not sol.ok:
+            return self._fallback(x, float(t), sol, start)
+        self._last = _Plan(float(t), sol.v.copy())
+        v = sol.v[0] + self.K @ sol.x[0]
+        return PlanResult(v=v, xbar=x.copy(), status=sol.status, ok=True,
+                          solve_time=sol.solve_time, wall_time=time.perf_counter() - start,
+                          predicted=sol.x)
+
+    def rollout(self, x: Any, v_bar: np.ndarray) -> np.ndarray:
+        """Nominal states ``x_{k+1} = A_K x_k + B_K v_bar_k`` from ``x``, shape (N + 1, n)."""
+        X = np.empty((self.horizon + 1, self.sets.n))
+        X[0] = self._state(x)
+        for k in range(self.horizon):
+            X[k + 1] = self.sets.A_K @ X[k] + self.sets.B_K @ v_bar[k]
+        return X
+
+    def _fallback(self, x: np.ndarray, t: float, sol: QpSolution, start: float) -> PlanResult:
+        N, d = self.horizon, self.sets.d
+        last = self._last
+        j = None if last is None else int(round((t - last.t) / self.period))
+        predicted = None
+        if j is None or j < 0:
+            v = np.zeros(d)
+            note = f"fallback: {sol.status} and no previous plan; v = 0"
+        else:
+            tail = np.zeros((N + 1, d))
+            if j <= N:
+                tail[: N + 1 - j] = last.v_bar[j:]
+                note = (f"fallback: {sol.status}; shifted plan from t={last.t:g}, "
+                        f"v = v_bar[{j}] + K x")
+            else:
+                note = (f"fallback: {sol.status}; plan from t={last.t:g} exhausted "
+                        f"({j} > N = {N} periods), v = K x")
+            v = tail[0] + self.K @ x
+            predicted = self.rollout(x, tail)
+            G, h = self.sets.input_rows, self.sets.input_rhs[0]
+            if G.shape[0] and np.any(G @ v > h):
+                v = project_onto_polytope(v, G, h)
+                note += "; projected onto V"
+        logger.warning("%s at t=%g: %s", self.name, t, note)
+        return PlanResult(v=v, xbar=x.copy(), status=sol.status, ok=False,
+                          solve_time=sol.solve_time, wall_time=time.perf_counter() - start,
+                          predicted=predicted, note=note)
+
+    def _state(self, x: Any) -> np.ndarray:
+        arr = np.array(x, dtype=float).reshape(-1)
+        if arr.shape != (self.sets.n,) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"state x must be a finite vector of length {self.sets.n}, "
+                             f"got {np.shape(x)}")
+        return arr
+
+    def __repr__(self) -> str:
+        return (f"TubeMpc(name={self.name!r}, T={self.period:g}, N={self.horizon}, "
+                f"backend={self.backend!r}, {self.sets!r})")
