@@ -3,14 +3,35 @@
 Decision variables are the nominal states and inputs of one prediction,
 ``z = [x_0, ..., x_N, v_0, ..., v_N]`` (the paper's cost sums to ``t + N``, so
 there are ``N + 1`` inputs; ``v_N`` enters only the cost and its constraint).
+The applied input of step ``k`` is ``u_k = v_k + K x_k``.
 
-    min  sum_{k=0}^{N} (||x_k - x_g||_Q + ||v_k||_R) + ||x_N - x_g||_{Q_F}
+    min  J_c(x, v)
     s.t. x_0 = x,   x_{k+1} = A_K x_k + B_K v_k          (k < N)
          state_rows @ x_k <= state_rhs[k]                (k <= N)
          input_rows @ (v_k + K x_k) <= input_rhs[k]      (k <= N)
          terminal_rows @ x_N <= terminal_rhs             (when given)
 
-with ``||y||_M = y' M y`` as in the paper.
+with ``||y||_M = y' M y`` as in the paper and the cost ``J_c`` of the
+convention ``c`` (:attr:`MpcWeights.convention`):
+
+``"paper"`` (eq. ftocp read literally; R weighs the correction ``v_k``)
+    ``sum_{k=0}^{N} (||x_k - x_g||_Q + ||v_k||_R) + ||x_N - x_g||_{Q_F}``
+``"published"`` (the authors' code; R weighs the applied input)
+    ``sum_{k=0}^{N-1} (||x_k - x_g||_Q + ||v_k + K x_k||_R) + ||x_N - x_g||_{Q_F}
+    + ||v_N + K x_N||_R``.
+    The published code has no ``v_N``. Here ``v_N`` moves no state, so it is
+    kept charged by ``||v_N + K x_N||_R``: for every ``x_N`` the choice
+    ``v_N = -K x_N`` makes that term zero, so whenever ``0`` meets the step-N
+    input constraint (``input_rhs[N] >= 0``) the optimum, its value and its
+    ``x, v_0..v_{N-1}`` are those of the published cost, the step-N input
+    constraint is then inactive (the published code has none), and ``v_N``
+    is unique (``R > 0``) so the QP stays strictly convex in it.
+    The published code had ``x_g = 0``; with another goal the R term pulls
+    towards ``u = 0``, not towards the goal's equilibrium input.
+
+The constraints are the same in both conventions (the published code imposes
+its state and input constraints for ``k = 0..N-1`` only and has no terminal
+set; the steps ``k = N`` and ``X_F`` are kept here).
 
 Backends
 --------
@@ -40,10 +61,22 @@ from scipy import sparse
 
 from mrverify.control.mpc_sets import MpcSets
 
-__all__ = ["ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpSolution", "build_cvxpy_problem",
-           "make_qp", "project_onto_polytope"]
+__all__ = ["CONVENTIONS", "ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpSolution",
+           "build_cvxpy_problem", "check_convention", "make_qp", "project_onto_polytope"]
 
 BACKENDS = ("clarabel", "cvxpy")
+CONVENTIONS = ("paper", "published")
+
+
+def check_convention(convention: Any) -> str:
+    """``convention`` if it is one of :data:`CONVENTIONS`, else a ValueError naming them."""
+    if convention == "paper":
+        return "paper"
+    elif convention == "published":
+        return "published"
+    else:
+        raise ValueError(f"unknown cost convention {convention!r}; accepted: "
+                         f"{', '.join(CONVENTIONS)}")
 
 
 def _psd(M: Any, name: str, size: int) -> np.ndarray:
@@ -60,20 +93,49 @@ def _psd(M: Any, name: str, size: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MpcWeights:
-    """Cost weights ``Q`` (n, n), ``R`` (d, d), ``Q_F`` (n, n) and the goal ``x_g`` (n,)."""
+    """Cost weights, goal and cost convention of the FTOCP.
+
+    ``Q`` (n, n), ``R`` (d, d), ``Q_F`` (n, n), the goal ``x_g`` (n,) and the
+    ``convention``, ``"paper"`` or ``"published"`` (see the module docstring).
+    Build it with :meth:`checked`; the convention is checked on any construction.
+
+    Examples
+    --------
+    >>> w = MpcWeights.checked(1.0, 2.0, 3.0, [0.0], n=1, d=1, convention="published")
+    >>> w.convention, w.stage_steps(10)
+    ('published', range(0, 10))
+    """
 
     Q: np.ndarray
     R: np.ndarray
     Q_F: np.ndarray
     goal: np.ndarray
+    convention: str = "paper"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "convention", check_convention(self.convention))
 
     @classmethod
-    def checked(cls, Q: Any, R: Any, Q_F: Any, goal: Any, *, n: int, d: int) -> MpcWeights:
+    def checked(cls, Q: Any, R: Any, Q_F: Any, goal: Any, *, n: int, d: int,
+                convention: str = "paper") -> MpcWeights:
         g = np.array(goal, dtype=float).reshape(-1)
         if g.shape != (n,) or not np.all(np.isfinite(g)):
             raise ValueError(f"goal must be a finite vector of length {n}, got shape {np.shape(goal)}")
         g.flags.writeable = False
-        return cls(_psd(Q, "Q", n), _psd(R, "R", d), _psd(Q_F, "Q_F", n), g)
+        return cls(_psd(Q, "Q", n), _psd(R, "R", d), _psd(Q_F, "Q_F", n), g, convention)
+
+    def stage_steps(self, horizon: int) -> range:
+        """The steps ``k`` whose state carries the stage weight ``Q``: 0..N or 0..N-1."""
+        if self.convention == "paper":
+            return range(horizon + 1)
+        elif self.convention == "published":
+            return range(horizon)
+        else:  # unreachable: checked on construction
+            raise ValueError(f"unknown cost convention {self.convention!r}")
+
+    def charges_applied_input(self) -> bool:
+        """True when ``R`` weighs the applied input ``v + K x`` (not ``v`` alone)."""
+        return self.convention == "published"
 
 
 @dataclass(frozen=True)
@@ -102,12 +164,18 @@ class ClarabelMpcQp:
         nx = N1 * n
         I_N1 = sparse.identity(N1, format="csc")
         last = sparse.csc_matrix(([1.0], ([N1 - 1], [N1 - 1])), shape=(N1, N1))
-        Px = sparse.kron(I_N1, w.Q) + sparse.kron(last, w.Q_F)
-        P = 2.0 * sparse.block_diag([Px, sparse.kron(I_N1, w.R)])
-        qx = np.tile(w.Q @ w.goal, N1)
+        stage = np.zeros(N1)
+        stage[list(w.stage_steps(s.horizon))] = 1.0
+        Px = sparse.kron(sparse.diags(stage), w.Q) + sparse.kron(last, w.Q_F)
+        # input term sum_k ||v_k + Kc x_k||_R, Kc = K (applied input) or 0 (v alone)
+        Kc = s.K if w.charges_applied_input() else np.zeros_like(s.K)
+        RK = w.R @ Kc
+        P = 2.0 * sparse.bmat([[Px + sparse.kron(I_N1, Kc.T @ RK), sparse.kron(I_N1, RK.T)],
+                               [sparse.kron(I_N1, RK), sparse.kron(I_N1, w.R)]])
+        qx = np.kron(stage, w.Q @ w.goal)
         qx[-n:] += w.Q_F @ w.goal
         self._q = np.concatenate([-2.0 * qx, np.zeros(N1 * d)])
-        self._const = float(N1 * w.goal @ w.Q @ w.goal + w.goal @ w.Q_F @ w.goal)
+        self._const = float(stage.sum() * w.goal @ w.Q @ w.goal + w.goal @ w.Q_F @ w.goal)
         sub = sparse.eye(N1, N1, k=-1, format="csc")
         Aeq = sparse.hstack([sparse.kron(I_N1, sparse.identity(n)) - sparse.kron(sub, s.A_K),
                              -sparse.kron(sub, s.B_K)])
@@ -181,16 +249,25 @@ def build_cvxpy_problem(sets: MpcSets, weights: MpcWeights
     """The FTOCP as a DPP cvxpy problem: ``(problem, x0, x, v)``.
 
     ``x0`` is the parameter to set; ``x`` has shape (N + 1, n), ``v`` (N + 1, d).
+    The cost follows ``weights.convention``, written here independently of the
+    matrices of :class:`ClarabelMpcQp`.
     """
     s, w = sets, weights
     N1, n, d = s.horizon + 1, s.n, s.d
     x = cp.Variable((N1, n), name="x")
     v = cp.Variable((N1, d), name="v")
     x0 = cp.Parameter(n, name="x0")
-    g = w.goal
-    cost = (cp.sum_squares((x - np.tile(g, (N1, 1))) @ _sqrt_psd(w.Q))
-            + cp.sum_squares(v @ _sqrt_psd(w.R))
-            + cp.sum_squares(_sqrt_psd(w.Q_F).T @ (x[N1 - 1] - g)))
+    g, LQ, LR = w.goal, _sqrt_psd(w.Q), _sqrt_psd(w.R)
+    terminal = cp.sum_squares(_sqrt_psd(w.Q_F).T @ (x[N1 - 1] - g))
+    if w.convention == "paper":
+        cost = (cp.sum_squares((x - np.tile(g, (N1, 1))) @ LQ) + cp.sum_squares(v @ LR)
+                + terminal)
+    elif w.convention == "published":
+        # no state stage term at k = N; v_N kept charged by ||v_N + K x_N||_R (module docstring)
+        cost = (cp.sum_squares((x[: N1 - 1] - np.tile(g, (N1 - 1, 1))) @ LQ)
+                + cp.sum_squares((v + x @ s.K.T) @ LR) + terminal)
+    else:  # unreachable: MpcWeights checks it
+        raise ValueError(f"unknown cost convention {w.convention!r}")
     cons = [x[0] == x0, x[1:] == x[:-1] @ s.A_K.T + v[:-1] @ s.B_K.T]
     if s.state_rows.shape[0]:
         cons.append(x @ s.state_rows.T <= s.state_rhs)

@@ -9,6 +9,8 @@
     low-level correction (the simulator runs it with the low level off).
     ``prestabilised=False`` gives the plain form instead (``K = 0``: the cost
     charges the applied input, as the nonlinear MPC does).
+    The cost follows ``design.cost_convention`` as for the tube MPC (with
+    ``K = 0`` the two conventions differ only in the stage term at ``k = N``).
 
     * **Weights per step.** ``Q``, ``R`` and ``Q_F`` are used as given at every
       step, whatever the rate; they are *not* scaled by the period ratio. At
@@ -86,7 +88,8 @@ class LinearMpc:
             ``"design-time"``: the design-rate tube at the same times;
             ``False``/``"none"``: no tightening (see :func:`baseline_sets`).
         prestabilised : bool
-            True: the FTOCP's form, applied input ``v*_0 + K x*_0``, cost on ``v``.
+            True: the FTOCP's form, applied input ``v*_0 + K x*_0``, ``R`` on
+            ``v`` (``cost_convention = "paper"``) or on ``v + K x`` (``"published"``).
             False: ``K = 0`` (model ``A_K - B_K K = T A_bar``), applied input
             ``v*_0`` and the cost on the applied input, as in :class:`NonlinearMpc`;
             the constraint right-hand sides are kept as they are.
@@ -105,7 +108,8 @@ class LinearMpc:
                                        K=np.zeros_like(sets.K))
         name = f"linear-mpc-{float(rate_hz):g}Hz"
         mpc = TubeMpc(sets, Q=design.Q, R=design.R, Q_F=design.Q_F, goal=design.goal,
-                      period=period, backend=backend, name=name)
+                      period=period, backend=backend, convention=design.cost_convention,
+                      name=name)
         return cls(mpc, tightening=tightening)
 
     @property

@@ -6,10 +6,13 @@ with ``w`` held; states ``x_0..x_N`` and inputs ``w_0..w_{N-1}`` are the
 decision variables, ``x_{k+1} = F(x_k, w_k)`` equality constraints and
 ``x_0`` fixed to the measured state by its bounds.
 
-* **Cost**: ``sum_{k=0}^{N} ||x_k - x_g||_Q + sum_{k=0}^{N-1} ||w_k||_R +
-  ||x_N - x_g||_{Q_F}``. The paper's sum also charges ``w_N``, which moves no
-  state; its optimum is ``w_N = 0`` whenever ``0`` satisfies its constraint,
-  so it is left out.
+* **Cost**: ``sum_{k in S} ||x_k - x_g||_Q + sum_{k=0}^{N-1} ||w_k||_R +
+  ||x_N - x_g||_{Q_F}`` with the stage steps ``S`` of ``design.cost_convention``:
+  ``0..N`` for ``"paper"`` (``x_N`` weighted by ``Q + Q_F``), ``0..N-1`` for
+  ``"published"`` (the authors' code). There is no ``K`` in this model, so
+  ``R`` weighs the applied input ``w`` under both conventions. The paper's sum
+  also charges ``w_N``, which moves no state; its optimum is ``w_N = 0``
+  whenever ``0`` satisfies its constraint, so it is left out.
 * **Constraints**: ``X_d`` rows on ``x_0..x_N`` and ``V`` rows on
   ``w_0..w_{N-1}``; with ``tightening`` (as for ``LinearMpc``: True/"rate",
   "design-time") the tightened right-hand sides are used instead, the input rows applied to
@@ -82,7 +85,9 @@ class NonlinearMpc:
         n, d, N = design.n, design.d, sets.horizon
         self.period, self.name, self.accept_acceptable = float(period), name, accept_acceptable
         self._n, self._d, self._N = n, d, N
-        w8 = MpcWeights.checked(design.Q, design.R, design.Q_F, design.goal, n=n, d=d)
+        w8 = MpcWeights.checked(design.Q, design.R, design.Q_F, design.goal, n=n, d=d,
+                                convention=design.cost_convention)
+        self.weights = w8
         from mrverify.design.symbolic import make_symbols
         syms = make_symbols(design.states)
         xs, ws = ca.SX.sym("x", n), ca.SX.sym("w", d)
@@ -100,12 +105,13 @@ class NonlinearMpc:
         X, U = ca.SX.sym("X", n, N + 1), ca.SX.sym("U", d, N)
         g_, Q, R, QF = w8.goal, w8.Q, w8.R, w8.Q_F
         J = 0
-        for k in range(N + 1):
+        for k in w8.stage_steps(N):
             e = X[:, k] - g_
             J += e.T @ Q @ e
-            if k < N:
-                J += U[:, k].T @ R @ U[:, k]
+        for k in range(N):
+            J += U[:, k].T @ R @ U[:, k]
         J += (X[:, N] - g_).T @ QF @ (X[:, N] - g_)
+        self._cost = ca.Function("cost", [X, U], [J])
         cons, lbg, ubg = [], [], []
         for k in range(N):
             cons.append(self.step(X[:, k], U[:, k]) - X[:, k + 1])
@@ -156,6 +162,15 @@ class NonlinearMpc:
     @property
     def horizon(self) -> int:
         return self._N
+
+    def cost(self, X: Any, U: Any) -> float:
+        """The objective the solver minimises at states ``X`` (N + 1, n) and inputs ``U`` (N, d)."""
+        n, d, N = self._n, self._d, self._N
+        X, U = np.asarray(X, dtype=float), np.asarray(U, dtype=float)
+        if X.shape != (N + 1, n) or U.shape != (N, d):
+            raise ValueError(f"X must have shape ({N + 1}, {n}) and U ({N}, {d}), "
+                             f"got {X.shape} and {U.shape}")
+        return float(self._cost(X.T, U.T))
 
     def reset(self) -> None:
         """Forget the previous solution (warm start and fallback)."""

@@ -13,10 +13,14 @@ Readings of the paper
   of the tube ``x_k ⊕ E_k``; so the constraint imposed here is
   ``input_rows @ (v_k + K x_k) <= input_rhs[k]`` with ``input_rhs[k] = b - h(K E_k, a_j)``.
   Read literally (on ``v_k`` alone) the tube argument would not bound the applied input.
-* **Cost.** The paper's sum runs over ``k = t, ..., t + N`` and adds the
-  terminal term, so ``x_N`` is weighted by ``Q + Q_F`` and there are ``N + 1``
-  inputs; ``v_N`` moves no state and is only charged and constrained. This is
-  followed literally. ``||y||_M = y' M y``.
+* **Cost** (``convention``, the design's ``cost_convention``). ``"paper"``:
+  the paper's sum runs over ``k = t, ..., t + N`` and adds the terminal term,
+  so ``x_N`` is weighted by ``Q + Q_F`` and there are ``N + 1`` inputs; ``v_N``
+  moves no state and is only charged and constrained. This is followed
+  literally. ``"published"``: the authors' code, stage terms for
+  ``k = 0..N-1`` only and ``R`` on the applied input ``v_k + K x_k``; ``v_N``
+  is then charged by ``||v_N + K x_N||_R``, which is zero at the optimum
+  (details in :mod:`mrverify.control._qp_mpc`). ``||y||_M = y' M y``.
 * **Constraints at k = 0.** ``x_0 = x`` must satisfy the state rows
   (``E_0 = {0}``): a reset state outside ``X_d ∩ S_x`` makes the problem infeasible.
 
@@ -87,6 +91,8 @@ class TubeMpc:
     backend : {"clarabel", "cvxpy"}
         Direct Clarabel on matrices built once (default) or a cvxpy problem
         built once with the state as a parameter.
+    convention : {"paper", "published"}
+        The cost (module docstring); :meth:`from_design` takes the design's.
     name : str
         Used in log messages.
 
@@ -102,9 +108,10 @@ class TubeMpc:
     """
 
     def __init__(self, sets: Any, *, Q: Any, R: Any, Q_F: Any, goal: Any, period: float,
-                 backend: str = "clarabel", name: str = "tube-mpc"):
+                 backend: str = "clarabel", convention: str = "paper", name: str = "tube-mpc"):
         self.sets = MpcSets.coerce(sets)
-        self.weights = MpcWeights.checked(Q, R, Q_F, goal, n=self.sets.n, d=self.sets.d)
+        self.weights = MpcWeights.checked(Q, R, Q_F, goal, n=self.sets.n, d=self.sets.d,
+                                          convention=convention)
         period = float(period)
         if not np.isfinite(period) or period <= 0:
             raise ValueError(f"period must be a positive number of seconds, got {period!r}")
@@ -118,7 +125,8 @@ class TubeMpc:
     def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel") -> TubeMpc:
         """The planner of ``design`` at its planner period and horizon.
 
-        ``sets`` defaults to ``mrverify.pipeline.compute_sets(design)``.
+        ``sets`` defaults to ``mrverify.pipeline.compute_sets(design)``; the
+        cost convention is ``design.cost_convention``.
         """
         if sets is None:
             sets = compute_mpc_sets(design)
@@ -127,7 +135,8 @@ class TubeMpc:
             logger.info("%s: sets have horizon %d, design says %d; using the sets'",
                         design.name, sets.horizon, design.horizon)
         return cls(sets, Q=design.Q, R=design.R, Q_F=design.Q_F, goal=design.goal,
-                   period=design.planner_period, backend=backend)
+                   period=design.planner_period, backend=backend,
+                   convention=design.cost_convention)
 
     @property
     def horizon(self) -> int:
@@ -203,4 +212,4 @@ class TubeMpc:
 
     def __repr__(self) -> str:
         return (f"TubeMpc(name={self.name!r}, T={self.period:g}, N={self.horizon}, "
-                f"backend={self.backend!r}, {self.sets!r})")
+                f"backend={self.backend!r}, cost={self.weights.convention!r}, {self.sets!r})")
