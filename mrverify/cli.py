@@ -127,13 +127,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return run_demo(args)
         raise UsageError(f"unknown command {args.command!r}; expected sets, simulate or demo")
     except DesignError as exc:
-        print(f"mrverify: error: {exc}", file=sys.stderr)
+        sys.stderr.write(f"mrverify: error: {exc}\n")
         return EXIT_BAD_INPUT
     except UsageError as exc:
-        print(f"mrverify: error: {exc}", file=sys.stderr)
+        sys.stderr.write(f"mrverify: error: {exc}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("mrverify: interrupted", file=sys.stderr)
+        sys.stderr.write("mrverify: interrupted\n")
         return 130
 
 

@@ -70,17 +70,29 @@ def inputs_figure(tr, path: str | Path, *, title: str = "") -> Path:
 
 def constraint_figure(runs: Mapping[str, object], state: str, bound: float, path: str | Path, *,
                       title: str = "") -> Path:
-    """One state of several runs against the constraint |state| <= bound."""
-    fig, ax = plt.subplots(figsize=(7, 3.2))
+    """One state of several runs against |state| <= bound, with a zoom on the closest approach."""
+    fig, (ax, zoom) = plt.subplots(1, 2, figsize=(11, 3.6), gridspec_kw={"width_ratios": [3, 2]})
+    peak_t, peak = 0.0, -np.inf
     for (label, tr), style in zip(runs.items(), _STYLES * 4, strict=False):
         i = tr.states.index(state)
-        ax.plot(tr.t, tr.x[:, i], linestyle=style, label=label)
-    ax.axhline(bound, color="k", lw=1)
-    ax.axhline(-bound, color="k", lw=1)
-    ax.set_xlabel("t [s]")
+        for a in (ax, zoom):
+            a.plot(tr.t, tr.x[:, i], linestyle=style, label=label)
+        j = int(np.argmax(np.abs(tr.x[:, i])))
+        if abs(tr.x[j, i]) > peak:
+            peak, peak_t, sign = abs(tr.x[j, i]), float(tr.t[j]), np.sign(tr.x[j, i])
+    for a in (ax, zoom):
+        a.axhline(bound, color="k", lw=1)
+        a.axhline(-bound, color="k", lw=1)
+        a.set_xlabel("t [s]")
+        a.grid(alpha=0.3)
     ax.set_ylabel(state)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    if np.isfinite(peak):
+        span = max(0.1 * bound, 1.5 * abs(peak - bound))
+        zoom.set_xlim(max(0.0, peak_t - 0.25), peak_t + 0.25)
+        centre = sign * bound
+        zoom.set_ylim(centre - span, centre + span)
+        zoom.set_title("zoom on the closest approach to the bound", fontsize=9)
+    zoom.legend(loc="best", fontsize=7)
     if title:
         ax.set_title(title)
     return _save(fig, path)
