@@ -1,0 +1,290 @@
+"""The hybrid closed loop of Rosolia & Ames: flows, resets, planner and low level.
+
+Between planner times the true system ``x_dot = f(x) + g(x)(u + v)`` flows
+with u held over each low-level period (zero-order hold, see
+:mod:`mrverify.loop.integrate`) and v held over each planner period; the
+planner state flows by ``x_bar_dot = A x_bar + B v`` (exact discretisation).
+At each planner time ``t_k = k T`` (k >= 1) the reset ``x^+ = T_reset x^- +
+p`` is applied, the planner is called with ``x^+`` and ``x_bar^+`` is taken
+from its :class:`~mrverify.control.base.PlanResult` (the paper's
+eq. errorDynForCLF-CBF gives ``x_bar^+ = x^+``, so ``e^+ = 0``). At t = 0 the
+planner is called with x0 and no reset.
+"""
+
+from __future__ import annotations
+
+import gc
+import logging
+import math
+import operator
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from mrverify.control.base import LowLevel, Planner
+from mrverify.control.cbf_qp import STATUSES
+from mrverify.design.schema import Design
+from mrverify.loop.barriers import h_e_function, h_x_function, halfspace_margins
+from mrverify.loop.integrate import PlanningFlow, make_step
+from mrverify.loop.trajectory import Event, Trajectory
+
+__all__ = ["simulate"]
+
+logger = logging.getLogger(__name__)
+
+_EVENT_KIND = {"infeasible": "qp_infeasible", "nonfinite": "qp_nonfinite"}
+
+
+def _steps_per_period(planner: Planner, dt: float) -> tuple[float, int]:
+    period = float(planner.period)
+    ratio = period / dt
+    if not (period > 0 and math.isfinite(period)) or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) \
+            or round(ratio) < 1:
+        raise ValueError(f"planner.period must be a positive whole multiple of the low-level period "
+                         f"{dt} s; got {period} s (ratio {ratio:.6g})")
+    return period, int(round(ratio))
+
+
+def _low_level_fn(low_level: LowLevel | None, n: int, d: int):
+    """``solve(args) -> (u, gamma, code)`` and the (status, ok) table the codes index."""
+    if low_level is None:
+        zero = (0.0,) * d
+        return (lambda args: (zero, math.nan, 0)), [("none", True)]
+    fast = getattr(low_level, "solve_flat", None)
+    if fast is not None:
+        return fast, [(s, s == "optimal") for s in STATUSES]
+    table: list[tuple[str, bool]] = []
+    index: dict[tuple[str, bool], int] = {}
+
+    def solve(args):
+        a = np.asarray(args, dtype=float)
+        r = low_level.solve(a[:n], a[n:2 * n], a[2 * n:])
+        key = (str(r.status), bool(r.ok))
+        if key not in index:
+            index[key] = len(table)
+            table.append(key)
+        return tuple(np.asarray(r.u, dtype=float).reshape(d).tolist()), float(r.gamma), index[key]
+
+    return solve, table
+
+
+def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None, *,
+             duration: float | None = None, x0: np.ndarray | None = None,
+             progress: Callable[[int, int], None] | None = None,
+             integrator: str = "rk4", substeps: int = 2) -> Trajectory:
+    """Run the hybrid closed loop and record everything.
+
+    Parameters
+    ----------
+    design : Design
+    planner : Planner
+        Called every ``planner.period`` seconds (a whole multiple of the
+        design's low-level period; baselines may use another rate than the design).
+    low_level : LowLevel, optional
+        E.g. :class:`~mrverify.control.cbf_qp.CbfQp`; None applies u = 0 (baselines).
+        A controller with ``solve_flat`` (as CbfQp) is called without array allocation.
+    duration : float, optional
+        Seconds (default ``design.duration``), rounded to whole low-level periods.
+    x0 : array_like, optional
+        Initial state (default ``design.initial_state``).
+    progress : callable, optional
+        ``progress(samples_done, samples_total)``, called after each planner period.
+    integrator : {"rk4", "euler10"}
+    substeps : int
+        RK4 steps per low-level period.
+
+    Returns
+    -------
+    Trajectory
+        A run that produced a non-finite state stops there (``stopped=True``,
+        a ``"nonfinite_state"`` event); planner exceptions propagate.
+
+    Notes
+    -----
+    Every non-optimal low-level solve is an event (time, state, the input
+    applied); the logger warns at the first of each run of consecutive ones
+    and gives the count at the end. Python's cyclic garbage collector is paused
+    inside each planner period's flow loop (which creates no reference cycles)
+    and restored before the next planner call, so that a collection over a
+    large heap cannot stall one 1 ms step.
+
+    Examples
+    --------
+    >>> from mrverify.design import load_embedded
+    >>> from mrverify.control.base import PlanResult
+    >>> class Hold:
+    ...     period = 0.5
+    ...     def plan(self, x, t):
+    ...         return PlanResult(np.zeros(1), x.copy(), "optimal", True, 0.0, 0.0)
+    >>> traj = simulate(load_embedded(), Hold(), duration=1.0)
+    >>> traj.x.shape, traj.plan_index.tolist()
+    ((1000, 4), [0, 500])
+    """
+    start_wall = time.perf_counter()
+    n, d, dt = design.n, design.d, design.low_level_period
+    period, m = _steps_per_period(planner, dt)
+    duration = design.duration if duration is None else float(duration)
+    total = int(round(duration / dt))
+    if not math.isfinite(duration) or total < 1:
+        raise ValueError(f"duration must be at least one low-level period ({dt} s), got {duration}")
+    x_init = np.array(design.initial_state if x0 is None else x0, dtype=float).reshape(-1)
+    if x_init.shape != (n,) or not np.all(np.isfinite(x_init)):
+        raise ValueError(f"x0 must be a finite vector of shape ({n},), got {x_init.tolist()}")
+    step = make_step(design, integrator=integrator, substeps=substeps)
+    flow = PlanningFlow(design.A, design.B, dt, m)
+    solve, table = _low_level_fn(low_level, n, d)
+    T_r, p_r = design.reset_T, design.reset_p
+    events: list[Event] = []
+    xs, xbs, us, gs, codes, qtimes = [], [], [], [], [], []
+    log = (xs, us, gs, codes, qtimes)
+    plans: list[dict] = []
+    clock = time.perf_counter
+    x, stop_reason, i1 = tuple(x_init.tolist()), "", 0
+    seq: list[tuple[float, ...]] | None = None
+    xbar_end = x
+
+    for k in range((total + m - 1) // m):
+        i0, i1 = k * m, min(k * m + m, total)
+        t_k = i0 * dt
+        x_minus = np.array(x)
+        xbar_minus = np.full(n, np.nan) if seq is None else np.array(seq[m])
+        x_plus = x_minus if k == 0 else T_r @ x_minus + p_r
+        _check_reset(design, t_k, x_plus, events)
+        tic = clock()
+        res = planner.plan(x_plus.copy(), t_k)
+        call_time = clock() - tic
+        v = np.asarray(res.v, dtype=float).reshape(-1)
+        xbar_plus = np.asarray(res.xbar, dtype=float).reshape(-1)
+        if v.shape != (d,) or xbar_plus.shape != (n,):
+            raise ValueError(f"planner returned v of shape {v.shape} (expected ({d},)) and xbar of "
+                             f"shape {xbar_plus.shape} (expected ({n},)) at t = {t_k}")
+        plans.append(dict(t=t_k, index=i0, status=str(res.status), ok=bool(res.ok),
+                          solve_time=float(res.solve_time), wall_time=float(res.wall_time),
+                          call_time=call_time, note=str(res.note), x_minus=x_minus,
+                          xbar_minus=xbar_minus, x_plus=x_plus, xbar_plus=xbar_plus, v=v))
+        _check_plan(design, t_k, res, v, x_plus, events)
+        if not (np.all(np.isfinite(v)) and np.all(np.isfinite(xbar_plus))):
+            stop_reason = f"planner returned a non-finite v or xbar at t = {t_k:g}"
+            events.append(Event(t_k, "nonfinite_state", stop_reason, x_plus))
+            i1, xbar_end = i0, (x if seq is None else seq[m])
+            break
+        seq = [tuple(r) for r in flow.sequence(xbar_plus, v).tolist()]
+        paused = gc.isenabled()
+        if paused:          # the flow loop makes no reference cycles: no gen-2 pass mid-period
+            gc.disable()
+        try:
+            x, i1, stop_reason = _flow(tuple(x_plus.tolist()), seq, tuple(v.tolist()), i0, i1, dt,
+                                       solve, step, table, log, events)
+        finally:
+            if paused:
+                gc.enable()
+        xbs.extend(seq[:i1 - i0])
+        xbar_end = seq[i1 - i0]
+        if progress is not None:
+            progress(i1, total)
+        if stop_reason:
+            break
+    if stop_reason:
+        logger.warning("run stopped: %s", stop_reason)
+    n_bad = sum(1 for c in codes if not table[c][1])
+    if n_bad:
+        logger.warning("low-level QP not optimal at %d of %d samples", n_bad, len(xs))
+    return _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x, xbar_end, i1 * dt,
+                     integrator if integrator == "euler10" else f"rk4/{substeps}",
+                     period, stop_reason, clock() - start_wall)
+
+
+def _flow(x: tuple, seq: list[tuple], vt: tuple, i0: int, i1: int, dt: float, solve, step,
+          table: list[tuple[str, bool]], log: tuple[list, ...], events: list[Event]):
+    """Samples ``i0 .. i1 - 1`` of one planner period; returns ``(x, i_stop, stop_reason)``."""
+    xs, us, gs, codes, qtimes = log
+    clock, add, n = time.perf_counter, operator.add, len(x)
+    for i in range(i0, i1):
+        tic = clock()
+        u, gamma, code = solve(x + seq[i - i0] + vt)
+        qtimes.append(clock() - tic)
+        if not table[code][1]:
+            _qp_event(events, i * dt, table[code][0], x, seq[i - i0], u)
+        xs.append(x)
+        us.append(u)
+        gs.append(gamma)
+        codes.append(code)
+        try:
+            x = step(x, tuple(map(add, u, vt)))
+        except (ArithmeticError, ValueError):   # math-module overflow or domain error
+            x = (math.nan,) * n
+        if not math.isfinite(sum(x)):
+            reason = f"non-finite state after the step from t = {i * dt:g}"
+            events.append(Event(i * dt, "nonfinite_state", reason + " (state before it)",
+                                np.array(xs[-1])))
+            return x, i + 1, reason
+    return x, i1, ""
+
+
+def _qp_event(events: list[Event], t: float, status: str, x: tuple, xb: tuple, u: tuple) -> None:
+    if not any(e.kind.startswith("qp_") for e in events[-1:]):
+        logger.warning("low-level QP %s at t = %.4f s (x = %s)", status, t, list(x))
+    events.append(Event(t, _EVENT_KIND.get(status, "qp_error"),
+                        f"CLF-CBF QP {status}; applied u = {list(u)} (x_bar = {list(xb)})", np.array(x)))
+
+
+def _check_reset(design: Design, t: float, x_plus: np.ndarray, events: list[Event]) -> None:
+    for name, H in (("X_c", design.X_c), ("X_d", design.X_d)):
+        margins = halfspace_margins(H, x_plus[None, :])[0]
+        if margins.size and margins.min() < -1e-9:
+            events.append(Event(t, f"reset_outside_{name}",
+                                f"x+ outside {name} by {-margins.min():.3g} (row {int(margins.argmin())})",
+                                x_plus))
+
+
+def _check_plan(design: Design, t: float, res, v: np.ndarray, x_plus: np.ndarray,
+                events: list[Event]) -> None:
+    if str(res.status).startswith("fallback"):
+        events.append(Event(t, "planner_fallback", f"{res.status}: {res.note}", x_plus))
+    elif not res.ok:
+        events.append(Event(t, "planner_failure", f"{res.status}: {res.note}", x_plus))
+    margins = halfspace_margins(design.V, v[None, :])[0] if np.all(np.isfinite(v)) else np.zeros(0)
+    if margins.size and margins.min() < -1e-9:
+        events.append(Event(t, "v_outside_V", f"v = {v.tolist()} outside V by {-margins.min():.3g}",
+                            x_plus))
+
+
+def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_end, xbar_end,
+              t_end, integrator, period, stop_reason, wall) -> Trajectory:
+    n, d = design.n, design.d
+    M = len(xs)
+    X = np.array(xs, dtype=float).reshape(M, n)
+    XB = np.array(xbs, dtype=float).reshape(M, n)
+    U = np.array(us, dtype=float).reshape(M, d)
+    idx = np.array([p["index"] for p in plans], dtype=int)
+    vplan = np.array([p["v"] for p in plans], dtype=float).reshape(len(plans), d)
+    counts = np.diff(np.append(idx, M)).clip(min=0)
+    V = np.repeat(vplan, counts, axis=0)[:M]
+    code_arr = np.array(codes, dtype=int)
+    h_e, h_x = h_e_function(design), h_x_function(design)
+    xm = np.array([p["x_minus"] for p in plans]).reshape(-1, n)
+    xbm = np.array([p["xbar_minus"] for p in plans]).reshape(-1, n)
+    hem = np.where(np.isnan(xbm).any(axis=1), np.nan, h_e(np.nan_to_num(xm - xbm)))
+    xbar_end = np.array(xbar_end, dtype=float)
+    x_end = np.array(x_end, dtype=float)
+
+    def col(key, dtype):
+        return np.array([p[key] for p in plans], dtype=dtype)
+
+    return Trajectory(
+        states=tuple(design.states), inputs=tuple(design.inputs),
+        t=np.arange(M) * design.low_level_period, x=X, xbar=XB, u=U, v=V, w=U + V,
+        h_e=h_e(X - XB) if M else np.zeros(0), h_x=(h_x(X) if M else np.zeros(0)) if h_x else None,
+        gamma=np.array(gs, dtype=float), qp_ok=np.array([table[c][1] for c in code_arr], dtype=bool),
+        qp_status=np.array([table[c][0] for c in code_arr], dtype=str),
+        qp_solve_time=np.array(qtimes[:M], dtype=float),
+        plan_t=col("t", float), plan_index=idx, plan_status=col("status", str), plan_ok=col("ok", bool),
+        plan_solve_time=col("solve_time", float), plan_wall_time=col("wall_time", float),
+        plan_call_time=col("call_time", float), plan_note=col("note", str),
+        x_minus=xm, xbar_minus=xbm, x_plus=np.array([p["x_plus"] for p in plans]).reshape(-1, n),
+        xbar_plus=np.array([p["xbar_plus"] for p in plans]).reshape(-1, n), v_plan=vplan,
+        h_e_minus=hem, t_end=float(t_end), x_end=x_end, xbar_end=xbar_end,
+        h_e_end=float(h_e((x_end - xbar_end)[None, :])[0]) if np.all(np.isfinite(x_end)) else math.nan,
+        events=tuple(events), integrator=integrator, low_level_period=design.low_level_period,
+        planner_period=period, stopped=bool(stop_reason), stop_reason=stop_reason, wall_time=wall)

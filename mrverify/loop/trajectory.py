@@ -1,0 +1,202 @@
+"""The record of one closed-loop run: :class:`Trajectory` and :class:`Event`.
+
+One row per low-level sample ``i`` at ``t_i = i dt``: the state just after any
+reset at that time (the trajectory is right-continuous), the planner state,
+and the inputs held over ``[t_i, t_i + dt)``. One entry per planner solve
+``k`` at ``t_k``: the left limit ``x^-(t_k)``, the reset state ``x^+ =
+Delta(x^-)``, the planner's ``x_bar^+`` and what the planner reported. All
+arrays are read-only.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+
+from mrverify.design.schema import Design
+
+__all__ = ["Event", "Trajectory", "csv_columns"]
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something the run should not hide.
+
+    ``kind`` is one of ``"qp_infeasible"``, ``"qp_nonfinite"``, ``"qp_error"``,
+    ``"planner_failure"``, ``"planner_fallback"``, ``"reset_outside_X_d"``,
+    ``"reset_outside_X_c"``, ``"v_outside_V"``, ``"nonfinite_state"``;
+    ``state`` is the true state x at ``t``.
+    """
+
+    t: float
+    kind: str
+    message: str
+    state: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "state", _freeze(np.array(self.state, dtype=float)))
+
+
+def _freeze(value):
+    if isinstance(value, np.ndarray):
+        value = value.copy()
+        value.flags.writeable = False
+    return value
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A closed-loop run (see the module docstring for the timing convention).
+
+    Attributes
+    ----------
+    states, inputs : tuple of str
+    t : (M,) sample times; x, xbar : (M, n); u, v, w : (M, d) with w = u + v
+    h_e : (M,) ``h_e(x - x_bar)``; h_x : (M,) or None
+    gamma : (M,) CLF slack (nan without a low level)
+    qp_ok : (M,) bool; qp_status : (M,) str (``"none"`` without a low level)
+    qp_solve_time : (M,) seconds per low-level call (coefficients + solve)
+    plan_t, plan_index : (K,) reset times and their sample index
+    plan_status, plan_note : (K,) str; plan_ok : (K,) bool
+    plan_solve_time, plan_wall_time : (K,) as the planner reported them
+    plan_call_time : (K,) seconds of the ``plan`` call measured by the simulator
+    x_minus, xbar_minus : (K, n) left limits at t_k (row 0: x0 and nan)
+    x_plus, xbar_plus, v_plan : (K, n), (K, n), (K, d) after the reset
+    h_e_minus : (K,) ``h_e`` at the left limits (nan at k = 0)
+    t_end, x_end, xbar_end, h_e_end : the left limit at the end of the run
+    events : tuple of Event
+    integrator : str; low_level_period, planner_period : float
+    stopped : bool (the run ended early); stop_reason : str
+    wall_time : float, seconds for the whole run
+    """
+
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    t: np.ndarray
+    x: np.ndarray
+    xbar: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    h_e: np.ndarray
+    h_x: np.ndarray | None
+    gamma: np.ndarray
+    qp_ok: np.ndarray
+    qp_status: np.ndarray
+    qp_solve_time: np.ndarray
+    plan_t: np.ndarray
+    plan_index: np.ndarray
+    plan_status: np.ndarray
+    plan_ok: np.ndarray
+    plan_solve_time: np.ndarray
+    plan_wall_time: np.ndarray
+    plan_call_time: np.ndarray
+    plan_note: np.ndarray
+    x_minus: np.ndarray
+    xbar_minus: np.ndarray
+    x_plus: np.ndarray
+    xbar_plus: np.ndarray
+    v_plan: np.ndarray
+    h_e_minus: np.ndarray
+    t_end: float
+    x_end: np.ndarray
+    xbar_end: np.ndarray
+    h_e_end: float
+    events: tuple[Event, ...]
+    integrator: str
+    low_level_period: float
+    planner_period: float
+    stopped: bool
+    stop_reason: str
+    wall_time: float
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, _freeze(getattr(self, f.name)))
+        object.__setattr__(self, "events", tuple(self.events))
+
+    def __repr__(self) -> str:
+        return (f"Trajectory(samples={len(self.t)}, resets={len(self.plan_t)}, "
+                f"t=[0, {self.t_end:g}], events={len(self.events)}, integrator={self.integrator!r}, "
+                f"stopped={self.stopped})")
+
+    def events_of(self, kind: str) -> tuple[Event, ...]:
+        """The events of one kind."""
+        return tuple(e for e in self.events if e.kind == kind)
+
+    def to_csv(self, path: str | os.PathLike, design: Design) -> Path:
+        """Write the INTERFACE.md trajectory CSV atomically; returns the path.
+
+        Columns: ``t``; the state names; ``xbar_<state>``; ``u, v, w`` (or
+        ``u_1..u_d, v_1..v_d, w_1..w_d`` when d > 1); ``h_e``; ``h_x`` when the
+        design has one. The file is written to a temporary file in the same
+        directory and moved into place, so a failure never leaves a partial file.
+        """
+        if tuple(design.states) != self.states or tuple(design.inputs) != self.inputs:
+            raise ValueError(f"design {design.name!r} has states {design.states} and inputs "
+                             f"{design.inputs}; the trajectory has {self.states} and {self.inputs}")
+        has_hx = design.h_x is not None
+        if has_hx and self.h_x is None:
+            raise ValueError(f"design {design.name!r} has h_x but the trajectory has no h_x column")
+        cols = [self.t[:, None], self.x, self.xbar, self.u, self.v, self.w, self.h_e[:, None]]
+        if has_hx:
+            cols.append(self.h_x[:, None])
+        table = np.hstack(cols)
+        header = ",".join(csv_columns(design))
+        return _atomic_write(Path(path), lambda fh: _write_rows(fh, header, table))
+
+
+def csv_columns(design: Design) -> list[str]:
+    """The trajectory CSV header of ``design`` (INTERFACE.md).
+
+    Examples
+    --------
+    >>> from mrverify.design import load_embedded
+    >>> ",".join(csv_columns(load_embedded()))
+    't,p_x,v_x,theta,omega,xbar_p_x,xbar_v_x,xbar_theta,xbar_omega,u,v,w,h_e'
+    """
+    d = design.d
+    cols = ["t", *design.states, *(f"xbar_{s}" for s in design.states)]
+    for name in ("u", "v", "w"):
+        cols += [name] if d == 1 else [f"{name}_{j + 1}" for j in range(d)]
+    cols.append("h_e")
+    if design.h_x is not None:
+        cols.append("h_x")
+    return cols
+
+
+def _write_rows(fh: IO[str], header: str, table: np.ndarray) -> None:
+    np.savetxt(fh, table, delimiter=",", fmt="%.17g", header=header, comments="")
+
+
+def _mode_for(path: Path) -> int:
+    """Keep an existing file's mode; a new file gets 0o666 minus the umask (mkstemp uses 0o600)."""
+    try:
+        return path.stat().st_mode & 0o777
+    except FileNotFoundError:
+        mask = os.umask(0)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
+def _atomic_write(path: Path, write) -> Path:
+    directory = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=directory)
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, _mode_for(path))
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    return path
