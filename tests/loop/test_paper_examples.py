@@ -1,0 +1,123 @@
+"""Issue 3's acceptance items on the example designs: the paper's Section V reproduced.
+
+Each test runs the real pipeline (sets -> tube MPC -> CLF-CBF QP -> hybrid loop).
+Where the paper's stated parameters do not show what the paper reports, the
+test pins down what they do show (and the README says so).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mrverify.design import load_design
+from mrverify.loop.properties import monitor_properties
+from mrverify.studies import RunSpec, compare, metrics
+
+ROOT = Path(__file__).resolve().parents[2]
+SEGWAY = ROOT / "examples" / "segway"
+
+
+def _runs(path: Path, *specs: RunSpec, **kw):
+    design = load_design(path)
+    return design, list(compare(design, specs, **kw).values())
+
+
+@pytest.fixture(scope="module")
+def pub1():
+    return _runs(SEGWAY / "published-code" / "example1.toml", RunSpec("proposed"),
+                 RunSpec("linear-mpc"))
+
+
+@pytest.fixture(scope="module")
+def paper1():
+    return _runs(SEGWAY / "example1.toml", RunSpec("proposed"), RunSpec("linear-mpc"))
+
+
+@pytest.fixture(scope="module")
+def pub2():
+    return _runs(SEGWAY / "published-code" / "example2.toml", RunSpec("proposed"),
+                 RunSpec("linear-mpc"))
+
+
+@pytest.fixture(scope="module")
+def paper2():
+    return _runs(SEGWAY / "example2.toml", RunSpec("proposed"))
+
+
+def test_example1_proposed_reaches_goal_without_overshoot_linear_mpc_overshoots(pub1):
+    design, (proposed, linear) = pub1
+    mp, ml = metrics(proposed, design), metrics(linear, design)
+    assert mp.overshoot < 1e-3            # published run: max p_x = 0.0
+    assert mp.settling_time < 3.0 and mp.final_error < 1e-4
+    assert ml.overshoot > 0.05            # published run: max p_x = 0.0819
+    assert ml.overshoot == pytest.approx(0.0819, abs=0.005)
+
+
+def test_example1_paper_parameters_do_not_reach_goal_in_10_s(paper1):
+    """With the paper's Q = diag(0, 1e-3, 1e-3, 1e-2), R = 1 the planner is slow:
+    no overshoot, but p_x is still about 3 cm from the goal after 10 s (README)."""
+    design, (proposed, linear) = paper1
+    mp = metrics(proposed, design)
+    assert mp.overshoot == 0.0
+    assert 0.01 < mp.final_error < 0.1
+    assert metrics(linear, design).overshoot == 0.0
+
+
+def test_example1_inputs_piecewise_constant_and_1khz(pub1):
+    design, (proposed, _) = pub1
+    steps = design.steps_per_period
+    v = proposed.v[:, 0].reshape(-1, steps)
+    assert np.all(v == v[:, :1])                      # v constant over each 0.5 s
+    assert np.count_nonzero(np.diff(v[:, 0])) >= len(v) - 2  # and changes between periods
+    u = proposed.u[:, 0].reshape(-1, steps)
+    changes = np.mean(np.diff(u, axis=1) != 0, axis=1)
+    # while the QP is active (first second) u changes at every 1 ms sample; later it may sit
+    # at its optimum u = 0 when the CLF row holds without effort
+    assert changes[:2].min() == 1.0 and np.mean(changes) > 0.9
+    assert len(proposed.qp_status) == u.size          # one QP per 1 ms sample
+    assert np.array_equal(proposed.w, proposed.u + proposed.v)
+
+
+def test_example2_proposed_keeps_theta_linear_mpc_violates_and_reports(pub2):
+    design, (proposed, linear) = pub2
+    i = design.states.index("theta")
+    assert np.max(np.abs(proposed.x[:, i])) <= 0.78
+    m = metrics(linear, design, bounds={"theta": 0.78})
+    assert m.first_exceed["theta"] == pytest.approx(0.28, abs=0.01)   # published run: ~0.28 s
+    failures = linear.events_of("planner_failure")
+    assert failures and failures[0].t == pytest.approx(0.3)
+    assert "Infeasible" in failures[0].message
+    assert linear.events_of("reset_outside_X_d")
+
+
+def test_example2_paper_parameters_stay_far_from_the_bound(paper2):
+    """The paper's weights make the 10 Hz planner so gentle that theta stays far below 0.78."""
+    design, (proposed,) = paper2
+    assert np.max(np.abs(proposed.x[:, design.states.index("theta")])) < 0.3
+
+
+@pytest.mark.parametrize("which", ["pub1", "paper1", "pub2", "paper2"])
+def test_property_2_and_every_solve_accounted_for(which, request):
+    design, runs = request.getfixturevalue(which)
+    proposed = runs[0]
+    props = monitor_properties(proposed, design, tol=1e-6)
+    assert props["property_2"].passed, props["property_2"]
+    assert props["property_4"].passed
+    n_samples = int(round(design.duration / design.low_level_period))
+    assert len(proposed.t) == len(proposed.qp_status) == len(proposed.qp_solve_time) == n_samples
+    assert len(proposed.plan_t) == len(proposed.plan_status) == n_samples // design.steps_per_period
+    assert proposed.qp_ok.all() and proposed.plan_ok.all() and not proposed.events
+
+
+def test_published_example1_matches_stored_closed_loop(pub1, reference_dir):
+    """Low level off and on, against the authors' stored 10 s runs (README's figures)."""
+    design, (proposed, linear) = pub1
+    stored = reference_dir / "published-code" / "storedData"
+    for traj, used, tol in ((linear, 0, 3e-3), (proposed, 1, 1e-2)):
+        x = np.loadtxt(stored / f"xcl_dt_mpc_0.5_lowLevelUsed_{used}.txt")
+        m = len(traj.t)
+        err = np.abs(traj.x - x[:, :m].T).max()
+        assert err < tol, (used, err)
