@@ -95,15 +95,24 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _configure_logging(verbose: int, quiet: bool) -> None:
+def _configure_logging(verbose: int, quiet: bool) -> tuple:
+    """Send mrverify's log to stderr; returns the previous state for :func:`_restore_logging`."""
     level = logging.WARNING if quiet else (logging.DEBUG if verbose >= 2 else logging.INFO)
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s" if verbose >= 2
                                            else "%(message)s"))
     root = logging.getLogger("mrverify")
+    previous = (list(root.handlers), root.level, root.propagate)
     root.handlers[:] = [handler]
     root.setLevel(level)
     root.propagate = False
+    return previous
+
+
+def _restore_logging(previous: tuple) -> None:
+    root = logging.getLogger("mrverify")
+    root.handlers[:], level, root.propagate = previous
+    root.setLevel(level)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -111,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from mrverify.design import DesignError
 
     args = build_parser().parse_args(argv)
-    _configure_logging(args.verbose, args.quiet)
+    previous = _configure_logging(args.verbose, args.quiet)
     try:
         if args.command == "sets":
             from mrverify.commands.sets import run_sets
@@ -135,6 +144,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("mrverify: interrupted\n")
         return 130
+    finally:
+        _restore_logging(previous)
 
 
 def entry() -> None:  # pragma: no cover - thin wrapper
