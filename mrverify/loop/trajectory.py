@@ -10,9 +10,7 @@ arrays are read-only.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import IO
@@ -20,6 +18,7 @@ from typing import IO
 import numpy as np
 
 from mrverify.design.schema import Design
+from mrverify.io import atomic_open
 
 __all__ = ["Event", "Trajectory", "csv_columns"]
 
@@ -149,7 +148,10 @@ class Trajectory:
             cols.append(self.h_x[:, None])
         table = np.hstack(cols)
         header = ",".join(csv_columns(design))
-        return _atomic_write(Path(path), lambda fh: _write_rows(fh, header, table))
+        path = Path(path)
+        with atomic_open(path, "w", newline="") as fh:
+            _write_rows(fh, header, table)
+        return path
 
 
 def csv_columns(design: Design) -> list[str]:
@@ -173,30 +175,3 @@ def csv_columns(design: Design) -> list[str]:
 
 def _write_rows(fh: IO[str], header: str, table: np.ndarray) -> None:
     np.savetxt(fh, table, delimiter=",", fmt="%.17g", header=header, comments="")
-
-
-def _mode_for(path: Path) -> int:
-    """Keep an existing file's mode; a new file gets 0o666 minus the umask (mkstemp uses 0o600)."""
-    try:
-        return path.stat().st_mode & 0o777
-    except FileNotFoundError:
-        mask = os.umask(0)
-        os.umask(mask)
-        return 0o666 & ~mask
-
-
-def _atomic_write(path: Path, write) -> Path:
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=directory)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, _mode_for(path))
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    return path
