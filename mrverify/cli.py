@@ -80,6 +80,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="planner horizon (default: the design's)")
     m.add_argument("--duration", type=_positive_float, metavar="S",
                    help="simulated seconds (default: the design's)")
+    m.add_argument("--weights", choices=("per-time", "per-step"), default="per-time",
+                   help="baselines: stage weights Q, R scaled by (their period / the design's "
+                        "planner period) (per-time, default) or used as given at every step")
     m.add_argument("-o", "--output", metavar="TRAJ.csv", help="write the trajectory CSV here")
     m.add_argument("--plot", metavar="DIR", help="write PNG figures into DIR")
     m.add_argument("--integrator", choices=("rk4", "euler10"), default="rk4",

@@ -25,6 +25,7 @@ class RunSpec:
     controller: str
     rate_hz: float | None = None
     horizon: int | None = None
+    weights: str = "per-time"
 
     def label(self, design: Design) -> str:
         rate = 1 / design.planner_period if self.rate_hz is None else self.rate_hz
@@ -42,7 +43,7 @@ def compare(design: Design, specs: Sequence[RunSpec], *, duration: float | None 
     runs = {}
     for spec in specs:
         traj, _ = run_one(design, spec.controller, rate_hz=spec.rate_hz, horizon=spec.horizon,
-                          duration=duration, integrator=integrator)
+                          duration=duration, integrator=integrator, weights=spec.weights)
         runs[spec.label(design)] = traj
     return runs
 

@@ -29,8 +29,12 @@ def _rate_period(design: Design, rate_hz: float | None) -> float:
 
 
 def build_controller(design: Design, controller: str, *, rate_hz: float | None = None,
-                     horizon: int | None = None):
-    """(planner, low_level or None, label) for one of :data:`CONTROLLERS`."""
+                     horizon: int | None = None, weights: str = "per-time"):
+    """(planner, low_level or None, label) for one of :data:`CONTROLLERS`.
+
+    Baselines use the tube of the design's planner period at the same times and,
+    by default, stage weights scaled by their period (``weights="per-time"``).
+    """
     from mrverify.cli import UsageError
 
     period = _rate_period(design, rate_hz)
@@ -49,14 +53,14 @@ def build_controller(design: Design, controller: str, *, rate_hz: float | None =
         # the tube E_j of the design's planner period, applied at the same times (a tube
         # rebuilt at a faster rate would add all of S_e_bar every step: see README)
         return (LinearMpc.from_design(design, rate_hz=1 / period, horizon=N,
-                                      tightening="design-time"), None,
+                                      tightening="design-time", weights=weights), None,
                 f"linear MPC ({1 / period:g} Hz, N = {N})")
     if controller == "nonlinear-mpc":
         from mrverify.control.baselines import NonlinearMpc
 
         try:
             planner = NonlinearMpc.from_design(design, rate_hz=1 / period, horizon=N,
-                                               tightening="design-time")
+                                               tightening="design-time", weights=weights)
         except ImportError as exc:
             raise UsageError(str(exc)) from None
         return planner, None, f"nonlinear MPC ({1 / period:g} Hz, N = {N})"
@@ -64,12 +68,13 @@ def build_controller(design: Design, controller: str, *, rate_hz: float | None =
 
 
 def run_one(design: Design, controller: str, *, rate_hz=None, horizon=None, duration=None,
-            integrator: str = "rk4"):
+            integrator: str = "rk4", weights: str = "per-time"):
     """Build a controller and simulate it with progress; returns (trajectory, label)."""
     from mrverify.loop.hybrid import simulate
     from mrverify.progress import Progress
 
-    planner, low, label = build_controller(design, controller, rate_hz=rate_hz, horizon=horizon)
+    planner, low, label = build_controller(design, controller, rate_hz=rate_hz, horizon=horizon,
+                                           weights=weights)
     logger.info("simulating %s for %g s: %s", design.name, duration or design.duration, label)
     traj = simulate(design, planner, low, duration=duration, integrator=integrator,
                     progress=Progress(label, logger=logger))
@@ -124,7 +129,7 @@ def write_plots(runs: dict, design: Design, directory: str | Path, *, stem: str)
 def run_simulate(args) -> int:
     design = load_design(args.design)
     traj, label = run_one(design, args.controller, rate_hz=args.planner_rate, horizon=args.horizon,
-                          duration=args.duration, integrator=args.integrator)
+                          duration=args.duration, integrator=args.integrator, weights=args.weights)
     text, ok = summarise(traj, design, label)
     sys.stdout.write(text + "\n")
     if args.output:

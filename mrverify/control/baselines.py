@@ -46,7 +46,13 @@ import numpy as np
 from mrverify.control._qp_mpc import QpSolution
 from mrverify.control.base import PlanResult
 from mrverify.control.mpc_nonlinear import NonlinearMpc, casadi_installed
-from mrverify.control.mpc_sets import MpcSets, baseline_sets, check_horizon, rate_period
+from mrverify.control.mpc_sets import (
+    MpcSets,
+    baseline_sets,
+    check_horizon,
+    rate_period,
+    stage_weights,
+)
 from mrverify.control.tube_mpc import TubeMpc
 
 __all__ = ["LinearMpc", "NonlinearMpc", "casadi_installed", "rate_period"]
@@ -74,7 +80,8 @@ class LinearMpc:
     @classmethod
     def from_design(cls, design: Any, *, rate_hz: float, horizon: int,
                     tightening: bool | str = True, prestabilised: bool = True,
-                    sets: Any = None, backend: str = "clarabel") -> LinearMpc:
+                    sets: Any = None, backend: str = "clarabel",
+                    weights: str = "per-step") -> LinearMpc:
         """Linear MPC of ``design`` at ``rate_hz`` with ``horizon`` steps.
 
         Parameters
@@ -96,8 +103,12 @@ class LinearMpc:
         sets : optional
             Precomputed sets at this period and horizon (skips ``compute_sets``).
         backend : {"clarabel", "cvxpy"}
+        weights : {"per-step", "per-time"}
+            Stage weights as given at every step, or scaled by the period ratio
+            (see :func:`~mrverify.control.mpc_sets.stage_weights`).
         """
         period = rate_period(design, rate_hz)
+        Q, R = stage_weights(design, period, weights)
         N = check_horizon(horizon)
         sets = MpcSets.coerce(sets if sets is not None else
                               baseline_sets(design, period=period, horizon=N, tightening=tightening))
@@ -107,7 +118,7 @@ class LinearMpc:
             sets = dataclasses.replace(sets, A_K=sets.A_K - sets.B_K @ sets.K,
                                        K=np.zeros_like(sets.K))
         name = f"linear-mpc-{float(rate_hz):g}Hz"
-        mpc = TubeMpc(sets, Q=design.Q, R=design.R, Q_F=design.Q_F, goal=design.goal,
+        mpc = TubeMpc(sets, Q=Q, R=R, Q_F=design.Q_F, goal=design.goal,
                       period=period, backend=backend, convention=design.cost_convention,
                       name=name)
         return cls(mpc, tightening=tightening)

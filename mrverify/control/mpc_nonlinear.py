@@ -44,7 +44,13 @@ import sympy
 
 from mrverify.control._qp_mpc import MpcWeights
 from mrverify.control.base import PlanResult
-from mrverify.control.mpc_sets import MpcSets, baseline_sets, check_horizon, rate_period
+from mrverify.control.mpc_sets import (
+    MpcSets,
+    baseline_sets,
+    check_horizon,
+    rate_period,
+    stage_weights,
+)
 
 __all__ = ["NonlinearMpc", "casadi_installed"]
 
@@ -80,12 +86,13 @@ class NonlinearMpc:
 
     def __init__(self, design: Any, *, period: float, sets: MpcSets, substeps: int = 1,
                  accept_acceptable: bool = False, ipopt_options: dict | None = None,
-                 name: str = "nonlinear-mpc"):
+                 name: str = "nonlinear-mpc", weights: str = "per-step"):
         ca = _casadi()
         n, d, N = design.n, design.d, sets.horizon
         self.period, self.name, self.accept_acceptable = float(period), name, accept_acceptable
         self._n, self._d, self._N = n, d, N
-        w8 = MpcWeights.checked(design.Q, design.R, design.Q_F, design.goal, n=n, d=d,
+        Q, R = stage_weights(design, period, weights)
+        w8 = MpcWeights.checked(Q, R, design.Q_F, design.goal, n=n, d=d,
                                 convention=design.cost_convention)
         self.weights = w8
         from mrverify.design.symbolic import make_symbols
@@ -138,8 +145,10 @@ class NonlinearMpc:
     @classmethod
     def from_design(cls, design: Any, *, rate_hz: float, horizon: int, tightening: bool | str = False,
                     sets: Any = None, substeps: int = 1, accept_acceptable: bool = False,
-                    ipopt_options: dict | None = None) -> NonlinearMpc:
+                    ipopt_options: dict | None = None, weights: str = "per-step") -> NonlinearMpc:
         """Nonlinear MPC of ``design`` at ``rate_hz`` with ``horizon`` steps.
+
+        ``weights`` as in :meth:`LinearMpc.from_design`.
 
         Raises
         ------
@@ -157,7 +166,7 @@ class NonlinearMpc:
             raise ValueError(f"sets have horizon {sets.horizon}, expected horizon={N}")
         return cls(design, period=period, sets=sets, substeps=int(substeps),
                    accept_acceptable=accept_acceptable, ipopt_options=ipopt_options,
-                   name=f"nonlinear-mpc-{float(rate_hz):g}Hz")
+                   name=f"nonlinear-mpc-{float(rate_hz):g}Hz", weights=weights)
 
     @property
     def horizon(self) -> int:

@@ -290,3 +290,23 @@ def baseline_sets(design: Any, *, period: float, horizon: int, tightening: bool 
         raise ValueError(f"unknown tightening {tightening!r}; accepted: True/'rate', "
                          "'design-time', False/'none'")
 
+
+WEIGHT_SCALINGS = ("per-step", "per-time")
+
+
+def stage_weights(design: Any, period: float, scaling: str) -> tuple[np.ndarray, np.ndarray]:
+    """Stage weights ``(Q, R)`` of a baseline planning every ``period`` seconds.
+
+    ``"per-step"`` uses the design's Q and R at every step, whatever the rate;
+    ``"per-time"`` multiplies them by ``period / design.planner_period`` so that
+    the stage cost approximates the same integral over time as the design's
+    planner (Q_F unchanged). With per-step weights a 100 Hz planner weighs the
+    stages 50 times more against Q_F than a 2 Hz one.
+    """
+    if scaling == "per-step":
+        factor = 1.0
+    elif scaling == "per-time":
+        factor = float(period) / float(design.planner_period)
+    else:
+        raise ValueError(f"weight scaling must be one of {', '.join(WEIGHT_SCALINGS)}; got {scaling!r}")
+    return np.asarray(design.Q) * factor, np.asarray(design.R) * factor

@@ -202,3 +202,22 @@ def test_nonlinear_mpc_at_100hz_n500_solves(ex1):
     r = mpc.plan(ex1.initial_state, 0.0)
     assert r.ok and r.status == "Solve_Succeeded"
     np.testing.assert_allclose(r.predicted[1], _rk4(ex1, ex1.initial_state, r.v, 0.01), atol=1e-6)
+
+
+@pytest.mark.parametrize(("scaling", "factor"), [("per-step", 1.0), ("per-time", 0.1)])
+def test_stage_weights_scaling(scaling, factor):
+    from mrverify.control.mpc_sets import stage_weights
+    from mrverify.design import load_embedded
+
+    design = load_embedded()
+    Q, R = stage_weights(design, 0.05, scaling)
+    np.testing.assert_allclose(Q, np.asarray(design.Q) * factor)
+    np.testing.assert_allclose(R, np.asarray(design.R) * factor)
+
+
+def test_stage_weights_rejects_unknown_scaling():
+    from mrverify.control.mpc_sets import stage_weights
+    from mrverify.design import load_embedded
+
+    with pytest.raises(ValueError, match="per-step, per-time"):
+        stage_weights(load_embedded(), 0.05, "per-hour")
