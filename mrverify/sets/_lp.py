@@ -1,0 +1,132 @@
+"""Linear programs on H-representations (scipy HiGHS), with statuses turned into SetError."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+from scipy.optimize import linprog
+
+from ._validate import SetError
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["lp_max", "argmax", "hull_weights", "hull_combination", "separating_normal", "feasible_point", "chebyshev"]
+
+_OPTIMAL, _ITER, _INFEASIBLE, _UNBOUNDED = 0, 1, 2, 3
+_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
+
+
+def _linprog(c, **kw):
+    """HiGHS with tight tolerances; retried with its defaults if it ends undecided."""
+    res = linprog(c, method="highs", options=_OPTIONS, **kw)
+    if res.status not in (_OPTIMAL, _INFEASIBLE, _UNBOUNDED):
+        logger.debug("HiGHS status %d with tight tolerances; retrying with defaults", res.status)
+        res = linprog(c, method="highs", **kw)
+    return res
+
+
+def _solve(c: np.ndarray, A: np.ndarray, b: np.ndarray, bounds, what: str):
+    res = _linprog(
+        c,
+        A_ub=A if A.shape[0] else None,
+        b_ub=b if A.shape[0] else None,
+        bounds=bounds,
+    )
+    if res.status not in (_OPTIMAL, _INFEASIBLE, _UNBOUNDED):
+        raise SetError(f"LP for {what} ended with status {res.status} ({res.message})")
+    return res
+
+
+def lp_max(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+    """``max c.x`` over ``{A x <= b}``: ``+inf`` if unbounded, ``-inf`` if infeasible."""
+    n = A.shape[1]
+    if not np.any(c):
+        x = feasible_point(A, b)
+        return -np.inf if x is None else 0.0
+    if A.shape[0] == 0:
+        return np.inf
+    res = _solve(-c, A, b, [(None, None)] * n, f"the support function in direction {c}")
+    if res.status == _INFEASIBLE:
+        return -np.inf
+    if res.status == _UNBOUNDED:
+        return np.inf
+    return float(-res.fun)
+
+
+def argmax(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray | None:
+    """A maximiser of ``c.x`` over ``{A x <= b}``; ``None`` if infeasible or unbounded."""
+    n = A.shape[1]
+    res = _solve(-c, A, b, [(None, None)] * n, f"a vertex check in direction {c}")
+    return np.asarray(res.x, dtype=float) if res.status == _OPTIMAL else None
+
+
+def hull_weights(V: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Convex weights ``lambda`` (k,) minimising ``||w - lambda V||_inf`` (HiGHS)."""
+    k, n = V.shape
+    # variables [lambda (k), t]; |V' lambda - w| <= t
+    Aub = np.vstack([np.hstack([V.T, -np.ones((n, 1))]), np.hstack([-V.T, -np.ones((n, 1))])])
+    bub = np.concatenate([w, -w])
+    c = np.zeros(k + 1)
+    c[-1] = 1.0
+    res = _linprog(c, A_ub=Aub, b_ub=bub, A_eq=np.append(np.ones(k), 0.0)[None, :], b_eq=[1.0],
+                   bounds=[(0.0, None)] * (k + 1))
+    if res.status != _OPTIMAL:
+        raise SetError(f"LP for a hull projection ended with status {res.status} ({res.message})")
+    return np.asarray(res.x[:k], dtype=float)
+
+
+def hull_combination(V: np.ndarray, q: np.ndarray) -> np.ndarray | None:
+    """Basic convex weights ``lambda >= 0`` with ``lambda V = q``, or ``None`` if infeasible."""
+    k, n = V.shape
+    Aeq = np.vstack([V.T, np.ones((1, k))])
+    res = _linprog(np.zeros(k), A_eq=Aeq, b_eq=np.append(q, 1.0), bounds=[(0.0, None)] * k)
+    if res.status != _OPTIMAL:  # infeasible or undecided: no certificate (callers fall back)
+        return None
+    return np.asarray(res.x, dtype=float)
+
+
+def separating_normal(V: np.ndarray, w: np.ndarray, *, rel: float = 1e-12) -> np.ndarray | None:
+    """A normal ``a`` (``|a|_inf <= 1``) with ``a.w > max_j a.V[j]`` by more than ``rel``, or None."""
+    k, n = V.shape
+    # variables [a (n), s]: maximise a.w - s  s.t.  V a <= s
+    Aub = np.hstack([V, -np.ones((k, 1))])
+    c = np.append(-w, 1.0)
+    res = _linprog(c, A_ub=Aub, b_ub=np.zeros(k), bounds=[(-1.0, 1.0)] * n + [(None, None)])
+    if res.status != _OPTIMAL:
+        raise SetError(f"LP for a facet separation ended with status {res.status} ({res.message})")
+    scale = 1.0 + float(np.abs(V).max()) + float(np.abs(w).max())
+    return np.asarray(res.x[:n], dtype=float) if -res.fun > rel * scale else None
+
+
+def feasible_point(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """A point of ``{A x <= b}`` (HiGHS tolerances), or ``None`` if it is empty."""
+    n = A.shape[1]
+    if A.shape[0] == 0:
+        return np.zeros(n)
+    res = _solve(np.zeros(n), A, b, [(None, None)] * n, "the emptiness test")
+    if res.status == _INFEASIBLE:
+        return None
+    return np.asarray(res.x, dtype=float)
+
+
+def chebyshev(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Centre and radius of the largest Euclidean ball in ``{A x <= b}``.
+
+    Returns ``None`` if the set is empty, and radius ``inf`` (with some
+    feasible point as centre) if balls of every radius fit.
+    """
+    n = A.shape[1]
+    if A.shape[0] == 0:
+        return np.zeros(n), np.inf
+    norms = np.linalg.norm(A, axis=1)
+    Aub = np.hstack([A, norms[:, None]])
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    res = _solve(c, Aub, b, [(None, None)] * n + [(0.0, None)], "the Chebyshev centre")
+    if res.status == _INFEASIBLE:
+        return None
+    if res.status == _UNBOUNDED:
+        x = feasible_point(A, b)
+        return (np.zeros(n) if x is None else x), np.inf
+    return np.asarray(res.x[:n], dtype=float), float(res.x[-1])
