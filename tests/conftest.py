@@ -17,6 +17,22 @@ def examples_dir() -> Path:
 
 
 @pytest.fixture(scope="session")
+def ex1():
+    """The paper's Example 1 design."""
+    from mrverify.design import load_design
+
+    return load_design(EXAMPLES / "example1.toml")
+
+
+@pytest.fixture(scope="session")
+def ex2():
+    """The paper's Example 2 design."""
+    from mrverify.design import load_design
+
+    return load_design(EXAMPLES / "example2.toml")
+
+
+@pytest.fixture(scope="session")
 def reference_dir() -> Path:
     if not (REFERENCE / "published-code").is_dir():
         pytest.skip(f"reference data not found at {REFERENCE}")

@@ -12,20 +12,9 @@ import scipy.linalg as sla
 
 from mrverify.control.baselines import LinearMpc, NonlinearMpc, rate_period
 from mrverify.control.mpc_sets import MpcSets, resample_tightening
-from mrverify.design import load_design
 from mrverify.design.symbolic import compile_vector, make_symbols
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "segway"
-
-
-@pytest.fixture(scope="module")
-def ex1():
-    return load_design(EXAMPLES / "example1.toml")
-
-
-@pytest.fixture(scope="module")
-def ex2():
-    return load_design(EXAMPLES / "example2.toml")
 
 
 def _zoh(A, B, T):

@@ -50,16 +50,6 @@ def box_tube_sets(design, *, period=None, horizon=None) -> MpcSets:
                                terminal_reason="test fixture: no terminal set")
 
 
-@pytest.fixture(scope="module")
-def ex1():
-    return load_design(EXAMPLES / "example1.toml")
-
-
-@pytest.fixture(scope="module")
-def ex2():
-    return load_design(EXAMPLES / "example2.toml")
-
-
 def _check_prediction(mpc: TubeMpc, x0, sol, atol=1e-7):
     s = mpc.sets
     assert sol.ok
