@@ -116,12 +116,15 @@ def write_plots(runs: dict, design: Design, directory: str | Path, *, stem: str)
            plots.inputs_figure(first, directory / f"{stem}_inputs.png", title=design.name)]
     if np.any(np.isfinite(first.h_e)) and not np.all(np.isnan(first.gamma)):
         out.append(plots.error_figure(first, directory / f"{stem}_h_e.png", title=design.name))
-    for i, s in enumerate(design.states):
+    for i, name in enumerate(design.states):
         only_i = [r for r in range(len(design.X_d.b))
                   if design.X_d.A[r, i] != 0 and np.count_nonzero(design.X_d.A[r]) == 1]
-        if only_i:
-            bound = float(np.min(design.X_d.b[only_i] / np.abs(design.X_d.A[only_i, i])))
-            out.append(plots.constraint_figure(runs, s, bound, directory / f"{stem}_{s}.png",
+        if not only_i:
+            continue
+        bound = float(np.min(design.X_d.b[only_i] / np.abs(design.X_d.A[only_i, i])))
+        closest = max(float(np.max(np.abs(tr.x[:, i]))) for tr in runs.values())
+        if closest >= 0.9 * bound:  # a zoom on the constraint only where a run comes close
+            out.append(plots.constraint_figure(runs, name, bound, directory / f"{stem}_{name}.png",
                                                title=design.name))
     return out
 

@@ -121,3 +121,45 @@ def test_sets_table(capsys):
     text = capsys.readouterr().out
     assert "spectral radius of A_K = 1" in text
     assert "terminal set X_F: converged" in text
+
+
+def test_simulate_writes_csv_and_plots(tmp_path, capsys):
+    csv, plots = tmp_path / "traj.csv", tmp_path / "plots"
+    code = main(["-q", "simulate", str(PUB1), "--duration", "1", "-o", str(csv), "--plot", str(plots)])
+    assert code == 0
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header == ["t", "p_x", "v_x", "theta", "omega", "xbar_p_x", "xbar_v_x", "xbar_theta",
+                      "xbar_omega", "u", "v", "w", "h_e"]
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert data.shape == (1000, 13)
+    np.testing.assert_allclose(data[:, 11], data[:, 9] + data[:, 10])
+    assert sorted(p.name for p in plots.glob("*.png")) == [
+        "segway-published-example1_proposed_h_e.png", "segway-published-example1_proposed_inputs.png",
+        "segway-published-example1_proposed_states.png"]
+    out = capsys.readouterr().out
+    assert "property_2: ok" in out and "evidence, not a proof" in out
+
+
+def test_simulate_exit_1_when_a_property_is_violated(tmp_path, capsys):
+    pub2 = ROOT / "examples" / "segway" / "published-code" / "example2.toml"
+    code = main(["-q", "simulate", str(pub2), "--controller", "linear-mpc", "--duration", "0.5",
+                 "--plot", str(tmp_path)])
+    assert code == 1
+    # theta comes within 10 % of |theta| <= 0.78: a zoom on that constraint is drawn
+    assert (tmp_path / "segway-published-example2_linear-mpc_theta.png").is_file()
+    out = capsys.readouterr().out
+    assert "property_3: VIOLATED" in out and "event planner_failure" in out
+
+
+def test_demo_writes_everything_it_lists(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["-q", "demo", "--out", str(out), "--duration", "1"]) == 0
+    text = capsys.readouterr().out
+    listed = [line.strip() for line in text.split("files written:")[1].splitlines()
+              if line.startswith("  ")]
+    assert len(listed) >= 5
+    for path in listed:
+        assert Path(path).is_file(), path
+    sets = json.loads((out / "sets.json").read_text())
+    assert sets["design"]["name"] == "segway-example1"
+    assert "not a proof" in text
