@@ -186,7 +186,9 @@ def compute_sets(design: Design, *, period: float | None = None,
     logger.info("%s: T = %g s, N = %d, spectral radius of A_K %.4g; computing the terminal set",
                 design.name, period, N, spectral_radius(model.A_K))
     rpi = maximal_rpi(model.A_K, model.W, C, max_iter=max_iter, state_names=list(design.states))
-    logger.info("terminal set: %s (%s)", rpi.status, rpi.reason)
+    log = logger.info if rpi.status == "converged" else logger.warning
+    log("terminal set X_F: %s%s", rpi.status,
+        "" if rpi.status == "converged" else f" ({rpi.reason})")
     terminal = rpi.set if rpi.status == "converged" else None
     tc = tightened_constraints(X, V, model.K, model.A_K, model.W, N, terminal=terminal)
     for e in tc.empty:

@@ -190,7 +190,7 @@ def maximal_rpi(A_K: Any, W: Any, X: Polytope, *, max_iter: int = 200, tol: floa
         res = _diagnose(A, oracle, F, g, [m for m in modes if m["observable"]], names, modes)
     else:
         res = _iterate(Ao, P, oracle, F[:, o], g, max_iter, tol, note, tuple(modes), names)
-    logger.info("maximal_rpi: %s after %d iterations: %s", res.status, res.iterations,
+    logger.debug("maximal_rpi: %s after %d iterations: %s", res.status, res.iterations,
                 res.reason[:120])
     return res
 
