@@ -17,15 +17,15 @@ CONTROLLERS = ("proposed", "linear-mpc", "nonlinear-mpc")
 
 def _rate_period(design: Design, rate_hz: float | None) -> float:
     from mrverify.cli import UsageError
+    from mrverify.control.mpc_sets import rate_period
 
     if rate_hz is None:
         return design.planner_period
-    period = 1.0 / rate_hz
-    ratio = period / design.low_level_period
-    if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+    try:
+        return rate_period(design, rate_hz)
+    except ValueError:
         raise UsageError(f"--planner-rate {rate_hz:g} Hz: expected a rate whose period is a whole "
-                         f"multiple of the low-level period {design.low_level_period:g} s")
-    return round(ratio) * design.low_level_period
+                         f"multiple of the low-level period {design.low_level_period:g} s") from None
 
 
 def build_controller(design: Design, controller: str, *, rate_hz: float | None = None,
