@@ -20,6 +20,7 @@ __all__ = ["vertices_by_subsets", "normals_by_subsets", "MAX_SUBSETS"]
 
 #: Largest number of ``n``-subsets tried (else ``None`` is returned).
 MAX_SUBSETS = 20_000
+_MAX_COND = 1e12  # subsets worse than this are not solved (and make the result incomplete)
 
 
 def _subsets(k: int, n: int) -> np.ndarray | None:
@@ -28,23 +29,31 @@ def _subsets(k: int, n: int) -> np.ndarray | None:
     return np.array(list(combinations(range(k), n)), dtype=int).reshape(-1, n)
 
 
-def vertices_by_subsets(A: np.ndarray, b: np.ndarray, *, tol: float = 1e-9) -> np.ndarray | None:
-    """Feasible intersections of ``n`` rows of ``{A x <= b}``; ``None`` if too many subsets."""
+def vertices_by_subsets(A: np.ndarray, b: np.ndarray, *,
+                        tol: float = 1e-12) -> tuple[np.ndarray, bool] | None:
+    """Feasible intersections of ``n`` rows of ``{A x <= b}``; ``None`` if too many subsets.
+
+    Returns the points and whether the enumeration is complete: no subset was
+    skipped as nearly (but not exactly) singular.
+    """
     m, n = A.shape
     S = _subsets(m, n)
     if S is None:
         return None
     AS, bS = A[S], b[S]
-    det = np.abs(np.linalg.det(AS))
-    scale = np.prod(np.linalg.norm(AS, axis=2), axis=1)
-    ok = det > 1e-13 * scale
-    if not ok.any():
-        return np.zeros((0, n))
-    X = np.linalg.solve(AS[ok], bS[ok][..., None])[..., 0]
-    X = X[np.all(np.isfinite(X), axis=1)]
-    slack = X @ A.T - b
-    feas = np.all(slack <= tol * (1.0 + np.abs(b) + np.abs(X) @ np.abs(A).T), axis=1)
-    return np.unique(X[feas], axis=0)
+    with np.errstate(all="ignore"):  # near-singular subsets are expected; judged below
+        cond = np.linalg.cond(AS)
+        good = cond < _MAX_COND
+        # ill-conditioned (but not exactly singular) subsets are not solved; if there are
+        # any the enumeration is not known to be complete (callers then check by LP)
+        complete = not bool(np.any(~good & np.isfinite(cond)))
+        if not good.any():
+            return np.zeros((0, n)), complete
+        X = np.linalg.solve(AS[good], bS[good][..., None])[..., 0]
+        X = X[np.all(np.isfinite(X), axis=1)]
+        viol = np.max(X @ A.T - b - tol * (1.0 + np.abs(b) + np.abs(X) @ np.abs(A).T), axis=1)
+        feas = viol <= 0.0
+    return np.unique(X[feas], axis=0), complete
 
 
 def normals_by_subsets(V: np.ndarray, *, tol: float = 1e-12) -> np.ndarray | None:
@@ -74,4 +83,4 @@ def normals_by_subsets(V: np.ndarray, *, tol: float = 1e-12) -> np.ndarray | Non
     lim = tol * (1.0 + span + np.abs(V).max())
     out = [N[np.all(vals <= lim, axis=0)], -N[np.all(vals >= -lim, axis=0)]]
     out = np.vstack(out)
-    return np.unique(np.round(out, 15), axis=0) if out.size else np.zeros((0, n))
+    return np.unique(out, axis=0) if out.size else np.zeros((0, n))

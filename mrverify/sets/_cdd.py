@@ -94,11 +94,17 @@ def redundant_h_rows(A: np.ndarray, b: np.ndarray) -> set[int]:
     """Indices of rows cdd *believes* redundant (to be confirmed by the caller)."""
     if A.shape[0] == 0:
         return set()
-    return set(cdd.redundant_rows(_h_matrix(A, b)))
+    try:
+        return set(cdd.redundant_rows(_h_matrix(A, b)))
+    except (RuntimeError, ValueError) as err:
+        raise SetError(f"cdd failed while testing rows for redundancy: {err}") from err
 
 
 def redundant_points(V: np.ndarray) -> set[int]:
     """Indices of points cdd *believes* are not extreme (to be confirmed by the caller)."""
     if V.shape[0] <= 1:
         return set()
-    return set(cdd.redundant_rows(_v_matrix(V, np.zeros((0, V.shape[1])))))
+    try:
+        return set(cdd.redundant_rows(_v_matrix(V, np.zeros((0, V.shape[1])))))
+    except (RuntimeError, ValueError) as err:
+        raise SetError(f"cdd failed while testing points for redundancy: {err}") from err

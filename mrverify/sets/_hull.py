@@ -42,7 +42,8 @@ def _normalise(A: np.ndarray) -> np.ndarray:
     return A / np.where(scale > 0, scale, 1.0)
 
 
-def outer_hrep(V: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def outer_hrep(V: np.ndarray, R: np.ndarray, *,
+               measure: bool = True) -> tuple[np.ndarray, np.ndarray, float]:
     """H-representation ``(A, b)`` containing every point of ``V`` and ray of ``R`` exactly.
 
     ``b[i]`` is the smallest float ``>= max_j A[i] . V[j]`` (exact); rows with
@@ -53,23 +54,13 @@ def outer_hrep(V: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray, fl
     H-polytope that is not (within rounding) in ``conv(V)`` is separated from
     it by an LP and the separating row is added.  The returned ``tau`` bounds
     (2-norm) how far ``{A x <= b}`` sticks out of ``conv(V)`` (``inf`` when
-    rays are present: not certified).
+    rays are present: not certified).  ``measure=False`` skips the recovery
+    and returns ``tau = nan``.
     """
     n = V.shape[1]
     if V.shape[0] == 0:
         return np.zeros((1, n)), np.array([-1.0]), 0.0
-    try:
-        A, _ = _cdd.v_to_h(V, R)
-    except SetError as err:
-        logger.info("%s; using brute-force facets", err)
-        A = None
-    if R.shape[0] == 0:
-        extra = _brute.normals_by_subsets(V)
-        if A is None and extra is None:
-            raise SetError(f"cdd failed and the {V.shape[0]} points are too many for brute force")
-        A = _unique_rows(np.vstack([x for x in (A, extra) if x is not None]))
-    elif A is None:
-        raise SetError("cdd failed on a V-representation with rays")
+    A = candidate_normals(V, R)
     if A.shape[0] == 0:
         return np.zeros((0, n)), np.zeros(0), 0.0 if R.shape[0] else np.inf
     A = _normalise(A)
@@ -80,12 +71,41 @@ def outer_hrep(V: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray, fl
         A = A[ok]
         return np.ascontiguousarray(A), max_dot_up(A, V), np.inf
     b = max_dot_up(A, V)
+    if not measure:
+        return np.ascontiguousarray(A), b, np.nan
     return _complete_facets(np.ascontiguousarray(A), b, V)
 
 
+def candidate_normals(V: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Facet normals of ``conv(V) + cone(R)``: cdd's, plus brute force for small bounded sets.
+
+    Falls back to Qhull when cdd fails on a bounded set too large for brute
+    force.  Only normals: every offset is recomputed exactly by the caller.
+    """
+    try:
+        A, _ = _cdd.v_to_h(V, R)
+    except SetError as err:
+        if R.shape[0]:
+            raise
+        logger.info("%s; using brute-force or Qhull facets", err)
+        A = None
+    if R.shape[0]:
+        return A
+    extra = _brute.normals_by_subsets(V)
+    if A is None and extra is None:
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            extra = ConvexHull(V).equations[:, :-1]
+        except (QhullError, ValueError) as err:
+            raise SetError(f"cdd and Qhull both failed on {V.shape[0]} points: {err}") from None
+    return _unique_rows(np.vstack([x for x in (A, extra) if x is not None]))
+
+
 def _unique_rows(A: np.ndarray) -> np.ndarray:
-    A = _normalise(A)
-    _, idx = np.unique(np.round(A, 13), axis=0, return_index=True)
+    """Normalised rows without exact duplicates (near-duplicates are harmless extra rows)."""
+    A = _normalise(A) + 0.0  # + 0.0 turns -0.0 into 0.0
+    _, idx = np.unique(A, axis=0, return_index=True)
     return A[np.sort(idx)]
 
 
@@ -98,13 +118,15 @@ def hull_distances(W: np.ndarray, V: np.ndarray) -> np.ndarray:
     slop = 4 * (k + n + 2) * _EPS * vabs
     d = np.sqrt(np.min(((W[:, None, :] - V[None, :, :]) ** 2).sum(axis=2), axis=1))
     d = np.where(d == 0.0, 0.0, d + slop)
-    for i in np.nonzero(d > _NEAR * (1.0 + vabs))[0]:
-        try:
-            lam = np.maximum(_lp.hull_weights(V, W[i]), 0.0)
-        except SetError:  # keep the distance to the nearest point, an upper bound too
-            continue
-        p = (lam / lam.sum()) @ V
-        d[i] = min(d[i], float(np.linalg.norm(W[i] - p)) + slop)
+    far = np.nonzero(d > _NEAR * (1.0 + vabs))[0]
+    if far.size == 0:
+        return d
+    L = _lp.hull_weights_batch(V, W[far])
+    if L is None:  # keep the distances to the nearest points, upper bounds too
+        return d
+    L = np.maximum(L, 0.0)
+    P = (L / L.sum(axis=1, keepdims=True)) @ V  # points of conv(V), up to `slop`
+    d[far] = np.minimum(d[far], np.linalg.norm(W[far] - P, axis=1) + slop)
     return d
 
 
@@ -114,8 +136,9 @@ def _complete_facets(A: np.ndarray, b: np.ndarray, V: np.ndarray, *,
 
     vabs = float(np.abs(V).max(initial=0.0))
     for _ in range(max_rounds):
+        report: dict = {}
         try:
-            W, _, err = verified_vrep(A, b)
+            W, _, err = verified_vrep(A, b, report=report)
         except SetError as exc:
             logger.warning("cannot measure how far the facets exceed the hull (%s)", exc)
             return A, b, np.inf
@@ -128,7 +151,8 @@ def _complete_facets(A: np.ndarray, b: np.ndarray, V: np.ndarray, *,
         if A.shape[0] == m:  # nothing (new) to add: report the measured bulge
             tau = float(np.max(d, initial=0.0))
             if tau == 0.0 and err == 0.0:
-                return A, b, 0.0
+                # exact only if the vertex list is known complete (brute force ran clean)
+                return A, b, 0.0 if report.get("complete") else _NEAR * (1.0 + vabs)
             tau = float(np.nextafter((tau + err) * (1 + 1e-9), np.inf))
             if tau > _NEAR * (1.0 + vabs):
                 logger.warning("outer H-representation exceeds the hull of its generators "
@@ -158,7 +182,8 @@ def vertex_error(A: np.ndarray, b: np.ndarray, V: np.ndarray) -> float:
     return float(np.nextafter(np.max(np.maximum(res, 0.0) / norms) * (1 + 1e-9), np.inf))
 
 
-def verified_vrep(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def verified_vrep(A: np.ndarray, b: np.ndarray, *,
+                  report: dict | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """Points, rays and an outward-error bound for ``{A x <= b}`` (cdd, then checked).
 
     For small inputs the points are the union of cdd's and a brute-force
@@ -174,7 +199,10 @@ def verified_vrep(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     except SetError as exc:
         logger.info("%s; using brute-force vertices", exc)
         V, R, failed = np.zeros((0, n)), np.zeros((0, n)), True
-    extra = _brute.vertices_by_subsets(A, b) if A.shape[0] else None
+    brute = _brute.vertices_by_subsets(A, b) if A.shape[0] else None
+    extra = None if brute is None else brute[0]
+    if report is not None:
+        report["complete"] = brute is not None and brute[1]
     if failed and (extra is None or extra.shape[0] == 0):
         raise SetError(f"cdd failed on {A.shape[0]} rows, too many (or unbounded) for brute force")
     if extra is not None and extra.shape[0]:
@@ -207,13 +235,14 @@ def prune(C: np.ndarray, *, max_rounds: int = 50) -> tuple[np.ndarray, float]:
     """Points with the same hull as ``C`` (up to the returned radius); rays not supported.
 
     cdd's redundancy test may wrongly discard extreme points (e.g. 31 of the
-    40 vertices of a 10-term Minkowski sum of squares).  So a candidate is
-    dropped only if it satisfies every row of the (exactly rounded) outer
-    H-representation of the kept points *exactly*; any other candidate is put
-    back and the hull recomputed.  The returned radius bounds (2-norm) how far
-    that H-representation sticks out of the kept points' hull (:func:`bulge`),
-    hence how far a dropped point can be from it (0 when the facets are
-    complete).
+    40 vertices of a 10-term Minkowski sum of squares).  So a candidate that
+    violates a row of the (exactly rounded) outer H-representation of the kept
+    points is put back and the hull recomputed; and since satisfying every row
+    proves nothing if cdd lost a facet, every dropped candidate finally gets a
+    certified distance to the hull of the kept points (an LP's convex
+    combination, with its rounding bounded).  Candidates farther than
+    ``1e-12`` (relative) are kept; the returned radius is the largest distance
+    of a dropped one (add it to the vertex error).
 
     Returns
     -------
@@ -224,19 +253,42 @@ def prune(C: np.ndarray, *, max_rounds: int = 50) -> tuple[np.ndarray, float]:
     if C.shape[0] <= 2:
         return C, 0.0
     keep = np.ones(C.shape[0], dtype=bool)
-    keep[list(_cdd.redundant_points(C))] = False
+    try:
+        keep[list(_cdd.redundant_points(C))] = False
+    except SetError:
+        pass  # no hint: start from all points
+    vabs = float(np.abs(C).max())
     for _ in range(max_rounds):
-        A, b, tau = outer_hrep(C[keep], np.zeros((0, C.shape[1])))
-        out = ~keep
-        if A.shape[0] and out.any():
-            idx = np.nonzero(out)[0]
+        try:
+            A, b, _ = outer_hrep(C[keep], np.zeros((0, C.shape[1])), measure=False)
+        except SetError as err:
+            logger.info("prune: keeping all %d points (%s)", C.shape[0], err)
+            return C, 0.0
+        idx = np.nonzero(~keep)[0]
+        if A.shape[0] and idx.size:
             viol = violates(A, b, C[idx])
             if viol.any():
                 logger.debug("prune: re-adding %d points cdd discarded", int(viol.sum()))
                 keep[idx[viol]] = True
                 continue
-        return C[keep], tau
-    return C, 0.0
+        break
+    else:
+        return C, 0.0
+    idx = np.nonzero(~keep)[0]
+    if idx.size == 0:
+        return C, 0.0
+    try:
+        _, _, tau = outer_hrep(C[keep], np.zeros((0, C.shape[1])))
+    except SetError:
+        tau = np.inf
+    if tau == 0.0:  # the rows are exactly the hull: inside every row is a proof
+        return C[keep], 0.0
+    # Inside every row is not a proof (cdd may have lost facets): certify each dropped
+    # point with a certified distance to the hull of the kept ones; keep the rest.
+    d = hull_distances(C[idx], C[keep])
+    far = d > _NEAR * (1.0 + vabs)
+    keep[idx[far]] = True
+    return C[keep], float(np.max(d[~far], initial=0.0))
 
 
 def complete(A: np.ndarray, b: np.ndarray, V: np.ndarray, *, rel: float = 1e-9,
@@ -254,17 +306,19 @@ def complete(A: np.ndarray, b: np.ndarray, V: np.ndarray, *, rel: float = 1e-9,
     if V.shape[0] == 0:
         return V
     for _ in range(max_rounds):
-        G = np.vstack([np.eye(n), -np.eye(n)])  # coordinate directions, and the hull's facets
+        G = np.vstack([np.eye(n), -np.eye(n)])  # the hull's facets, else coordinate directions
         if V.shape[0] > n:
             try:
-                G = np.vstack([_normalise(_cdd.v_to_h(V, np.zeros((0, n)))[0]), G])
+                G = candidate_normals(V, np.zeros((0, n)))
             except SetError:
-                extra = _brute.normals_by_subsets(V)
-                G = G if extra is None else np.vstack([extra, G])
+                pass
+            # test directions only: near-duplicates add LPs, not information
+            G = G[np.unique(np.round(G, 9), axis=0, return_index=True)[1]]
         d = np.max(V @ G.T, axis=0)
         new = []
-        for g, di in zip(G, d, strict=True):
-            x = _lp.argmax(A, b, g)
+        X = _lp.argmax_batch(A, b, G)
+        for i, (g, di) in enumerate(zip(G, d, strict=True)):
+            x = _lp.argmax(A, b, g) if X is None else X[i]
             if x is None or not g @ x > di + rel * (1.0 + abs(di)):
                 continue
             scale = 1.0 + np.abs(b) + np.abs(A) @ np.abs(x)

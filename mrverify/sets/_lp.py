@@ -11,7 +11,7 @@ from ._validate import SetError
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["lp_max", "argmax", "hull_weights", "hull_combination", "separating_normal", "feasible_point", "chebyshev"]
+__all__ = ["lp_max", "argmax", "argmax_batch", "hull_weights", "hull_weights_batch", "hull_combination", "separating_normal", "feasible_point", "chebyshev"]
 
 _OPTIMAL, _ITER, _INFEASIBLE, _UNBOUNDED = 0, 1, 2, 3
 _OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
@@ -20,9 +20,12 @@ _OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance":
 def _linprog(c, **kw):
     """HiGHS with tight tolerances; retried with its defaults if it ends undecided."""
     res = linprog(c, method="highs", options=_OPTIONS, **kw)
-    if res.status not in (_OPTIMAL, _INFEASIBLE, _UNBOUNDED):
-        logger.debug("HiGHS status %d with tight tolerances; retrying with defaults", res.status)
-        res = linprog(c, method="highs", **kw)
+    for method, opts in (("highs", {}), ("highs-ds", {"presolve": False}),
+                         ("highs-ipm", {"presolve": False})):
+        if res.status in (_OPTIMAL, _INFEASIBLE, _UNBOUNDED):
+            break
+        logger.debug("HiGHS status %d; retrying with %s %s", res.status, method, opts)
+        res = linprog(c, method=method, options=opts, **kw)
     return res
 
 
@@ -61,6 +64,22 @@ def argmax(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray | None:
     return np.asarray(res.x, dtype=float) if res.status == _OPTIMAL else None
 
 
+def argmax_batch(A: np.ndarray, b: np.ndarray, G: np.ndarray) -> np.ndarray | None:
+    """Maximisers of ``g.x`` over ``{A x <= b}`` for every row ``g`` of ``G``, in one LP.
+
+    The problem is separable (a block-diagonal LP), so it is solved at once to
+    save the per-call overhead; ``None`` if it is not solved to optimality.
+    """
+    from scipy import sparse
+
+    N, n = G.shape
+    Aub = sparse.block_diag([sparse.csr_matrix(A)] * N, format="csr")
+    res = _linprog(-G.ravel(), A_ub=Aub, b_ub=np.tile(b, N), bounds=[(None, None)] * (N * n))
+    if res.status != _OPTIMAL:
+        return None
+    return np.asarray(res.x, dtype=float).reshape(N, n)
+
+
 def hull_weights(V: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Convex weights ``lambda`` (k,) minimising ``||w - lambda V||_inf`` (HiGHS)."""
     k, n = V.shape
@@ -74,6 +93,31 @@ def hull_weights(V: np.ndarray, w: np.ndarray) -> np.ndarray:
     if res.status != _OPTIMAL:
         raise SetError(f"LP for a hull projection ended with status {res.status} ({res.message})")
     return np.asarray(res.x[:k], dtype=float)
+
+
+def hull_weights_batch(V: np.ndarray, W: np.ndarray) -> np.ndarray | None:
+    """Rows of convex weights ``Lambda`` (N, k) minimising ``sum_j ||W[j] - Lambda[j] V||_inf``.
+
+    One block-diagonal LP for all points (the per-call overhead of ``linprog``
+    dominates small LPs); ``None`` if HiGHS does not solve it.
+    """
+    from scipy import sparse
+
+    k, n = V.shape
+    N = W.shape[0]
+    # per point j: variables [lambda_j (k), t_j]; rows  +-(V' lambda_j - w_j) <= t_j
+    blk = sparse.csr_matrix(np.vstack([np.hstack([V.T, -np.ones((n, 1))]),
+                                       np.hstack([-V.T, -np.ones((n, 1))])]))
+    Aub = sparse.block_diag([blk] * N, format="csr")
+    bub = np.concatenate([np.concatenate([w, -w]) for w in W])
+    Aeq = sparse.block_diag([sparse.csr_matrix(np.append(np.ones(k), 0.0)[None, :])] * N,
+                            format="csr")
+    c = np.tile(np.append(np.zeros(k), 1.0), N)
+    res = _linprog(c, A_ub=Aub, b_ub=bub, A_eq=Aeq, b_eq=np.ones(N),
+                   bounds=[(0.0, None)] * (N * (k + 1)))
+    if res.status != _OPTIMAL:
+        return None
+    return np.asarray(res.x, dtype=float).reshape(N, k + 1)[:, :k]
 
 
 def hull_combination(V: np.ndarray, q: np.ndarray) -> np.ndarray | None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 from fractions import Fraction
 from numbers import Real
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from ._rounding import (
     sum_error,
 )
 from ._validate import SetError, as_matrix, as_vector
+
+if TYPE_CHECKING:
+    from .polytope import Polytope
 
 logger = logging.getLogger(__name__)
 
@@ -53,7 +56,7 @@ class PolytopeBinary:
         if other.dim != self._n:
             raise SetError(f"{op} operands must have the same dimension; got {self._n} and {other.dim}")
 
-    def _empty_like(self, n: int | None = None) -> Any:
+    def _empty_like(self, n: int | None = None) -> Polytope:
         n = self._n if n is None else n
         return self._new(n=n, A=np.zeros((1, n)), bin=np.array([-1.0]), bout=np.array([-1.0]),
                          V=np.zeros((0, n)), vtrusted=True, empty=True, bincert=True)
@@ -63,7 +66,7 @@ class PolytopeBinary:
         return self._V, self._R, self._verr
 
     # -- translation and Minkowski sum ---------------------------------------------
-    def _translate(self, v: np.ndarray) -> Any:
+    def _translate(self, v: np.ndarray) -> Polytope:
         kw: dict[str, Any] = {"n": self._n}
         if self._A is not None:
             A = self._A
@@ -80,7 +83,7 @@ class PolytopeBinary:
             kw.update(V=W, R=self._R, verr=_up_sum(self._verr, err), vtrusted=True)
         return self._new(**kw)
 
-    def __add__(self, other: Any) -> Any:
+    def __add__(self, other: Any) -> Polytope:
         """``P + Q`` Minkowski sum (OUTER) or ``P + v`` translation.
 
         Examples
@@ -116,7 +119,7 @@ class PolytopeBinary:
 
     __radd__ = __add__
 
-    def __sub__(self, other: Any) -> Any:
+    def __sub__(self, other: Any) -> Polytope:
         """``P - Q`` Pontryagin difference ``{x : x + Q subset P}`` (INNER), or ``P - v``.
 
         Examples
@@ -141,7 +144,7 @@ class PolytopeBinary:
             return self._translate(-v)
         return NotImplemented
 
-    def __and__(self, other: Any) -> Any:
+    def __and__(self, other: Any) -> Polytope:
         """``P & Q`` intersection (stacked H-representations).
 
         Examples
@@ -162,7 +165,7 @@ class PolytopeBinary:
                          bout=np.concatenate([o1, o2]), bincert=self._bincert and other._bincert)
 
     # -- scaling and linear maps ----------------------------------------------------
-    def __mul__(self, alpha: Any) -> Any:
+    def __mul__(self, alpha: Any) -> Polytope:
         """``alpha * P`` (OUTER).
 
         Examples
@@ -193,7 +196,7 @@ class PolytopeBinary:
 
     __rmul__ = __mul__
 
-    def __rmatmul__(self, M: Any) -> Any:
+    def __rmatmul__(self, M: Any) -> Polytope:
         """``M @ P`` linear image (OUTER); ``M`` has shape ``(p, n)``.
 
         An invertible square ``M`` maps an H-polytope exactly as ``A M^{-1}``
@@ -227,7 +230,7 @@ class PolytopeBinary:
         verr_new = _up_sum(float(mul_up(verr, np.array([norm_inf]))[0]), err)
         return self._new(n=p, V=W, R=RM, verr=verr_new, vtrusted=True)
 
-    def _map_hrep(self, M: np.ndarray) -> Any:
+    def _map_hrep(self, M: np.ndarray) -> Polytope:
         A, bin_, bout = self._hbracket()
         n = self._n
         Ap = np.linalg.solve(M.T, A.T).T

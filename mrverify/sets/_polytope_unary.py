@@ -8,13 +8,16 @@ from __future__ import annotations
 
 import logging
 from fractions import Fraction
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _cdd, _hull, _lp
 from ._rounding import add_up, l1_up, max_dot, max_dot_up, mul_up, sub_down
 from ._validate import SetError, as_directions, as_vector
+
+if TYPE_CHECKING:
+    from .polytope import Polytope
 
 logger = logging.getLogger(__name__)
 
@@ -118,9 +121,13 @@ class PolytopeUnary:
     def support_bounds(self, c: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(lo, hi)`` with ``lo <= h(c) <= hi`` for each direction (rows of ``c``).
 
-        ``hi`` is proven (exact rounding over the vertices, widened by their
-        error radius); ``lo`` is proven when the vertices are known exactly
-        and LP-based (margin 1e-9) otherwise.
+        Both are the exactly rounded maximum over the vertices, widened by
+        their error radius.  For a polytope known by its vertices that is a
+        proof; for an H-polytope the vertex list is complete up to the LP
+        check of :func:`mrverify.sets._hull.complete` (relative 1e-9), and for
+        an unbounded one ``hi`` is also cross-checked against an LP.  When the
+        H-bracket is not tight, ``lo`` comes from an LP on the inner side
+        minus a 1e-9 relative margin.
 
         Examples
         --------
@@ -199,7 +206,7 @@ class PolytopeUnary:
                 radius = float(np.nextafter(radius, -np.inf))
         return x, radius
 
-    def remove_redundancy(self) -> Any:
+    def remove_redundancy(self) -> Polytope:
         """An equal set with redundant rows (H) or non-extreme points (V) removed.
 
         A row is dropped only if an LP shows it is redundant with a margin,
@@ -220,7 +227,12 @@ class PolytopeUnary:
             return self._new(n=self._n, V=V, verr=float(np.nextafter(self._verr + tau, np.inf)), vtrusted=True)
         A, bin_, bout = self._hbracket()
         keep = np.ones(A.shape[0], dtype=bool)
-        candidates = sorted(_cdd.redundant_h_rows(A, bout)) if np.isfinite(bin_).all() else []
+        candidates: list[int] = []
+        if np.isfinite(bin_).all():
+            try:
+                candidates = sorted(_cdd.redundant_h_rows(A, bout))
+            except SetError:  # no hint from cdd: test every row
+                candidates = list(range(A.shape[0]))
         for i in candidates:
             keep[i] = False
             for b in [bout] if np.array_equal(bin_, bout) else [bin_, bout]:

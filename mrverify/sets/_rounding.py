@@ -13,6 +13,7 @@ whenever it is representable (so ``[-1, 1]^2 - [-1, 1]^2`` is exactly
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -47,6 +48,45 @@ def _gamma(n: int) -> float:
     return k * _U / (1.0 - k * _U)
 
 
+_SPLIT = 134217729.0  # 2^27 + 1 (Dekker)
+_SAFE_LO, _SAFE_HI = 2.0**-450, 2.0**450  # TwoProduct is exact for factors in this range
+
+
+def _dots_directed(P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row-wise ``P[j] . Q[j]`` rounded down and up, exactly.
+
+    Each product is split exactly into two floats (Dekker's TwoProduct);
+    ``math.fsum`` returns the correctly rounded sum of those ``2n`` floats,
+    i.e. of the exact dot product, and the sign of a second ``fsum`` of the
+    residual says which way it was rounded.  Rows whose products leave the
+    range where TwoProduct is exact fall back to rationals.
+    """
+    with np.errstate(all="ignore"):
+        prod = P * Q
+        ca, cb = _SPLIT * P, _SPLIT * Q
+        ah, bh = ca - (ca - P), cb - (cb - Q)
+        al, bl = P - ah, Q - bh
+        err = ((ah * bh - prod) + ah * bl + al * bh) + al * bl
+    aP, aQ = np.abs(P), np.abs(Q)
+    zero = (aP == 0.0) | (aQ == 0.0)
+    ranged = (aP >= _SAFE_LO) & (aP <= _SAFE_HI) & (aQ >= _SAFE_LO) & (aQ <= _SAFE_HI)
+    safe = np.all(zero | ranged, axis=1)
+    terms = np.concatenate([prod, err], axis=1).tolist()
+    lo = np.empty(P.shape[0])
+    hi = np.empty(P.shape[0])
+    for j, row in enumerate(terms):
+        if safe[j]:
+            r = math.fsum(row)
+            res = math.fsum(row + [-r])
+            lo[j] = r if res >= 0 else float(np.nextafter(r, -np.inf))
+            hi[j] = r if res <= 0 else float(np.nextafter(r, np.inf))
+        else:
+            x = sum((Fraction(a) * Fraction(b) for a, b in zip(P[j].tolist(), Q[j].tolist(),
+                                                               strict=True)), Fraction(0))
+            lo[j], hi[j] = float_down(x), float_up(x)
+    return lo, hi
+
+
 def max_dot(A: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Down- and up-rounded ``max_j A[i] . V[j]`` for each row ``i``.
 
@@ -58,7 +98,8 @@ def max_dot(A: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     lo, hi : (m,) arrays, the largest float ``<=`` and the smallest float
-    ``>=`` the exact maximum (both ``-inf`` if ``V`` is empty).
+    ``>=`` the exact maximum (both ``-inf`` if ``V`` is empty).  Rounding is
+    monotone, so these are the maxima of the rounded candidates.
     """
     m, n = A.shape
     if V.shape[0] == 0:
@@ -68,17 +109,12 @@ def max_dot(A: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     D = A @ V.T
     E = _gamma(n) * (np.abs(A) @ np.abs(V).T) * (1.0 + 4.0 * _U) + n * _TINY
     lower_best = np.max(D - E, axis=1)
-    lo = np.empty(m)
-    hi = np.empty(m)
-    for i in range(m):
-        cand = np.nonzero(D[i] + E[i] >= lower_best[i])[0]
-        a = [Fraction(x) for x in A[i].tolist()]
-        best = max(
-            sum((ai * Fraction(vj) for ai, vj in zip(a, V[j].tolist(), strict=True)), Fraction(0))
-            for j in cand
-        )
-        lo[i] = float_down(best)
-        hi[i] = float_up(best)
+    rows, cols = np.nonzero(D + E >= lower_best[:, None])
+    clo, chi = _dots_directed(A[rows], V[cols])
+    lo = np.full(m, -np.inf)
+    hi = np.full(m, -np.inf)
+    np.maximum.at(lo, rows, clo)
+    np.maximum.at(hi, rows, chi)
     return lo, hi
 
 
@@ -168,7 +204,7 @@ def violates(A: np.ndarray, b: np.ndarray, X: np.ndarray) -> np.ndarray:
     """For each point ``X[j]``: whether some row has ``A[i] . X[j] > b[i]`` exactly.
 
     Float products decide whenever the a-priori error bound allows; the rest
-    are decided in rationals.
+    are decided exactly (``A[i] . x > b[i]`` iff its upward rounding is).
     """
     k, n = X.shape
     if A.shape[0] == 0 or k == 0:
@@ -176,12 +212,8 @@ def violates(A: np.ndarray, b: np.ndarray, X: np.ndarray) -> np.ndarray:
     D = X @ A.T
     E = _gamma(n) * (np.abs(X) @ np.abs(A).T) * (1.0 + 4.0 * _U) + n * _TINY
     out = np.any(D - E > b, axis=1)
-    unsure = ~out & np.any(D + E > b, axis=1)
-    for j in np.nonzero(unsure)[0]:
-        xs = [Fraction(x) for x in X[j].tolist()]
-        for i in np.nonzero(D[j] + E[j] > b)[0]:
-            lhs = sum((Fraction(a) * x for a, x in zip(A[i].tolist(), xs, strict=True)), Fraction(0))
-            if lhs > Fraction(float(b[i])):
-                out[j] = True
-                break
+    pts, rows = np.nonzero(~out[:, None] & (D + E > b))
+    if pts.size:
+        _, up = _dots_directed(X[pts], A[rows])
+        np.logical_or.at(out, pts[up > b[rows]], True)
     return out

@@ -13,13 +13,16 @@ from __future__ import annotations
 import logging
 from fractions import Fraction
 from numbers import Real
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import exact
 from ._rounding import float_down
 from ._validate import SetError, as_directions, as_matrix, as_vector, readonly
+
+if TYPE_CHECKING:
+    from .polytope import Polytope
 
 logger = logging.getLogger(__name__)
 
@@ -218,7 +221,7 @@ class Ellipsoid:
             eps *= 10.0
         raise SetError(f"could not verify an outer bound of the image of {self!r} (p={p})")
 
-    def __rmatmul__(self, M: Any) -> Any:
+    def __rmatmul__(self, M: Any) -> Ellipsoid:
         """``M @ E`` for ``M`` of shape ``(p, n)`` with full row rank (OUTER, exactly verified).
 
         Examples
@@ -233,7 +236,7 @@ class Ellipsoid:
         M = as_matrix(M, "linear map M", expected=f"(p, {self._n})", cols=self._n)
         return self._image(M, np.zeros(M.shape[0]))
 
-    def __add__(self, v: Any) -> Any:
+    def __add__(self, v: Any) -> Ellipsoid:
         """``E + v`` translation (OUTER)."""
         if not isinstance(v, (np.ndarray, list, tuple)):
             return NotImplemented
@@ -242,14 +245,14 @@ class Ellipsoid:
 
     __radd__ = __add__
 
-    def __sub__(self, v: Any) -> Any:
+    def __sub__(self, v: Any) -> Ellipsoid:
         """``E - v`` translation (OUTER)."""
         if not isinstance(v, (np.ndarray, list, tuple)):
             return NotImplemented
         v = as_vector(v, "translation vector", expected=f"({self._n},)", size=self._n)
         return self._image(np.eye(self._n), -v)
 
-    def __mul__(self, alpha: Any) -> Any:
+    def __mul__(self, alpha: Any) -> Ellipsoid:
         """``alpha * E`` for ``alpha != 0`` (OUTER)."""
         if isinstance(alpha, bool) or not isinstance(alpha, Real):
             return NotImplemented
@@ -308,7 +311,7 @@ class Ellipsoid:
             return NotImplemented
         return other.contains(self)
 
-    def outer_polytope(self, *, facets: int | None = None) -> Any:
+    def outer_polytope(self, *, facets: int | None = None) -> Polytope:
         """Polytope containing ``E``; every offset is verified exactly.
 
         Parameters

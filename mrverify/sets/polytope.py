@@ -27,20 +27,24 @@ enclosures of it, and every query is answered soundly with respect to ``S``:
   convex-combination certificate); ``tol > 0`` relaxes by
   ``tol * max(1, |b_i|)``.
 * cdd (floating point) loses vertices when converting V->H (it keeps only 31
-  of the 40 true vertices of the Minkowski sum of 10 squares).  After every
-  V->H conversion only cdd's normals are kept; every offset is recomputed as
+  of the 40 true vertices of the Minkowski sum of 10 squares), and merges
+  features thinner than its internal tolerance.  After every V->H
+  conversion only cdd's normals are kept (together with brute-force normals
+  through every ``n`` points, for small inputs); every offset is recomputed as
   the *exact* maximum of ``a_i . v`` over the generators rounded up
-  (:mod:`mrverify.sets._rounding`), plus ``verr * ||a_i||_1``: every
+  (:mod:`mrverify.sets._rounding`), plus ``verr * ||a_i||_1``, so every
   generator satisfies every row exactly, whatever cdd lost (re-check with
   :func:`mrverify.sets.exact.points_in_hrep_exact`).  Facets cdd lost are
-  recovered by LP separation and the remaining distance by which the
-  H-polytope sticks out of the hull is measured and subtracted for
-  ``b_in``.  Minkowski-sum pruning drops a candidate only if it satisfies
-  every row exactly.
-* After H->V every vertex is checked against ``A v <= b + 1e-9 (1 + |b|)``
-  (violators are discarded), its outward error is bounded, and vertices cdd
-  lost are recovered by LP (each facet of the hull of the found vertices is
-  pushed against the H-polytope).
+  recovered by LP separation; the remaining distance by which the
+  H-polytope sticks out of the hull is measured and subtracted for ``b_in``.
+  Minkowski-sum pruning drops a candidate only if it satisfies every row
+  exactly (and, if the facets are not tight, only with a certified distance
+  to the hull of the kept points, which is added to ``verr``).
+* After H->V (cdd, plus all ``n``-row intersections for small inputs) every
+  vertex is checked against ``A v <= b + 1e-12 (1 + |b| + |A||v|)``
+  (violators are discarded), its outward error is bounded exactly, and
+  vertices cdd lost are recovered by LP (each facet of the hull of the found
+  vertices is pushed against the H-polytope).
 
 Known limits (documented, logged): LP-based checks (facet and vertex
 recovery, lower support bounds of H-polytopes, the inner side of V-polytopes
@@ -49,7 +53,10 @@ V-polytope's inner side is therefore flagged *uncertified* and containment
 in it uses the exact vertex certificate instead.  For unbounded sets, ray
 directions are rounded to nearest by linear maps, an invertible map of an
 unbounded H-polytope is exact only up to rounding of ``A M^{-1}``, and the
-inner side of an unbounded V-polytope is taken empty.
+inner side of an unbounded V-polytope is taken empty.  ``support`` of an
+H-polytope whose vertices are not yet known is an LP value: accurate to HiGHS
+tolerances only (it can be off by ~1e-5 relative on slivers with 1e-9-thin
+features); ``support_bounds`` uses the verified vertices instead.
 """
 
 from __future__ import annotations
@@ -105,6 +112,8 @@ class Polytope(PolytopeUnary, PolytopeBinary, PolytopeContainment):
 
     def __init__(self, A: Any, b: Any) -> None:
         A = as_matrix(A, "Polytope A")
+        if A.shape[1] == 0:
+            raise SetError(f"Polytope A must have n >= 1 columns; got shape {A.shape}")
         b = as_vector(b, "Polytope b", expected=f"({A.shape[0]},) to match A", size=A.shape[0])
         self._init(n=A.shape[1], A=A, bin=b, bout=b, bincert=True)
 
@@ -231,9 +240,9 @@ class Polytope(PolytopeUnary, PolytopeBinary, PolytopeContainment):
         bout = add_up(tight, mul_up(self._verr, l1)) if self._verr else tight
         if V.shape[0] == 0:
             bin_ = tight
-        elif R.shape[0]:
-            logger.warning("inner H-representation of an unbounded V-polytope is not certified;"
-                           " using the empty set as inner bound")
+        elif R.shape[0] or not np.isfinite(tau):
+            logger.warning("inner H-representation of %s V-polytope is not certified; using the"
+                           " empty set as inner bound", "an unbounded" if R.shape[0] else "this")
             bin_ = np.full(A.shape[0], -np.inf)
         else:
             shrink = float(np.nextafter(tau + self._verr, np.inf))
@@ -247,13 +256,14 @@ class Polytope(PolytopeUnary, PolytopeBinary, PolytopeContainment):
         if self._V is not None:
             return
         A, bout = self._A, self._bout
-        V, R, err = _hull.verified_vrep(A, bout)
+        report: dict = {}
+        V, R, err = _hull.verified_vrep(A, bout, report=report)
         if V.shape[0] == 0:
             x = _lp.feasible_point(A, bout)
             if x is not None:  # cdd says empty, the LP disagrees: rebuild from the LP point
                 logger.warning("cdd found a polytope empty but an LP found a point")
                 V = x[None, :]
-        if V.shape[0] and R.shape[0] == 0:
+        if V.shape[0] and R.shape[0] == 0 and not report.get("complete"):
             full = _hull.complete(A, bout, V)
             if full.shape[0] > V.shape[0]:
                 V, err = full, _hull.vertex_error(A, bout, full)

@@ -81,10 +81,10 @@ def test_directed_rounding_helpers() -> None:
     assert violates(np.array([[1.0, 1.0]]), np.array([0.3]), np.array([[0.1, 0.2]]))[0]
 
 
-@pytest.mark.parametrize("n", [1, 3])
-def test_max_dot_is_exact_upper_rounding(n: int) -> None:
+@pytest.mark.parametrize(("n", "scale"), [(1, 1.0), (3, 1.0), (3, 1e-300), (2, 1e250)])
+def test_max_dot_is_exact_upper_rounding(n: int, scale: float) -> None:
     rng = np.random.default_rng(n)
-    A, V = rng.normal(size=(5, n)), rng.normal(size=(7, n))
+    A, V = rng.normal(size=(5, n)), rng.normal(size=(7, n)) * scale  # also outside TwoProduct's range
     lo, hi = max_dot(A, V)
     for i in range(5):
         best = max(sum(Fraction(a) * Fraction(v) for a, v in zip(A[i], row, strict=True)) for row in V)

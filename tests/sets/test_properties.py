@@ -94,7 +94,7 @@ def test_support_of_linear_image(V: np.ndarray, seed: int, extra_rows: int) -> N
     C = _directions(M.shape[0], seed)
     for P in (Polytope.from_vertices(V), Polytope(Polytope.from_vertices(V).A,
                                                   Polytope.from_vertices(V).b)):
-        h = (M @ P).support(C)
+        _, h = (M @ P).support_bounds(C)  # from verified vertices (not an LP)
         ref = _brute_support(V, C @ M)  # h(M P, c) = h(P, M' c)
         assert np.all(h >= ref - 1e-9 * (1 + np.abs(ref)))
         assert _close(h, ref, 1e-7)
@@ -145,10 +145,10 @@ def test_h_and_v_forms_agree(V: np.ndarray, seed: int) -> None:
         assert Fraction(hi) >= best > Fraction(float(np.nextafter(hi, -np.inf)))
     H_v = Polytope(P.A, P.b)
     _ = H_v.vertices  # cdd H->V, verified and completed
-    assert _close(H_v.support(C), ref)
+    assert _close(H_v.support(C), ref, 1e-8)  # P.A, P.b are outer: tight to ~1e-9 at worst
     assert np.all(H_v.support(C) >= ref - 1e-12 * (1 + np.abs(ref)))
-    if _fat(V):  # HiGHS is accurate to ~1e-10 only on well-conditioned problems
-        assert _close(Polytope(P.A, P.b).support(C), ref)  # LP path (no vertices)
+    if _fat(V):  # HiGHS is accurate to ~1e-9 relative only on well-conditioned problems
+        assert _close(Polytope(P.A, P.b).support(C), ref, 1e-7)  # LP path (no vertices)
 
 
 def _fat(V: np.ndarray) -> bool:

@@ -18,6 +18,7 @@ BAD: list[tuple[str, Callable[[], Any], type[Exception], str]] = [
     ("A 1-D", lambda: Polytope([1.0, 2.0, 3.0], [1.0]), SetError,
      r"Polytope A must be a 2-D array of shape \(m, n\); got shape \(3,\)"),
     ("A 3-D", lambda: Polytope(np.zeros((1, 2, 2)), [1.0]), SetError, r"Polytope A .*got shape \(1, 2, 2\)"),
+    ("A no columns", lambda: Polytope(np.zeros((0, 0)), []), SetError, r"n >= 1 columns"),
     ("b length", lambda: Polytope([[1.0, 0.0]], [1.0, 2.0]), SetError,
      r"Polytope b must have shape \(1,\) to match A; got shape \(2,\)"),
     ("b 2-D", lambda: Polytope([[1.0, 0.0]], [[1.0]]), SetError, r"Polytope b must be a 1-D array"),
