@@ -22,7 +22,7 @@ import logging
 
 import numpy as np
 
-from . import _brute, _cdd
+from . import _brute, _cdd, _lp
 from ._rounding import max_dot_up, violates
 from ._validate import SetError
 
@@ -70,6 +70,9 @@ def outer_hrep(V: np.ndarray, R: np.ndarray, *,
             logger.warning("dropping %d cdd rows that a ray violates", int((~ok).sum()))
         A = A[ok]
         return np.ascontiguousarray(A), max_dot_up(A, V), np.inf
+    if _lp.recession_directions(A):  # cdd (or rounding) left the rows unbounded: add a box
+        logger.info("facet normals of a bounded set do not bound it; adding box rows")
+        A = _unique_rows(np.vstack([A, np.eye(n), -np.eye(n)]))
     b = max_dot_up(A, V)
     if not measure:
         return np.ascontiguousarray(A), b, np.nan
@@ -111,8 +114,6 @@ def _unique_rows(A: np.ndarray) -> np.ndarray:
 
 def hull_distances(W: np.ndarray, V: np.ndarray) -> np.ndarray:
     """Upper bounds (2-norm) on the distance of each ``W[i]`` to ``conv(V)``."""
-    from . import _lp
-
     k, n = V.shape
     vabs = float(np.abs(V).max(initial=0.0))
     slop = 4 * (k + n + 2) * _EPS * vabs
@@ -132,8 +133,6 @@ def hull_distances(W: np.ndarray, V: np.ndarray) -> np.ndarray:
 
 def _complete_facets(A: np.ndarray, b: np.ndarray, V: np.ndarray, *,
                      max_rounds: int = 30) -> tuple[np.ndarray, np.ndarray, float]:
-    from . import _lp
-
     vabs = float(np.abs(V).max(initial=0.0))
     for _ in range(max_rounds):
         report: dict = {}
@@ -218,12 +217,13 @@ def verified_vrep(A: np.ndarray, b: np.ndarray, *,
     if A.shape[0] and R.shape[0]:
         rv = R @ A.T
         ok = np.all(rv <= FEAS_TOL * (np.abs(R) @ np.abs(A).T), axis=1)
+        if ok.any() and V.shape[0]:  # a ray must be a direction of unboundedness (LP check)
+            ok[ok] = [_lp.lp_max(A, b, r) == np.inf for r in R[ok]]
         if not ok.all():
-            logger.warning("discarding %d cdd rays that leave the polyhedron", int((~ok).sum()))
+            logger.info("discarding %d cdd rays that are not rays of the polyhedron",
+                        int((~ok).sum()))
             R = R[ok]
     if failed:
-        from . import _lp
-
         for c in np.vstack([np.eye(n), -np.eye(n)]):
             if _lp.lp_max(A, b, c) == np.inf:
                 raise SetError("cdd failed on an unbounded polyhedron; rays unknown")
@@ -300,16 +300,14 @@ def complete(A: np.ndarray, b: np.ndarray, V: np.ndarray, *, rel: float = 1e-9,
     vertex and is added.  On return ``conv(V)`` agrees with the polytope up to
     the LP tolerance.
     """
-    from . import _lp
-
     n = A.shape[1]
     if V.shape[0] == 0:
         return V
     for _ in range(max_rounds):
-        G = np.vstack([np.eye(n), -np.eye(n)])  # the hull's facets, else coordinate directions
+        G = np.vstack([np.eye(n), -np.eye(n)])  # coordinate directions and the hull's facets
         if V.shape[0] > n:
             try:
-                G = candidate_normals(V, np.zeros((0, n)))
+                G = np.vstack([candidate_normals(V, np.zeros((0, n))), G])
             except SetError:
                 pass
             # test directions only: near-duplicates add LPs, not information

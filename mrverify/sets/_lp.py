@@ -11,7 +11,7 @@ from ._validate import SetError
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["lp_max", "argmax", "argmax_batch", "hull_weights", "hull_weights_batch", "hull_combination", "separating_normal", "feasible_point", "chebyshev"]
+__all__ = ["lp_max", "argmax", "argmax_batch", "recession_directions", "hull_weights", "hull_weights_batch", "hull_combination", "separating_normal", "feasible_point", "chebyshev"]
 
 _OPTIMAL, _ITER, _INFEASIBLE, _UNBOUNDED = 0, 1, 2, 3
 _OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
@@ -73,11 +73,29 @@ def argmax_batch(A: np.ndarray, b: np.ndarray, G: np.ndarray) -> np.ndarray | No
     from scipy import sparse
 
     N, n = G.shape
+    if N == 0:
+        return np.zeros((0, n))
     Aub = sparse.block_diag([sparse.csr_matrix(A)] * N, format="csr")
     res = _linprog(-G.ravel(), A_ub=Aub, b_ub=np.tile(b, N), bounds=[(None, None)] * (N * n))
     if res.status != _OPTIMAL:
         return None
     return np.asarray(res.x, dtype=float).reshape(N, n)
+
+
+def recession_directions(A: np.ndarray) -> bool:
+    """Whether ``{d : A d <= 0}`` contains a non-zero direction (the rows do not bound)."""
+    n = A.shape[1]
+    if A.shape[0] == 0:
+        return True
+    from scipy import sparse
+
+    G = np.vstack([np.eye(n), -np.eye(n)])
+    Aub = sparse.block_diag([sparse.csr_matrix(A)] * (2 * n), format="csr")
+    res = _linprog(-G.ravel(), A_ub=Aub, b_ub=np.zeros(2 * n * A.shape[0]),
+                   bounds=[(-1.0, 1.0)] * (2 * n * n))
+    if res.status != _OPTIMAL:
+        return True  # undecided: say "unbounded" so that callers add bounding rows
+    return bool(-res.fun > 1e-9)
 
 
 def hull_weights(V: np.ndarray, w: np.ndarray) -> np.ndarray:

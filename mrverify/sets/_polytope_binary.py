@@ -237,12 +237,18 @@ class PolytopeBinary:
         E = np.abs(Ap @ M - A) + 4 * (n + 2) * np.finfo(float).eps * (np.abs(Ap) @ np.abs(M)
                                                                        + np.abs(A))
         cert = self._bincert
+        kw: dict[str, Any] = {}
         if self.is_bounded():
             V, _, verr = self._full_vrep()
             xmax = np.max(np.abs(V), axis=0) + verr
             delta = add_up(E @ xmax * (1 + 1e-6), np.zeros(A.shape[0]))
+            # the mapped vertices too: widening rows moves the tip of a sharp wedge far
+            # (by delta / angle), mapping the vertices does not
+            W, err = matmul_error(V, M)
+            verr_new = _up_sum(float(mul_up(verr, np.array([float(np.max(l1_up(M)))]))[0]), err)
+            kw = dict(V=W, verr=verr_new)
         else:
             logger.warning("linear map of an unbounded H-polytope: rows exact only up to rounding")
             delta, cert = np.zeros(A.shape[0]), False
         return self._new(n=n, A=Ap, bin=sub_down(bin_, delta), bout=add_up(bout, delta),
-                         bincert=cert)
+                         bincert=cert, **kw)
