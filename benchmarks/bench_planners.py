@@ -18,7 +18,6 @@ tube of the box S_e_bar under A_K (no terminal set), said in the output.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import logging
 import time
 from pathlib import Path
@@ -34,28 +33,9 @@ from mrverify.design import load_design
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "segway"
 
 
-def stand_in_sets(design) -> MpcSets:
-    """Tube of the box S_e_bar (half-widths from the ellipsoid) under A_K, no terminal set."""
-    N = design.horizon
-    s = MpcSets.untightened(design, period=design.planner_period, horizon=N)
-    r = 1.0 / np.sqrt(np.diag(design.S_e.Q_e))
-
-    def support(C):
-        out, D = np.zeros((N + 1, C.shape[0])), C.copy()
-        for k in range(1, N + 1):
-            out[k] = out[k - 1] + np.abs(D) @ r
-            D = D @ s.A_K
-        return out
-
-    return dataclasses.replace(s, state_rhs=s.state_rhs - support(s.state_rows),
-                               input_rhs=s.input_rhs - support(s.input_rows @ s.K))
-
-
 def design_sets(design) -> tuple[MpcSets, str]:
-    try:
-        from mrverify.pipeline import compute_sets
-    except ImportError:
-        return stand_in_sets(design), "stand-in box tube"
+    from mrverify.pipeline import compute_sets
+
     return MpcSets.coerce(compute_sets(design)), "compute_sets"
 
 
