@@ -48,7 +48,7 @@ def excerpt(text: object, limit: int = EXCERPT_CHARS) -> str:
     Examples
     --------
     >>> excerpt("x" * 1000, limit=10)
-    "'xxxxxxxxx... (1002 characters)"
+    "'xxxxxxxx... (1002 characters)"
     """
     shown = repr(text)
     if len(shown) <= limit:
