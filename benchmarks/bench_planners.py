@@ -11,8 +11,7 @@ the ones a simulation would see. "wall" is the whole ``plan`` call, "solver"
 the solver's own time. The tube MPC is also timed with its cvxpy form built
 once and with a cvxpy problem rebuilt at every solve (as the published code did).
 
-Sets: ``mrverify.pipeline.compute_sets`` when available, otherwise a stand-in
-tube of the box S_e_bar under A_K (no terminal set), said in the output.
+Sets: ``mrverify.tube.sets_for_design.compute_sets``.
 """
 
 from __future__ import annotations
@@ -34,7 +33,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "segway"
 
 
 def design_sets(design) -> tuple[MpcSets, str]:
-    from mrverify.pipeline import compute_sets
+    from mrverify.tube.sets_for_design import compute_sets
 
     return MpcSets.coerce(compute_sets(design)), "compute_sets"
 

@@ -14,14 +14,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from mrverify import __version__
+from mrverify.errors import BadInput, UsageError
 
 logger = logging.getLogger("mrverify")
 
 EXIT_OK, EXIT_FAILS, EXIT_BAD_INPUT, EXIT_REJECTED = 0, 1, 2, 3
-
-
-class UsageError(Exception):
-    """Bad command-line input detected after argument parsing (exit 2)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -141,7 +138,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DesignError as exc:
         sys.stderr.write(f"mrverify: error: {exc}\n")
         return EXIT_BAD_INPUT
-    except UsageError as exc:
+    except BadInput as exc:  # UsageError, UnsupportedDesign and the registry's errors
         sys.stderr.write(f"mrverify: error: {exc}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

@@ -35,11 +35,28 @@ class RunSpec:
         return f"{name} {rate:g} Hz, N = {N}"
 
 
+def run_one(design: Design, controller: str, *, rate_hz: float | None = None,
+            horizon: int | None = None, duration: float | None = None,
+            integrator: str = "rk4", weights: str = "per-time"):
+    """Build ``controller`` (:func:`mrverify.control.registry.build_controller`) and simulate it.
+
+    Returns ``(trajectory, label)``; progress is reported on stderr or the log.
+    """
+    from mrverify.control.registry import build_controller
+    from mrverify.loop.hybrid import simulate
+    from mrverify.progress import Progress
+
+    planner, low, label = build_controller(design, controller, rate_hz=rate_hz, horizon=horizon,
+                                           weights=weights)
+    logger.info("simulating %s for %g s: %s", design.name, duration or design.duration, label)
+    traj = simulate(design, planner, low, duration=duration, integrator=integrator,
+                    progress=Progress(label, logger=logger))
+    return traj, label
+
+
 def compare(design: Design, specs: Sequence[RunSpec], *, duration: float | None = None,
             integrator: str = "rk4") -> dict:
     """Run every spec on ``design``; returns {label: Trajectory} in order."""
-    from mrverify.commands.simulate import run_one
-
     runs = {}
     for spec in specs:
         traj, _ = run_one(design, spec.controller, rate_hz=spec.rate_hz, horizon=spec.horizon,

@@ -15,8 +15,9 @@ logger = logging.getLogger(__name__)
 
 def run_demo(args) -> int:
     from mrverify.commands.sets import sets_json, sets_table
-    from mrverify.commands.simulate import run_one, summarise, write_plots
-    from mrverify.pipeline import compute_sets
+    from mrverify.commands.simulate import summarise, write_plots
+    from mrverify.studies import run_one
+    from mrverify.tube.sets_for_design import compute_sets
 
     out = Path(args.out)
     design = load_embedded()

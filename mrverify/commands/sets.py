@@ -103,8 +103,8 @@ def sets_table(ds) -> str:
 
 
 def run_sets(args) -> int:
-    from mrverify.cli import UsageError
-    from mrverify.pipeline import UnsupportedDesign, compute_sets
+    from mrverify.errors import UnsupportedDesign, UsageError
+    from mrverify.tube.sets_for_design import compute_sets
 
     design = load_design(args.design)
     try:

@@ -9,76 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from mrverify.design import Design, load_design
+from mrverify.studies import run_one
 
 logger = logging.getLogger(__name__)
-
-CONTROLLERS = ("proposed", "linear-mpc", "nonlinear-mpc")
-
-
-def _rate_period(design: Design, rate_hz: float | None) -> float:
-    from mrverify.cli import UsageError
-    from mrverify.control.mpc_sets import rate_period
-
-    if rate_hz is None:
-        return design.planner_period
-    try:
-        return rate_period(design, rate_hz)
-    except ValueError:
-        raise UsageError(f"--planner-rate {rate_hz:g} Hz: expected a rate whose period is a whole "
-                         f"multiple of the low-level period {design.low_level_period:g} s") from None
-
-
-def build_controller(design: Design, controller: str, *, rate_hz: float | None = None,
-                     horizon: int | None = None, weights: str = "per-time"):
-    """(planner, low_level or None, label) for one of :data:`CONTROLLERS`.
-
-    Baselines use the tube of the design's planner period at the same times and,
-    by default, stage weights scaled by their period (``weights="per-time"``).
-    """
-    from mrverify.cli import UsageError
-
-    period = _rate_period(design, rate_hz)
-    N = design.horizon if horizon is None else horizon
-    if controller == "proposed":
-        from mrverify.control.cbf_qp import CbfQp
-        from mrverify.control.tube_mpc import TubeMpc
-        from mrverify.pipeline import compute_sets
-
-        sets = compute_sets(design, period=period, horizon=N)
-        return (TubeMpc.from_design(design, sets), CbfQp.from_design(design),
-                f"proposed ({1 / period:g} Hz, N = {N})")
-    if controller == "linear-mpc":
-        from mrverify.control.baselines import LinearMpc
-
-        # the tube E_j of the design's planner period, applied at the same times (a tube
-        # rebuilt at a faster rate would add all of S_e_bar every step: see README)
-        return (LinearMpc.from_design(design, rate_hz=1 / period, horizon=N,
-                                      tightening="design-time", weights=weights), None,
-                f"linear MPC ({1 / period:g} Hz, N = {N})")
-    if controller == "nonlinear-mpc":
-        from mrverify.control.baselines import NonlinearMpc
-
-        try:
-            planner = NonlinearMpc.from_design(design, rate_hz=1 / period, horizon=N,
-                                               tightening="design-time", weights=weights)
-        except ImportError as exc:
-            raise UsageError(str(exc)) from None
-        return planner, None, f"nonlinear MPC ({1 / period:g} Hz, N = {N})"
-    raise UsageError(f"--controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
-
-
-def run_one(design: Design, controller: str, *, rate_hz=None, horizon=None, duration=None,
-            integrator: str = "rk4", weights: str = "per-time"):
-    """Build a controller and simulate it with progress; returns (trajectory, label)."""
-    from mrverify.loop.hybrid import simulate
-    from mrverify.progress import Progress
-
-    planner, low, label = build_controller(design, controller, rate_hz=rate_hz, horizon=horizon,
-                                           weights=weights)
-    logger.info("simulating %s for %g s: %s", design.name, duration or design.duration, label)
-    traj = simulate(design, planner, low, duration=duration, integrator=integrator,
-                    progress=Progress(label, logger=logger))
-    return traj, label
 
 
 def summarise(traj, design: Design, label: str) -> tuple[str, bool]:

@@ -1,6 +1,6 @@
 """The constraint data an MPC planner reads, validated once: :class:`MpcSets`.
 
-The tube floor (``mrverify.pipeline.compute_sets``) returns an object with the
+The tube floor (``mrverify.tube.sets_for_design.compute_sets``) returns an object with the
 fields listed below; :meth:`MpcSets.coerce` copies them into an immutable value
 and checks every shape, so that a mismatch is reported by field name when the
 planner is built and not as a solver error later.
@@ -178,19 +178,9 @@ class MpcSets:
 
 def compute_mpc_sets(design: Any, *, period: float | None = None,
                      horizon: int | None = None) -> MpcSets:
-    """``mrverify.pipeline.compute_sets(design, period=..., horizon=...)``, validated.
+    """``mrverify.tube.sets_for_design.compute_sets(design, period=..., horizon=...)``, validated."""
+    from mrverify.tube.sets_for_design import compute_sets
 
-    Raises
-    ------
-    ImportError
-        When the pipeline (the tube floor) is not available; pass ``sets``
-        explicitly then.
-    """
-    try:
-        from mrverify.pipeline import compute_sets
-    except ImportError as exc:
-        raise ImportError("no sets given and mrverify.pipeline.compute_sets is not available "
-                          f"({exc}); pass sets=... explicitly") from exc
     return MpcSets.coerce(compute_sets(design, period=period, horizon=horizon))
 
 

@@ -125,7 +125,7 @@ class TubeMpc:
     def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel") -> TubeMpc:
         """The planner of ``design`` at its planner period and horizon.
 
-        ``sets`` defaults to ``mrverify.pipeline.compute_sets(design)``; the
+        ``sets`` defaults to ``mrverify.tube.sets_for_design.compute_sets(design)``; the
         cost convention is ``design.cost_convention``.
         """
         if sets is None:

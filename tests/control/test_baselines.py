@@ -174,7 +174,6 @@ def test_nonlinear_mpc_infeasible_falls_back(ex2):
 
 def test_rate_tightening_empties_example2_at_20hz(ex2):
     """W added at every 50 ms step empties |theta| <= 0.78 within 1 s; design-time does not."""
-    pytest.importorskip("mrverify.pipeline")
     rate = LinearMpc.from_design(ex2, rate_hz=20, horizon=20, tightening=True)
     assert rate.sets.state_rhs[-1].min() < 0.0
     r = rate.plan(ex2.initial_state, 0.0)

@@ -39,7 +39,7 @@ def _sets(design, kind: str) -> MpcSets:
     if kind == "untightened":
         return MpcSets.untightened(design, period=design.planner_period, horizon=design.horizon)
     elif kind == "compute_sets":
-        pipeline = pytest.importorskip("mrverify.pipeline")
+        from mrverify.tube import sets_for_design as pipeline
         return MpcSets.coerce(pipeline.compute_sets(design))
     else:
         raise ValueError(f"unknown sets kind {kind!r}")
@@ -125,7 +125,7 @@ def test_first_input_matches_the_published_code(pub1):
     """
     if not PUBLISHED_U_MPC.is_file():
         pytest.skip(f"published-code reference data not found at {PUBLISHED_U_MPC}")
-    pipeline = pytest.importorskip("mrverify.pipeline")
+    from mrverify.tube import sets_for_design as pipeline
     assert pub1.cost_convention == "published"
     sets = MpcSets.coerce(pipeline.compute_sets(pub1))
     assert sets.terminal_rows is None and sets.terminal_reason

@@ -1,6 +1,6 @@
 """Tube MPC planner (eq. ftocp / eq. vPolicy) on the Segway examples.
 
-Until ``mrverify.pipeline.compute_sets`` lands, the tightened sets come from
+Besides ``mrverify.tube.sets_for_design.compute_sets``, tightened sets come from
 ``box_tube_sets`` below: the tube of a box ``W`` with half-widths ``r``,
 ``h(E_k, c) = sum_{j<k} sum_i |((A_K^j)' c)_i| r_i``, no terminal set. The
 fixture itself is checked against the published code's tightening files.
@@ -248,7 +248,7 @@ def test_bad_arguments(ex1, kwargs, x, exc, match):
 @pytest.mark.parametrize("name", ["example1", "example2"])
 def test_with_compute_sets(name):
     """The real tube floor: same tightening as the fixture, and its terminal set is met."""
-    pipeline = pytest.importorskip("mrverify.pipeline")
+    from mrverify.tube import sets_for_design as pipeline
     d = load_design(EXAMPLES / f"{name}.toml")
     real = MpcSets.coerce(pipeline.compute_sets(d))
     fixture = box_tube_sets(d)

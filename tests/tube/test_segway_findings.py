@@ -10,7 +10,7 @@ import pytest
 
 from mrverify.design import load_design
 from mrverify.design.schema import GainSpec, OuterBoundSpec
-from mrverify.pipeline import compute_sets
+from mrverify.tube.sets_for_design import compute_sets
 
 SEGWAY = Path(__file__).resolve().parents[2] / "examples" / "segway"
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from mrverify.design import Design
 from mrverify.design.schema import HalfSpaces
+from mrverify.errors import UnsupportedDesign
 from mrverify.sets import Ellipsoid, Polytope
 from mrverify.tube.discretise import DiscreteModel, discretise, lqr_gain, spectral_radius
 from mrverify.tube.invariant import RPIResult, maximal_rpi
@@ -27,13 +28,7 @@ from mrverify.tube.tube import tube_interface
 
 logger = logging.getLogger(__name__)
 
-
-class UnsupportedDesign(ValueError):
-    """The design is valid but asks for something the tube floor cannot do yet."""
-
-    def __init__(self, key: str, expected: str) -> None:
-        self.key = key
-        super().__init__(f"key '{key}': {expected}")
+__all__ = ["DesignSets", "UnsupportedDesign", "compute_sets", "error_set_outer", "resolve_gain"]
 
 
 @dataclass(frozen=True)
