@@ -1,0 +1,355 @@
+"""Many closed-loop trials at once: the low level vectorised across trials.
+
+:func:`simulate_batch` runs B trials of the hybrid loop of
+:mod:`mrverify.loop.hybrid` in lockstep. Per planner period each trial's
+planner is called in turn (each trial has its own planner object, built once
+and :meth:`reset` between trials, so only its data change: the reset state
+enters Clarabel's ``b``). Between planner times every 1 ms sample is one pass
+over arrays of shape (B,):
+
+* the CLF-CBF rows are the very code object that
+  :func:`~mrverify.control.lie.compile_rows` generates for the scalar
+  simulator, re-bound to numpy functions instead of :mod:`math`;
+* the one-input QP is the closed form of
+  :mod:`mrverify.control.cbf_closed_form` written over arrays (interval,
+  clip); a trial whose QP is not feasible there (infeasible, non-finite) is
+  solved by the controller's own scalar ``solve_flat``, so its fallback is the
+  single-trial one exactly;
+* the integrator is the code object of :func:`~mrverify.loop.integrate.make_step`,
+  re-bound to numpy in the same way (RK4 or Euler, the same sub-steps).
+
+IEEE arithmetic is the same elementwise in numpy and in Python floats; only
+``sin``/``cos`` may differ in the last bit between numpy and the C library,
+so the batched and the single-trial runs agree to about 1e-12 (asserted to
+1e-9 on every logged signal in ``tests/loop/test_batch.py``). With fewer than
+``vector_min`` live trials the single-trial flow loop is used per trial.
+
+Two perturbations are available for falsification (neither exists in the
+single-trial simulator; with both absent the runs are the same):
+
+* ``initial_error[b]``: the planner starts from ``x0[b]`` (``x_bar(0) =
+  x0``) while the true state is ``x0 + e0``;
+* ``reset_error[b, k]`` (NaN rows = none): at the reset k >= 1 the left limit
+  is replaced by ``x_bar^-(t_k) + e`` before ``Δ`` is applied, a point of
+  ``Δ({x_bar^-} ⊕ S_e)`` when ``e`` is in S_e.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import math
+import time
+import types
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from mrverify.control.base import LowLevel, Planner
+from mrverify.control.cbf_closed_form import interval
+from mrverify.control.cbf_qp import STATUSES
+from mrverify.control.lie import compile_rows
+from mrverify.design.schema import Design
+from mrverify.loop import hybrid
+from mrverify.loop.integrate import PlanningFlow, make_step
+from mrverify.loop.trajectory import Event, Trajectory
+
+__all__ = ["simulate_batch", "vectorise_scalar_code"]
+
+logger = logging.getLogger(__name__)
+
+_OPTIMAL, _NONFINITE = STATUSES.index("optimal"), STATUSES.index("nonfinite")
+
+
+@functools.lru_cache(maxsize=1)
+def _numpy_namespace() -> dict:
+    ns: dict = {}
+    for name in dir(math):
+        if not name.startswith("_"):
+            ns[name] = getattr(np, name, getattr(math, name))
+    ns.update(abs=np.abs, range=range,
+              min=lambda *a: functools.reduce(np.minimum, a),
+              max=lambda *a: functools.reduce(np.maximum, a))
+    return ns
+
+
+def vectorise_scalar_code(fn: Callable) -> Callable:
+    """The same generated code as ``fn`` (a ``math``-module function), with numpy globals.
+
+    Examples
+    --------
+    >>> import math
+    >>> def f(x):
+    ...     return sin(x) + 1.0
+    >>> g = vectorise_scalar_code(types.FunctionType(f.__code__, vars(math)))
+    >>> g(np.zeros(2)).tolist()
+    [1.0, 1.0]
+    """
+    return types.FunctionType(fn.__code__, _numpy_namespace(), fn.__name__, fn.__defaults__)
+
+
+class _VectorQp:
+    """The closed-form one-input CLF-CBF QP over arrays (see the module docstring)."""
+
+    def __init__(self, low_level) -> None:
+        self.scalar = low_level.solve_flat
+        self.m, self.c1 = low_level.m, low_level.c1
+        self.ev = vectorise_scalar_code(compile_rows(low_level.rows))
+        lo, hi, _ = interval(list(zip(low_level.A_U[:, 0].tolist(), low_level.b_U.tolist(),
+                                      strict=True)))
+        self.ulo, self.uhi = lo, hi
+
+    def __call__(self, cols: tuple, lanes: np.ndarray):
+        B = lanes.size
+        with np.errstate(all="ignore"):
+            vals = np.array(np.broadcast_arrays(*self.ev(*cols)), dtype=float).reshape(-1, B)
+            a_V, b_V = vals[0], vals[1]
+            lo, hi = np.full(B, self.ulo), np.full(B, self.uhi)
+            ok = np.isfinite(vals.sum(axis=0))
+            for i in range(self.m):
+                a, b = vals[2 + 2 * i], vals[3 + 2 * i]
+                r = b / a
+                hi = np.where(a > 0.0, np.minimum(hi, r), hi)
+                lo = np.where(a < 0.0, np.maximum(lo, r), lo)
+                ok &= ~((a == 0.0) & (b < 0.0))
+            ok &= lo <= hi
+            u0 = self.c1 * a_V * np.minimum(b_V, 0.0) / (1.0 + self.c1 * a_V * a_V)
+            u = np.minimum(np.maximum(u0, lo), hi)
+            gamma = np.maximum(0.0, a_V * u - b_V)
+        code = np.zeros(B, dtype=int)
+        for j in np.flatnonzero(~ok):
+            uj, gj, cj = self.scalar(tuple(float(c[j]) for c in cols))
+            u[j], gamma[j], code[j] = uj[0], gj, cj
+        return u[:, None], gamma, code
+
+
+class _PerLaneQp:
+    """Any low level through its scalar ``solve``/``solve_flat``, lane by lane."""
+
+    def __init__(self, solve, d: int) -> None:
+        self.solve, self.d = solve, d
+
+    def __call__(self, cols: tuple, lanes: np.ndarray):
+        B = lanes.size
+        u, gamma, code = np.zeros((B, self.d)), np.zeros(B), np.zeros(B, dtype=int)
+        for j in range(B):
+            uj, gamma[j], code[j] = self.solve(tuple(float(c[j]) for c in cols))
+            u[j] = uj
+        return u, gamma, code
+
+
+class _Lane:
+    """One trial's state and logs."""
+
+    def __init__(self, n: int, d: int, total: int) -> None:
+        self.X, self.XB = np.zeros((total, n)), np.zeros((total, n))
+        self.U, self.G = np.zeros((total, d)), np.zeros(total)
+        self.C, self.Q = np.zeros(total, dtype=int), np.zeros(total)
+        self.events: list[Event] = []
+        self.plans: list[dict] = []
+        self.x: tuple = ()
+        self.seq: list | None = None
+        self.xbar_end: tuple = ()
+        self.i1, self.stop = 0, ""
+
+
+def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLevel | None,
+                   x0: np.ndarray, *, duration: float | None = None,
+                   initial_error: np.ndarray | None = None, reset_error: np.ndarray | None = None,
+                   integrator: str = "rk4", substeps: int = 2,
+                   vector_min: int = 4) -> list[Trajectory]:
+    """Run ``len(x0)`` trials of the hybrid loop at once; one Trajectory per trial.
+
+    Parameters
+    ----------
+    design : Design
+    planners : sequence of Planner
+        At least one per trial, all with the same period; trial b uses
+        ``planners[b]``, which is ``reset()`` first when it has that method.
+    low_level : LowLevel or None
+        As for :func:`~mrverify.loop.hybrid.simulate`; the one-input
+        :class:`~mrverify.control.cbf_qp.CbfQp` in closed form is vectorised,
+        any other is called trial by trial.
+    x0 : array_like, shape (B, n)
+    duration : float, optional
+    initial_error : array_like, shape (B, n), optional
+        True ``x(0) = x0 + e0`` while the planner starts at ``x0``.
+    reset_error : array_like, shape (B, K, n), optional
+        At reset k >= 1 with a finite row: ``x^- := x_bar^-(t_k) + e``.
+    integrator, substeps
+        As for :func:`~mrverify.loop.hybrid.simulate`.
+    vector_min : int
+        Fewest live trials for the vectorised flow (else the scalar loop per trial).
+
+    Returns
+    -------
+    list of Trajectory
+
+    Examples
+    --------
+    >>> from mrverify.design import load_embedded
+    >>> from mrverify.control.base import PlanResult
+    >>> class Hold:
+    ...     period = 0.5
+    ...     def plan(self, x, t):
+    ...         return PlanResult(np.zeros(1), x.copy(), "optimal", True, 0.0, 0.0)
+    >>> design = load_embedded()
+    >>> runs = simulate_batch(design, [Hold(), Hold()], None, np.zeros((2, 4)), duration=1.0)
+    >>> [r.x.shape for r in runs]
+    [(1000, 4), (1000, 4)]
+    """
+    start_wall = time.perf_counter()
+    n, d, dt = design.n, design.d, design.low_level_period
+    X0 = np.array(x0, dtype=float).reshape(-1, n)
+    B = X0.shape[0]
+    if len(planners) < B:
+        raise ValueError(f"planners: expected at least {B} (one per trial), got {len(planners)}")
+    period, m = hybrid._steps_per_period(planners[0], dt)
+    if any(abs(float(p.period) - period) > 1e-12 for p in planners[:B]):
+        raise ValueError("planners: every planner must have the same period")
+    duration = design.duration if duration is None else float(duration)
+    total = int(round(duration / dt))
+    if not math.isfinite(duration) or total < 1:
+        raise ValueError(f"duration must be at least one low-level period ({dt} s), got {duration}")
+    if not np.all(np.isfinite(X0)):
+        raise ValueError("x0 must be finite")
+    E0 = np.zeros((B, n)) if initial_error is None else np.array(initial_error, float).reshape(B, n)
+    K_resets = (total + m - 1) // m
+    RE = None if reset_error is None else np.array(reset_error, float).reshape(B, -1, n)
+    step = make_step(design, integrator=integrator, substeps=substeps)
+    vstep = vectorise_scalar_code(step)
+    flow = PlanningFlow(design.A, design.B, dt, m)
+    solve, table = hybrid._low_level_fn(low_level, n, d)
+    if low_level is not None and getattr(low_level, "solver", None) == "closed_form":
+        vqp: Callable = _VectorQp(low_level)
+    elif low_level is None:
+        vqp = _PerLaneQp(lambda args: ((0.0,) * d, math.nan, 0), d)
+    else:
+        vqp = _PerLaneQp(solve, d)
+    T_r, p_r = design.reset_T, design.reset_p
+    lanes = [_Lane(n, d, total) for _ in range(B)]
+    for b in range(B):
+        if hasattr(planners[b], "reset"):
+            planners[b].reset()
+        lanes[b].x = tuple((X0[b] + E0[b]).tolist())
+    clock = time.perf_counter
+    for k in range(K_resets):
+        i0, i1 = k * m, min(k * m + m, total)
+        t_k = i0 * dt
+        live = [b for b in range(B) if not lanes[b].stop]
+        if not live:
+            break
+        for b in live:
+            _plan_lane(lanes[b], planners[b], design, k, t_k, i0, m, flow, T_r, p_r,
+                       X0[b], None if RE is None or k >= RE.shape[1] else RE[b, k], clock)
+        live = [b for b in live if not lanes[b].stop]
+        if not live:
+            break
+        if len(live) >= vector_min:
+            _flow_vector(lanes, live, i0, i1, dt, vqp, vstep, table, clock)
+        else:
+            for b in live:
+                ln = lanes[b]
+                log = ([], [], [], [], [])
+                x, ln.i1, ln.stop = hybrid._flow(ln.x, ln.seq, tuple(ln.plans[-1]["v"].tolist()),
+                                                 i0, i1, dt, solve, step, table, log, ln.events)
+                j = ln.i1 - i0
+                ln.X[i0:ln.i1], ln.U[i0:ln.i1] = log[0], log[1]
+                ln.G[i0:ln.i1], ln.C[i0:ln.i1], ln.Q[i0:ln.i1] = log[2], log[3], log[4]
+                ln.XB[i0:ln.i1] = ln.seq[:j]
+                ln.xbar_end, ln.x = tuple(ln.seq[j]), x
+    wall = clock() - start_wall
+    label = integrator if integrator == "euler10" else f"rk4/{substeps}"
+    out = []
+    for ln in lanes:
+        if ln.stop:
+            logger.warning("run stopped: %s", ln.stop)
+        M = ln.i1
+        out.append(hybrid._assemble(design, ln.X[:M], ln.XB[:M], ln.U[:M], ln.G[:M].tolist(),
+                                    ln.C[:M].tolist(), ln.Q[:M].tolist(), table, ln.plans,
+                                    ln.events, ln.x, ln.xbar_end, M * dt, label, period, ln.stop,
+                                    wall / B))
+    return out
+
+
+def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, m: int,
+               flow: PlanningFlow, T_r, p_r, x0: np.ndarray, e_reset, clock) -> None:
+    """The reset and planner call of one trial at ``t_k`` (as in the single-trial loop)."""
+    n, d = design.n, design.d
+    xbar_minus = np.full(n, np.nan) if ln.seq is None else np.array(ln.seq[m])
+    if k > 0 and e_reset is not None and np.all(np.isfinite(e_reset)):
+        x_minus = xbar_minus + np.asarray(e_reset, dtype=float)
+    else:
+        x_minus = np.array(ln.x)
+    x_plus = x_minus if k == 0 else T_r @ x_minus + p_r
+    x_plan = np.array(x0, dtype=float) if k == 0 else x_plus
+    hybrid._check_reset(design, t_k, x_plus, ln.events)
+    tic = clock()
+    res = planner.plan(x_plan.copy(), t_k)
+    call_time = clock() - tic
+    v = np.asarray(res.v, dtype=float).reshape(-1)
+    xbar_plus = np.asarray(res.xbar, dtype=float).reshape(-1)
+    if v.shape != (d,) or xbar_plus.shape != (n,):
+        raise ValueError(f"planner returned v of shape {v.shape} (expected ({d},)) and xbar of "
+                         f"shape {xbar_plus.shape} (expected ({n},)) at t = {t_k}")
+    ln.plans.append(dict(t=t_k, index=i0, status=str(res.status), ok=bool(res.ok),
+                         solve_time=float(res.solve_time), wall_time=float(res.wall_time),
+                         call_time=call_time, note=str(res.note), x_minus=x_minus,
+                         xbar_minus=xbar_minus, x_plus=x_plus, xbar_plus=xbar_plus, v=v))
+    hybrid._check_plan(design, t_k, res, v, x_plus, ln.events)
+    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(xbar_plus))):
+        ln.stop = f"planner returned a non-finite v or xbar at t = {t_k:g}"
+        ln.events.append(Event(t_k, "nonfinite_state", ln.stop, x_plus))
+        ln.i1, ln.xbar_end = i0, (ln.x if ln.seq is None else ln.seq[m])
+        return
+    ln.seq = [tuple(r) for r in flow.sequence(xbar_plus, v).tolist()]
+    ln.x = tuple(x_plus.tolist())
+
+
+def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, vqp, vstep,
+                 table, clock) -> None:
+    """Samples ``i0 .. i1 - 1`` of one planner period for the live trials, over arrays."""
+    L = np.array(live)
+    nL, n, steps = L.size, len(lanes[live[0]].x), i1 - i0
+    S = np.array([lanes[b].seq for b in live], dtype=float)        # (L, m + 1, n)
+    V = np.array([lanes[b].plans[-1]["v"] for b in live], dtype=float)
+    d = V.shape[1]
+    PX, PU = np.empty((nL, steps, n)), np.empty((nL, steps, d))
+    PG, PC, PQ = np.empty((nL, steps)), np.empty((nL, steps), dtype=int), np.empty(steps)
+    bad_code = np.array([not ok for _, ok in table])
+    stop_at = np.full(nL, steps)                                    # samples logged per lane
+    vcols = tuple(V.T)
+    cols_x = tuple(np.array([lanes[b].x for b in live], dtype=float).T.copy())
+    alive = np.ones(nL, dtype=bool)
+    for j in range(steps):
+        tic = clock()
+        u, gamma, code = vqp(cols_x + tuple(S[:, j].T) + vcols, L)
+        PQ[j] = (clock() - tic) / nL
+        for c in range(n):
+            PX[:, j, c] = cols_x[c]
+        PU[:, j], PG[:, j], PC[:, j] = u, gamma, code
+        for r in np.flatnonzero(bad_code[code] & alive):
+            hybrid._qp_event(lanes[live[r]].events, (i0 + j) * dt, table[code[r]][0],
+                             tuple(PX[r, j].tolist()), tuple(S[r, j].tolist()),
+                             tuple(u[r].tolist()))
+        with np.errstate(all="ignore"):
+            cols_x = tuple(np.broadcast_to(np.asarray(c, dtype=float), (nL,))
+                           for c in vstep(cols_x, tuple((u + V).T)))
+            finite = np.isfinite(np.sum(np.array(cols_x), axis=0))
+        for r in np.flatnonzero(alive & ~finite):
+            ln = lanes[live[r]]
+            reason = f"non-finite state after the step from t = {(i0 + j) * dt:g}"
+            ln.events.append(Event((i0 + j) * dt, "nonfinite_state",
+                                   reason + " (state before it)", PX[r, j].copy()))
+            ln.stop, stop_at[r] = reason, j + 1
+            ln.x = tuple(float(c[r]) for c in cols_x)
+            alive[r] = False
+        if not alive.any():
+            break
+    for r, b in enumerate(live):
+        ln, js = lanes[b], int(stop_at[r])
+        ln.X[i0:i0 + js], ln.XB[i0:i0 + js], ln.U[i0:i0 + js] = PX[r, :js], S[r, :js], PU[r, :js]
+        ln.G[i0:i0 + js], ln.C[i0:i0 + js], ln.Q[i0:i0 + js] = PG[r, :js], PC[r, :js], PQ[:js]
+        ln.i1, ln.xbar_end = i0 + js, tuple(S[r, js].tolist())
+        if alive[r]:
+            ln.x = tuple(float(c[r]) for c in cols_x)

@@ -1,0 +1,108 @@
+"""The batched simulator against the single-trial one, signal by signal."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.registry import build_controller
+from mrverify.design import load_design
+from mrverify.loop.batch import simulate_batch
+from mrverify.loop.hybrid import simulate
+
+from ._doubles import FixedPlanner
+
+PUB = Path(__file__).resolve().parents[2] / "examples" / "segway" / "published-code"
+TIMING = {"wall_time", "qp_solve_time", "plan_call_time", "plan_wall_time", "plan_solve_time"}
+
+
+def _assert_same(ref, run, tol=1e-9):
+    """Every logged signal of ``run`` within ``tol`` of ``ref`` (timings excepted)."""
+    for f in dataclasses.fields(ref):
+        if f.name in TIMING:
+            continue
+        a, b = getattr(ref, f.name), getattr(run, f.name)
+        if isinstance(a, np.ndarray) and a.dtype.kind == "f":
+            assert a.shape == b.shape, f.name
+            assert np.array_equal(np.isnan(a), np.isnan(b)), f.name
+            assert np.nanmax(np.abs(a - b), initial=0.0) <= tol, f.name
+        elif f.name == "events":
+            assert [(e.t, e.kind, e.message) for e in a] == [(e.t, e.kind, e.message) for e in b]
+            for ea, eb in zip(a, b, strict=True):
+                np.testing.assert_allclose(ea.state, eb.state, atol=tol, rtol=0)
+        elif isinstance(a, np.ndarray):
+            assert np.array_equal(a, b), f.name
+        elif isinstance(a, float):
+            assert a == pytest.approx(b, abs=tol, nan_ok=True), f.name
+        else:
+            assert a == b, f.name
+
+
+def _starts(design, count, scale, seed=0):
+    x0 = np.tile(np.asarray(design.initial_state, dtype=float), (count, 1))
+    x0[1:] += np.random.default_rng(seed).normal(0.0, scale, (count - 1, design.n))
+    return x0
+
+
+@pytest.mark.parametrize("file, controller, duration", [
+    ("example1.toml", "proposed", 2.0),
+    ("example2.toml", "proposed", 2.0),
+    ("example2.toml", "linear-mpc", 1.0),     # planner failure, fallback and X_d exits at 0.3 s
+])
+def test_batch_agrees_with_single_trial_on_every_signal(file, controller, duration):
+    design = load_design(PUB / file)
+    x0 = _starts(design, 5, 0.02)
+    lanes = [build_controller(design, controller)[0] for _ in range(5)]
+    planner, low, _ = build_controller(design, controller)
+    runs = simulate_batch(design, lanes, low, x0, duration=duration, vector_min=4)
+    assert len(runs) == 5 and runs[0].x.shape == (int(round(duration * 1000)), 4)
+    for b in (0, 3):                           # the design's start and a perturbed one
+        planner.reset()
+        _assert_same(simulate(design, planner, low, duration=duration, x0=x0[b]), runs[b])
+    if controller == "linear-mpc":
+        assert runs[0].events_of("planner_failure")[0].t == pytest.approx(0.3)
+    # the per-trial loop (below vector_min) gives the same trajectories
+    again = simulate_batch(design, lanes[:2], low, x0[:2], duration=duration, vector_min=4)
+    _assert_same(runs[1], again[1], tol=0.0 if controller == "linear-mpc" else 1e-9)
+
+
+def test_batch_stops_a_diverging_trial_like_the_single_trial_loop(ex1):
+    """A trial blowing up mid-period stops alone; the others run on."""
+    low = CbfQp.from_design(ex1)
+    big = FixedPlanner(0.5, [1e300])
+    x0 = np.zeros((4, 4))
+    planners = [big] + [FixedPlanner(0.5, [0.1]) for _ in range(3)]
+    runs = simulate_batch(ex1, planners, low, x0, duration=1.0, vector_min=2)
+    ref = simulate(ex1, FixedPlanner(0.5, [1e300]), low, duration=1.0, x0=x0[0])
+    assert ref.stopped and runs[0].stopped and len(runs[0].t) == len(ref.t) < 500
+    _assert_same(ref, runs[0])
+    assert not runs[1].stopped and len(runs[1].t) == 1000
+    _assert_same(simulate(ex1, FixedPlanner(0.5, [0.1]), low, duration=1.0, x0=x0[1]), runs[1])
+
+
+def test_initial_and_reset_errors_are_applied_where_documented(ex1):
+    low = CbfQp.from_design(ex1)
+    e0 = np.array([0.0, 0.01, 0.0, 0.0])
+    e_reset = np.full((1, 2, 4), np.nan)
+    e_reset[0, 1] = [0.0, 0.0, 0.02, 0.0]
+    run, = simulate_batch(ex1, [FixedPlanner(0.5, [0.0])], low, np.zeros((1, 4)), duration=1.0,
+                          initial_error=e0[None, :], reset_error=e_reset)
+    np.testing.assert_array_equal(run.x[0], e0)                 # true state x0 + e0
+    np.testing.assert_array_equal(run.xbar[0], np.zeros(4))     # the planner starts at x0
+    np.testing.assert_array_equal(run.x_minus[1], run.xbar_minus[1] + e_reset[0, 1])
+    np.testing.assert_array_equal(run.x[500], run.x_plus[1])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(x0=np.zeros((2, 4)), planners=1), "at least 2"),
+    (dict(x0=np.full((1, 4), np.nan), planners=1), "x0 must be finite"),
+    (dict(x0=np.zeros((1, 4)), planners=1, duration=0.0), "at least one low-level period"),
+])
+def test_batch_bad_input(ex1, kwargs, match):
+    planners = [FixedPlanner(0.5, [0.0]) for _ in range(kwargs.pop("planners"))]
+    with pytest.raises(ValueError, match=match):
+        simulate_batch(ex1, planners, None, **kwargs)
