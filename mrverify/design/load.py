@@ -8,6 +8,7 @@ inconsistent timing are :class:`DesignError` naming the file and the key.
 from __future__ import annotations
 
 import hashlib
+import math
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -16,17 +17,14 @@ import numpy as np
 import sympy
 
 from mrverify.design.errors import DesignError
-from mrverify.design.reader import Table, as_matrix, as_vector
-from mrverify.design.schema import (
-    Design,
-    ErrorSetSpec,
-    GainSpec,
-    HalfSpaces,
-    LowLevelSpec,
-    OuterBoundSpec,
-    frozen_array,
-)
-from mrverify.design.symbolic import ExpressionError, linearize, make_symbols, parse
+from mrverify.design.limits import LIMITS
+from mrverify.design.load_sets import read_error_sets, read_set
+from mrverify.design.load_weights import weight
+from mrverify.design.reader import Table, exact_of, exact_values, parse_toml
+from mrverify.design.schema import Design, GainSpec, LowLevelSpec, frozen_array
+from mrverify.design.smooth import nonfinite_on_box, singularity_at
+from mrverify.design.symbolic import ExpressionError, affine_form, linearize, make_symbols, parse
+from mrverify.errors import excerpt
 
 EMBEDDED_DEFAULT = "segway-example1"
 
@@ -55,114 +53,72 @@ def load_embedded(name: str = EMBEDDED_DEFAULT) -> Design:
 
 def load_design_bytes(raw: bytes, file: str) -> Design:
     """Validate design-file bytes; ``file`` is used in error messages."""
+    if len(raw) > LIMITS["file_bytes"]:
+        raise DesignError(file, "<file>", f"is {len(raw)} bytes; the limit is {LIMITS['file_bytes']}")
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        data = parse_toml(raw.decode("utf-8"))
     except UnicodeDecodeError:
         raise DesignError(file, "<file>", "expected UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignError(file, "<file>", f"is not valid TOML: {exc}") from None
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
+        detail = exc if isinstance(exc, tomllib.TOMLDecodeError) else "nested too deeply"
+        raise DesignError(file, "<file>", f"is not valid TOML: {excerpt(str(detail), 200)}") from None
     top = Table(data, file)
-    design = _build(top, file, hashlib.sha256(raw).hexdigest())
+    design = _build(top, file, hashlib.sha256(raw).hexdigest(), exact_values(data))
     top.finish()
     return design
 
 
-def _weight(t: Table, name: str, n: int, *, definite: bool, default=None) -> np.ndarray:
-    """A symmetric weight: a list of n diagonal entries or an n x n matrix."""
-    value = t.raw(name, default) if default is not None else t.raw(name)
-    err = t.error_for(name)
-    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
-        M = as_matrix(value, (n, n), err)
-    else:
-        M = np.diag(as_vector(value, n, err))
-    if not np.allclose(M, M.T, rtol=0, atol=1e-12 * max(1.0, np.abs(M).max())):
-        raise err("expected a symmetric matrix")
-    eig = np.linalg.eigvalsh((M + M.T) / 2)
-    scale = max(1.0, np.abs(eig).max())
-    if definite and eig.min() <= 1e-12 * scale:
-        raise err(f"expected a positive definite matrix; smallest eigenvalue {eig.min():.3g}")
-    if not definite and eig.min() < -1e-12 * scale:
-        raise err(f"expected a positive semidefinite matrix; smallest eigenvalue {eig.min():.3g}")
-    return frozen_array(M)
-
-
-def _set(t: Table, name: str, states: tuple[str, ...], default=None) -> HalfSpaces:
-    """'unbounded', {lower, upper}, {bounds = {name = [lo, hi]}} or {A, b}."""
-    n = len(states)
-    value = t.raw(name, default) if default is not None else t.raw(name)
-    err = t.error_for(name)
-    if value == "unbounded":
-        return HalfSpaces.universe(n)
-    if not isinstance(value, dict):
-        raise err(f"expected \"unbounded\" or a table with lower/upper, bounds, or A/b; got {value!r}")
-    sub = Table(value, t.file, t.key(name))
-    if sub.has("A") or sub.has("b"):
-        A = sub.matrix("A", (-1, n))
-        b = sub.vector("b", A.shape[0])
-        sub.finish()
-        if A.shape[0] and np.any(np.all(A == 0, axis=1)):
-            raise sub.error("A", "has an all-zero row")
-        return HalfSpaces(frozen_array(A), frozen_array(b))
-    lower = np.full(n, -np.inf)
-    upper = np.full(n, np.inf)
-    if sub.has("bounds"):
-        bounds = sub.table("bounds")
-        for s in list(bounds.data):
-            if s not in states:
-                raise bounds.error(s, f"unknown name; expected one of {', '.join(states)}")
-            lo_hi = bounds.vector(s, 2, allow_inf=True)
-            lower[states.index(s)], upper[states.index(s)] = lo_hi
-        bounds.finish()
-    else:
-        lower = sub.vector("lower", n, allow_inf=True)
-        upper = sub.vector("upper", n, allow_inf=True)
-    sub.finish()
-    if np.any(lower > upper):
-        i = int(np.argmax(lower > upper))
-        raise err(f"lower bound {lower[i]} exceeds upper bound {upper[i]} for {states[i]!r}")
-    return HalfSpaces.from_box(lower, upper)
-
-
-def _expr(t: Table, name: str, syms, value=None) -> sympy.Expr:
+def _expr(t: Table, name: str, syms, value=None, where: str = "") -> sympy.Expr:
     value = t.raw(name) if value is None else value
     try:
         return parse(value, syms)
     except ExpressionError as exc:
-        raise t.error(name, str(exc)) from None
+        raise t.error(name, f"{where}{exc}") from None
 
 
-def _build(top: Table, file: str, sha: str) -> Design:
-    name = top.string("name")
-    description = top.string("description", "")
-
+def _system(top: Table):
     sysT = top.table("system")
-    states = sysT.names("states")
-    inputs = sysT.names("inputs")
+    states = sysT.names("states", LIMITS["states"])
+    inputs = sysT.names("inputs", LIMITS["inputs"])
     if set(states) & set(inputs):
         raise sysT.error("inputs", "input names must differ from state names")
     n, d = len(states), len(inputs)
     x_syms = make_symbols(states)
     f_raw = sysT.raw("f")
     if not isinstance(f_raw, list) or len(f_raw) != n:
-        raise sysT.error("f", f"expected a list of {n} expressions (one per state), got {f_raw!r}")
-    f = sympy.Matrix([_expr(sysT, "f", x_syms, v) for v in f_raw])
+        raise sysT.error("f", f"expected a list of {n} expressions (one per state), got {excerpt(f_raw)}")
+    f = sympy.Matrix([_expr(sysT, "f", x_syms, v, f"entry {i} ({states[i]}): ")
+                      for i, v in enumerate(f_raw)])
     g_raw = sysT.raw("g")
     if not isinstance(g_raw, list) or len(g_raw) != n or not all(
             isinstance(r, list) and len(r) == d for r in g_raw):
         raise sysT.error("g", f"expected a {n} x {d} matrix of expressions (list of {n} rows of {d})")
-    g = sympy.Matrix([[_expr(sysT, "g", x_syms, v) for v in row] for row in g_raw])
+    g = sympy.Matrix([[_expr(sysT, "g", x_syms, v, f"row {i}, column {j}: ") for j, v in enumerate(row)]
+                      for i, row in enumerate(g_raw)])
     sysT.finish()
+    return states, inputs, x_syms, f, g
 
+
+def _planning_model(top: Table, f, g, x_syms, n: int, d: int):
     pm = top.table("planning_model")
     if pm.has("linearize_at"):
         if pm.has("A") or pm.has("B"):
             raise pm.error("linearize_at", "give either linearize_at or A and B, not both")
         lin = pm.table("linearize_at")
         x0 = lin.vector("x", n)
-        u0 = lin.vector("u", d, np.zeros(d).tolist())
+        u0 = lin.vector("u", d, [0] * d)
+        x0_exact = [exact_of(v) for v in lin.data["x"]]
+        u0_exact = [exact_of(v) for v in lin.data.get("u", [0] * d)]
         lin.finish()
-        A, B, residual = linearize(f, g, x_syms, x0, u0)
-        if np.abs(residual).max() > 1e-9:
+        point = {s: sympy.Rational(v.numerator, v.denominator) for s, v in zip(x_syms, x0_exact, strict=True)}
+        for label, exprs in (("system.f", list(f)), ("system.g", list(g))):
+            for i, e in enumerate(exprs):
+                why = singularity_at(e, point)
+                if why is not None:
+                    raise lin.error("x", f"{label} entry {i} is not real, finite and differentiable at "
+                                         f"the linearisation point x = {x0.tolist()}: {why}")
+        A, B, residual = linearize(f, g, x_syms, x0_exact, u0_exact)
+        if not np.all(np.abs(residual) <= 1e-9):
             raise lin.error("x", f"is not an equilibrium: f(x) + g(x) u = {residual.tolist()}")
         source = f"linearised at x = {x0.tolist()}, u = {u0.tolist()}"
     else:
@@ -170,76 +126,41 @@ def _build(top: Table, file: str, sha: str) -> Design:
         B = pm.matrix("B", (n, d))
         source = "given"
     pm.finish()
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))
+            and np.abs(A).max(initial=0) <= float(LIMITS["magnitude"])
+            and np.abs(B).max(initial=0) <= float(LIMITS["magnitude"])):
+        raise pm.error("linearize_at", f"the planning model has entries beyond |x| <= "
+                                       f"{float(LIMITS['magnitude']):.0e}")
+    return A, B, source
 
+
+def _timing(top: Table, A: np.ndarray):
     tm = top.table("timing")
     T = tm.number("planner_period", positive=True)
     dt = tm.number("low_level_period", positive=True)
-    ratio = T / dt
-    if dt > T or abs(ratio - round(ratio)) > 1e-9 * ratio:
-        raise tm.error("planner_period",
-                       f"expected a whole multiple of low_level_period = {dt}; got {T} (ratio {ratio:.6g})")
+    T_q, dt_q = exact_of(tm.data["planner_period"]), exact_of(tm.data["low_level_period"])
+    for key, value in (("planner_period", T_q), ("low_level_period", dt_q)):
+        lo, hi = LIMITS[key]
+        if not lo <= value <= hi:
+            raise tm.error(key, f"expected a period in [{float(lo):g}, {float(hi):g}] s, got {float(value):g}")
+    ratio = T_q / dt_q
+    if ratio.denominator != 1:
+        raise tm.error("planner_period", f"expected a whole multiple of low_level_period = {dt}; got {T} "
+                                         f"(ratio {float(ratio):.6g}, exactly {ratio})")
+    if ratio > LIMITS["steps_per_period"]:
+        raise tm.error("planner_period", f"planner_period / low_level_period = {ratio}; the limit is "
+                                         f"{LIMITS['steps_per_period']} low-level steps per period")
+    growth = float(np.max(np.linalg.eigvals(A).real)) * T
+    if growth > math.log(LIMITS["growth"]):
+        raise tm.error("planner_period", f"the planning model grows by exp({growth:.3g}) over one period "
+                                         f"(max Re eig(A) * T); beyond exp({math.log(LIMITS['growth']):.3g}) "
+                                         "= 1e8 the discretisation is not numerically meaningful: use a "
+                                         f"period below {math.log(LIMITS['growth']) / growth * T:.3g} s")
     tm.finish()
+    return T, dt
 
-    reset = top.table("reset", optional=True)
-    if reset is None:
-        reset_T, reset_p = np.eye(n), np.zeros(n)
-    else:
-        reset_T = reset.matrix("T", (n, n), np.eye(n).tolist())
-        reset_p = reset.vector("p", n, np.zeros(n).tolist())
-        reset.finish()
 
-    st = top.table("sets")
-    X_c = _set(st, "X_c", states)
-    X_d = _set(st, "X_d", states)
-    U = _set(st, "U", inputs)
-    V = _set(st, "V", inputs)
-    h_x = _expr(st, "h_x", x_syms) if st.has("h_x") else None
-    se = st.table("S_e")
-    e_syms = make_symbols([f"e_{s}" for s in states])
-    if se.has("ellipsoid") == se.has("h"):
-        raise se.error("ellipsoid", "give exactly one of 'ellipsoid' (semi_axes or Q) or 'h' (expression)")
-    if se.has("ellipsoid"):
-        el = se.table("ellipsoid")
-        if el.has("semi_axes") == el.has("Q"):
-            raise el.error("semi_axes", "give exactly one of semi_axes or Q")
-        if el.has("semi_axes"):
-            axes = el.vector("semi_axes", n)
-            if np.any(axes <= 0):
-                raise el.error("semi_axes", f"expected positive semi-axes, got {axes.tolist()}")
-            Q_e = frozen_array(np.diag(1.0 / axes**2))
-        else:
-            Q_e = _weight(el, "Q", n, definite=True)
-        el.finish()
-        e_vec = sympy.Matrix(e_syms)
-        Q_rat = sympy.Matrix(n, n, lambda i, j: sympy.nsimplify(Q_e[i, j], rational=True))
-        h_e = sympy.Integer(1) - (e_vec.T * Q_rat * e_vec)[0, 0]
-        S_e = ErrorSetSpec("ellipsoid", sympy.expand(h_e), Q_e)
-    else:
-        S_e = ErrorSetSpec("expression", _expr(se, "h", e_syms))
-    se.finish()
-    so = st.table("S_e_outer")
-    kind = so.string("kind", choices=("box", "polytope", "given"))
-    facets, given = None, None
-    if kind == "polytope":
-        facets = so.integer("facets", minimum=2 * n)
-        if facets % 2:
-            raise so.error("facets", f"expected an even number (± pairs), got {facets}")
-    elif kind == "given":
-        given = _set(so, "set", states)
-        if given.is_universe:
-            raise so.error("set", "S_e_outer must be a bounded polytope")
-    if kind != "given" and S_e.kind != "ellipsoid":
-        raise so.error("kind", "an S_e given by an expression needs kind = \"given\" with its outer polytope")
-    so.finish()
-    st.finish()
-
-    pl = top.table("planner")
-    N = pl.integer("horizon", minimum=1)
-    Q = _weight(pl, "Q", n, definite=False)
-    R = _weight(pl, "R", d, definite=True)
-    Q_F = _weight(pl, "Q_F", n, definite=False)
-    goal = frozen_array(pl.vector("goal", n))
-    cost_convention = pl.string("cost_convention", "paper", choices=("paper", "published"))
+def _gain(pl: Table, states, n: int, d: int) -> GainSpec:
     kt = pl.table("K")
     if kt.has("gain") == kt.has("lqr"):
         raise kt.error("gain", "give exactly one of 'gain' (with 'convention') or 'lqr'")
@@ -253,19 +174,69 @@ def _build(top: Table, file: str, sha: str) -> Design:
         sub_names = lq.raw("states", list(states))
         if not isinstance(sub_names, list) or not sub_names or any(s not in states for s in sub_names):
             raise lq.error("states", f"expected a non-empty list of state names from {list(states)}")
+        if len(set(sub_names)) != len(sub_names):
+            raise lq.error("states", f"expected distinct state names, got {excerpt(sub_names)}")
         idx = tuple(states.index(s) for s in sub_names)
-        lqQ = _weight(lq, "Q", len(idx), definite=False)
-        lqR = _weight(lq, "R", d, definite=True)
+        lqQ, _ = weight(lq, "Q", len(idx), definite=False)
+        lqR, _ = weight(lq, "R", d, definite=True)
         lq.finish()
         gain = GainSpec(None, f"discrete LQR on states {sub_names}", lqQ, lqR, idx)
     kt.finish()
+    return gain
+
+
+def _domain_checks(top: Table, f, g, x_syms, h_x, lo, hi) -> None:
+    """f, g and h_x finite and real on a sample of the verification domain."""
+    for label, exprs in (("system.f", list(f)), ("system.g", list(g)), ("sets.h_x", [h_x])):
+        if exprs == [None]:
+            continue
+        bad = nonfinite_on_box(exprs, x_syms, lo, hi)
+        if bad is not None:
+            file, (i, point) = top.file, bad
+            raise DesignError(file, label, f"entry {i} is not finite and real on the verification domain: "
+                                           f"at x = {np.round(point, 6).tolist()} it has no finite real value")
+
+
+def _build(top: Table, file: str, sha: str, exact) -> Design:
+    name = top.string("name")
+    description = top.string("description", "")
+    states, inputs, x_syms, f, g = _system(top)
+    n, d = len(states), len(inputs)
+    A, B, source = _planning_model(top, f, g, x_syms, n, d)
+    T, dt = _timing(top, A)
+
+    reset = top.table("reset", optional=True)
+    if reset is None:
+        reset_T, reset_p = np.eye(n), np.zeros(n)
+    else:
+        reset_T = reset.matrix("T", (n, n), np.eye(n).tolist())
+        reset_p = reset.vector("p", n, np.zeros(n).tolist())
+        reset.finish()
+
+    st = top.table("sets")
+    X_c, _ = read_set(st, "X_c", states)
+    X_d, _ = read_set(st, "X_d", states)
+    U, _ = read_set(st, "U", inputs)
+    V, _ = read_set(st, "V", inputs)
+    h_x = _expr(st, "h_x", x_syms) if st.has("h_x") else None
+    S_e, S_e_outer = read_error_sets(st, states)
+    st.finish()
+
+    pl = top.table("planner")
+    N = pl.integer("horizon", minimum=1, maximum=LIMITS["horizon"])
+    Q, _ = weight(pl, "Q", n, definite=False)
+    R, _ = weight(pl, "R", d, definite=True)
+    Q_F, _ = weight(pl, "Q_F", n, definite=False)
+    goal = frozen_array(pl.vector("goal", n))
+    cost_convention = pl.string("cost_convention", "paper", choices=("paper", "published"))
+    gain = _gain(pl, states, n, d)
     pl.finish()
 
     ll = top.table("low_level")
     low = LowLevelSpec(
         c1=ll.number("c1", positive=True),
         c2=ll.number("c2", positive=True),
-        Q_v=_weight(ll, "Q_v", n, definite=True),
+        Q_v=weight(ll, "Q_v", n, definite=True)[0],
         alpha_x=ll.number("alpha_x", 1.0, positive=True),
         alpha_e=ll.number("alpha_e", 1.0, positive=True),
     )
@@ -274,6 +245,10 @@ def _build(top: Table, file: str, sha: str) -> Design:
     sim = top.table("simulation")
     x_init = frozen_array(sim.vector("initial_state", n))
     duration = sim.number("duration", positive=True)
+    steps = exact_of(sim.data["duration"]) / exact_of(top.data["timing"]["low_level_period"])
+    if steps < 1 or steps > LIMITS["simulation_steps"]:
+        raise sim.error("duration", f"expected between 1 and {LIMITS['simulation_steps']} low-level steps "
+                                    f"(duration / low_level_period), got {float(steps):.3g}")
     sim.finish()
 
     ver = top.table("verification")
@@ -284,6 +259,7 @@ def _build(top: Table, file: str, sha: str) -> Design:
         raise dom.error("lower", "expected lower < upper componentwise (a bounded box with interior)")
     dom.finish()
     ver.finish()
+    _domain_checks(top, f, g, x_syms, h_x, lo, hi)
 
     return Design(
         name=name, description=description, path=file, sha256=sha,
@@ -291,9 +267,10 @@ def _build(top: Table, file: str, sha: str) -> Design:
         A=frozen_array(A), B=frozen_array(B), planning_model_source=source,
         planner_period=T, low_level_period=dt,
         reset_T=frozen_array(reset_T), reset_p=frozen_array(reset_p),
-        X_c=X_c, X_d=X_d, U=U, V=V, h_x=h_x, S_e=S_e,
-        S_e_outer=OuterBoundSpec(kind, facets, given),
+        X_c=X_c, X_d=X_d, U=U, V=V, h_x=h_x, S_e=S_e, S_e_outer=S_e_outer,
         horizon=N, Q=Q, R=R, Q_F=Q_F, goal=goal, gain=gain, cost_convention=cost_convention, low_level=low,
         initial_state=x_init, duration=duration,
         domain_lower=frozen_array(lo), domain_upper=frozen_array(hi),
+        h_x_affine=None if h_x is None else affine_form(h_x, x_syms),
+        exact=exact,
     )

@@ -13,7 +13,11 @@ floor of the package does not depend on the set library.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from fractions import Fraction
+from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 import sympy
@@ -128,7 +132,28 @@ class LowLevelSpec:
 
 @dataclass(frozen=True)
 class Design:
-    """A validated design (see ``examples/segway/example1.toml``)."""
+    """A validated design (see ``examples/segway/example1.toml``).
+
+    Numbers are floats for numeric work. Two fields keep exact values:
+
+    ``exact``
+        The design file's numbers as they were written, exactly: a read-only
+        mapping from the dotted key path to a :class:`fractions.Fraction`
+        (integers too), or a nested tuple of them for lists, e.g.
+        ``exact["timing.planner_period"] == Fraction(1, 2)``,
+        ``exact["planner.Q"] == (0, 1/1000, 1/1000, 1/100)``,
+        ``exact["sets.V.lower"] == (Fraction(-20),)``. Infinite bounds stay
+        ``float("inf")``; strings (expressions) are not in it. Empty for a
+        design built in code. Excluded from equality, like ``extra``.
+    ``h_x_affine``
+        ``(c, c0)`` with ``h_x(x) = c'x + c0`` exactly (Fractions), when
+        ``h_x`` is affine; None when there is no ``h_x`` or it is nonlinear
+        (the low level accepts a nonlinear ``h_x``; the tube tightening
+        needs an affine one).
+
+    Expressions (``f``, ``g``, ``h_x``, ``S_e.h_e``) hold exact sympy
+    rationals for the numbers the file wrote.
+    """
 
     name: str
     description: str
@@ -164,6 +189,8 @@ class Design:
     duration: float
     domain_lower: np.ndarray
     domain_upper: np.ndarray
+    h_x_affine: tuple[tuple[Fraction, ...], Fraction] | None = field(default=None, compare=False)
+    exact: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}), compare=False)
     extra: dict = field(default_factory=dict, compare=False)
 
     # cost_convention: "paper" = sum_{k=0}^{N} (|x_k - x_g|_Q + |v_bar_k|_R) + |x_N - x_g|_{Q_F}

@@ -1,32 +1,21 @@
 """Symbolic side of a design: parsing expressions, linearising, compiling.
 
-Expressions are parsed by sympy with a whitelist of functions and the design's
-own symbols only, so a typo in a design file is an error naming the symbol
-rather than a silently created free symbol. Compiled evaluators are plain numpy
+Expressions are parsed by :mod:`mrverify.design.expr` (a whitelist over
+``ast``, never ``eval``) with the design's own symbols only, so a typo in a
+design file is an error naming the symbol rather than a silently created free
+symbol; numeric literals are exact rationals. Compiled evaluators are plain numpy
 functions built once by :func:`sympy.lambdify`; nothing calls sympy per step.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from fractions import Fraction
 
 import numpy as np
 import sympy
-from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
-_FUNCTIONS = {
-    name: getattr(sympy, name)
-    for name in (
-        "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh",
-        "exp", "log", "sqrt", "Abs", "sign", "Min", "Max",
-    )
-}
-_FUNCTIONS["abs"] = sympy.Abs
-_CONSTANTS = {"pi": sympy.pi, "E": sympy.E}
-
-
-class ExpressionError(ValueError):
-    """An expression could not be parsed or uses unknown symbols."""
+from mrverify.design.expr import ExpressionError, parse_expression
 
 
 def make_symbols(names: Sequence[str]) -> tuple[sympy.Symbol, ...]:
@@ -37,41 +26,48 @@ def make_symbols(names: Sequence[str]) -> tuple[sympy.Symbol, ...]:
 def parse(text: object, symbols: Sequence[sympy.Symbol]) -> sympy.Expr:
     """Parse ``text`` allowing only ``symbols``, whitelisted functions and constants.
 
+    See :func:`mrverify.design.expr.parse_expression` (never ``eval``);
+    numeric literals become exact rationals.
+
     Examples
     --------
     >>> x, = make_symbols(["x"])
-    >>> parse("2*sin(x)", [x])
-    2*sin(x)
+    >>> parse("2*sin(x) + 0.5", [x])
+    2*sin(x) + 1/2
     """
-    if isinstance(text, bool) or not isinstance(text, (str, int, float)):
-        raise ExpressionError(f"expected an expression string or a number, got {type(text).__name__}")
-    if isinstance(text, (int, float)):
-        if not np.isfinite(text):
-            raise ExpressionError(f"expected a finite number, got {text}")
-        return sympy.Float(text) if isinstance(text, float) else sympy.Integer(text)
-    local = {s.name: s for s in symbols}
-    local.update(_FUNCTIONS)
-    local.update(_CONSTANTS)
-    try:
-        expr = parse_expr(text, local_dict=local, global_dict={"__builtins__": {}, **_builtins()},
-                          transformations=standard_transformations, evaluate=True)
-    except Exception as exc:  # sympy raises many types on bad syntax
-        raise ExpressionError(f"cannot parse {text!r}: {exc}") from None
-    if not isinstance(expr, sympy.Expr):
-        raise ExpressionError(f"{text!r} is not a scalar expression")
-    allowed = set(symbols)
-    unknown = sorted(str(s) for s in expr.free_symbols if s not in allowed)
-    if unknown:
-        names = ", ".join(s.name for s in symbols) or "none"
-        raise ExpressionError(f"{text!r} uses unknown symbol(s) {', '.join(unknown)}; allowed: {names}")
-    if expr.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
-        raise ExpressionError(f"{text!r} is not finite")
-    return expr
+    return parse_expression(text, symbols)
 
 
-def _builtins() -> dict:
-    return {"Integer": sympy.Integer, "Float": sympy.Float, "Rational": sympy.Rational,
-            "Symbol": sympy.Symbol}
+def _rational(value: object) -> sympy.Rational:
+    q = Fraction(value) if not isinstance(value, Fraction) else value
+    return sympy.Rational(q.numerator, q.denominator)
+
+
+def affine_form(expr: sympy.Expr, symbols: Sequence[sympy.Symbol]
+                ) -> tuple[tuple[Fraction, ...], Fraction] | None:
+    """``(c, c0)`` with ``expr = c' x + c0`` exactly, or None when ``expr`` is not affine.
+
+    Examples
+    --------
+    >>> x, y = make_symbols(["x", "y"])
+    >>> affine_form(parse("0.78 - 2*y", [x, y]), [x, y])
+    ((Fraction(0, 1), Fraction(-2, 1)), Fraction(39, 50))
+    >>> affine_form(parse("0", [x, y]), [x, y])
+    ((Fraction(0, 1), Fraction(0, 1)), Fraction(0, 1))
+    >>> affine_form(parse("exp(x)", [x, y]), [x, y]) is None
+    True
+    """
+    expr = sympy.expand(expr)
+    coeffs = []
+    for s in symbols:
+        c = sympy.diff(expr, s)
+        if not isinstance(c, sympy.Rational):
+            return None
+        coeffs.append(Fraction(int(c.p), int(c.q)))
+    c0 = expr.subs({s: 0 for s in symbols})
+    if not isinstance(c0, sympy.Rational):
+        return None
+    return tuple(coeffs), Fraction(int(c0.p), int(c0.q))
 
 
 def compile_vector(exprs: sympy.Matrix, symbols: Sequence[sympy.Symbol]) -> Callable[[np.ndarray], np.ndarray]:
@@ -105,11 +101,24 @@ def linearize(f: sympy.Matrix, g: sympy.Matrix, x_syms: Sequence[sympy.Symbol],
         ``A = d(f + g u)/dx``, ``B = g(x0)`` and ``f(x0) + g(x0) u0`` (zero at
         an equilibrium).
     """
+    A, B, residual = linearize_exact(f, g, x_syms, x0, u0)
+    return (np.array(A.evalf(), dtype=float), np.array(B.evalf(), dtype=float),
+            np.array(residual.evalf(), dtype=float).reshape(-1))
+
+
+def linearize_exact(f: sympy.Matrix, g: sympy.Matrix, x_syms: Sequence[sympy.Symbol],
+                    x0: Sequence, u0: Sequence) -> tuple[sympy.Matrix, sympy.Matrix, sympy.Matrix]:
+    """:func:`linearize` as exact sympy matrices, at the rational point ``(x0, u0)``.
+
+    Entries of ``x0`` and ``u0`` may be Fractions (the design file's exact
+    decimals) or floats (their exact binary values).
+    """
     x_syms = list(x_syms)
-    subs = dict(zip(x_syms, [sympy.Float(v) for v in x0], strict=True))
-    u_col = sympy.Matrix([sympy.Float(v) for v in u0])
+    subs = dict(zip(x_syms, [_rational(v) for v in x0], strict=True))
+    u_col = sympy.Matrix([_rational(v) for v in u0])
     rhs = f + g * u_col
-    A = np.array(rhs.jacobian(x_syms).subs(subs).evalf(), dtype=float)
-    B = np.array(g.subs(subs).evalf(), dtype=float)
-    residual = np.array(rhs.subs(subs).evalf(), dtype=float).reshape(-1)
-    return A, B, residual
+    return rhs.jacobian(x_syms).subs(subs), g.subs(subs), rhs.subs(subs)
+
+
+__all__ = ["ExpressionError", "affine_form", "compile_scalar", "compile_vector", "linearize",
+           "linearize_exact", "make_symbols", "parse"]
