@@ -11,7 +11,7 @@ import sympy
 from mrverify.design.schema import Design, HalfSpaces
 from mrverify.design.symbolic import make_symbols
 
-__all__ = ["h_e_function", "h_x_function", "halfspace_margins"]
+__all__ = ["constraint_labels", "h_e_function", "h_x_function", "halfspace_margins"]
 
 ArrayFn = Callable[[np.ndarray], np.ndarray]
 
@@ -73,3 +73,43 @@ def halfspace_margins(H: HalfSpaces, points: np.ndarray) -> np.ndarray:
     norms = np.linalg.norm(H.A, axis=1)
     with np.errstate(all="ignore"):
         return (H.b[None, :] - P @ H.A.T) / norms[None, :]
+
+
+def _num(value: float) -> str:
+    return f"{value:.6g}"
+
+
+def constraint_labels(H: HalfSpaces, names) -> tuple[str, ...]:
+    """Each row ``a . p <= b`` of ``H`` in the variables ``names``, as a readable inequality.
+
+    A row on one variable reads ``theta <= 0.78`` or ``theta >= -0.78``; any other
+    row reads ``0.5*p_x - theta <= 1``.
+
+    Examples
+    --------
+    >>> H = HalfSpaces.from_box(np.array([-0.78]), np.array([0.78]))
+    >>> constraint_labels(H, ["theta"])
+    ('theta <= 0.78', 'theta >= -0.78')
+    >>> constraint_labels(HalfSpaces(np.array([[0.5, -1.0]]), np.array([1.0])), ["p_x", "theta"])
+    ('0.5*p_x - theta <= 1',)
+    """
+    names = list(names)
+    if len(names) != H.dim:
+        raise ValueError(f"names must have one entry per column of the set ({H.dim}); "
+                         f"got {len(names)}: {names}")
+    labels = []
+    for a, b in zip(np.asarray(H.A, dtype=float), np.asarray(H.b, dtype=float), strict=True):
+        nz = np.flatnonzero(a)
+        if len(nz) == 1:
+            i = int(nz[0])
+            sign = "<=" if a[i] > 0 else ">="
+            labels.append(f"{names[i]} {sign} {_num(b / a[i] + 0.0)}")
+            continue
+        terms = []
+        for i in nz:
+            c = float(a[i])
+            mag = "" if abs(c) == 1.0 else f"{_num(abs(c))}*"
+            op = ("-" if c < 0 else "") if not terms else (" - " if c < 0 else " + ")
+            terms.append(f"{op}{mag}{names[i]}")
+        labels.append(f"{''.join(terms) or '0'} <= {_num(b + 0.0)}")
+    return tuple(labels)

@@ -25,7 +25,12 @@ import numpy as np
 from mrverify.control.base import LowLevel, Planner
 from mrverify.control.cbf_qp import STATUSES
 from mrverify.design.schema import Design
-from mrverify.loop.barriers import h_e_function, h_x_function, halfspace_margins
+from mrverify.loop.barriers import (
+    constraint_labels,
+    h_e_function,
+    h_x_function,
+    halfspace_margins,
+)
 from mrverify.loop.integrate import PlanningFlow, make_step
 from mrverify.loop.trajectory import Event, Trajectory
 
@@ -229,13 +234,20 @@ def _qp_event(events: list[Event], t: float, status: str, x: tuple, xb: tuple, u
                         f"CLF-CBF QP {status}; applied u = {list(u)} (x_bar = {list(xb)})", np.array(x)))
 
 
+def _outside(H, names, point: np.ndarray) -> str | None:
+    """``"by 0.0031: theta <= 0.78"`` for the most violated row of ``H``, or None when inside."""
+    margins = halfspace_margins(H, point[None, :])[0]
+    if not margins.size or margins.min() >= -1e-9:
+        return None
+    r = int(margins.argmin())
+    return f"by {-margins[r]:.3g}: {constraint_labels(H, names)[r]}"
+
+
 def _check_reset(design: Design, t: float, x_plus: np.ndarray, events: list[Event]) -> None:
     for name, H in (("X_c", design.X_c), ("X_d", design.X_d)):
-        margins = halfspace_margins(H, x_plus[None, :])[0]
-        if margins.size and margins.min() < -1e-9:
-            events.append(Event(t, f"reset_outside_{name}",
-                                f"x+ outside {name} by {-margins.min():.3g} (row {int(margins.argmin())})",
-                                x_plus))
+        outside = _outside(H, design.states, x_plus)
+        if outside:
+            events.append(Event(t, f"reset_outside_{name}", f"x+ outside {name} {outside}", x_plus))
 
 
 def _check_plan(design: Design, t: float, res, v: np.ndarray, x_plus: np.ndarray,
@@ -244,10 +256,9 @@ def _check_plan(design: Design, t: float, res, v: np.ndarray, x_plus: np.ndarray
         events.append(Event(t, "planner_fallback", f"{res.status}: {res.note}", x_plus))
     elif not res.ok:
         events.append(Event(t, "planner_failure", f"{res.status}: {res.note}", x_plus))
-    margins = halfspace_margins(design.V, v[None, :])[0] if np.all(np.isfinite(v)) else np.zeros(0)
-    if margins.size and margins.min() < -1e-9:
-        events.append(Event(t, "v_outside_V", f"v = {v.tolist()} outside V by {-margins.min():.3g}",
-                            x_plus))
+    outside = _outside(design.V, design.inputs, v) if np.all(np.isfinite(v)) else None
+    if outside:
+        events.append(Event(t, "v_outside_V", f"v = {v.tolist()} outside V {outside}", x_plus))
 
 
 def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_end, xbar_end,
@@ -265,7 +276,7 @@ def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_en
     h_e, h_x = h_e_function(design), h_x_function(design)
     xm = np.array([p["x_minus"] for p in plans]).reshape(-1, n)
     xbm = np.array([p["xbar_minus"] for p in plans]).reshape(-1, n)
-    hem = np.where(np.isnan(xbm).any(axis=1), np.nan, h_e(np.nan_to_num(xm - xbm)))
+    hem = h_e(xm - xbm)          # nan at k = 0 (no left limit) and at any non-finite state
     xbar_end = np.array(xbar_end, dtype=float)
     x_end = np.array(x_end, dtype=float)
 

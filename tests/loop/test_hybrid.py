@@ -15,6 +15,7 @@ from mrverify.loop import trajectory as trajectory_module
 from mrverify.loop.hybrid import simulate
 from mrverify.loop.integrate import compile_rhs
 from mrverify.loop.trajectory import csv_columns
+from tests.data import published
 from tests.loop._doubles import EX1_TEXT, EX2_TEXT, FixedPlanner, ProtocolOnly, example, variant
 
 EX1 = example("example1.toml")
@@ -130,6 +131,9 @@ def test_planner_failure_fallback_and_constraint_events():
     traj = simulate(design, failing, None, duration=0.1, x0=x0)
     kinds = [e.kind for e in traj.events]
     assert kinds == ["reset_outside_X_d", "planner_failure", "v_outside_V"]
+    # events name the constraint, not a row number
+    assert traj.events[0].message == "x+ outside X_d by 0.12: theta <= 0.78"
+    assert traj.events[2].message == "v = [25.0] outside V by 5: w <= 20"
     assert traj.events[0].t == 0.0 and np.array_equal(traj.events[0].state, x0)
     fallback = FixedPlanner(design.planner_period, 0.0, status="fallback:previous", ok=False)
     traj = simulate(design, fallback, None, duration=0.2)
@@ -242,24 +246,23 @@ def test_csv_refuses_another_design(run, tmp_path):
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_replaying_the_published_high_level_input_reproduces_the_published_run(reference_dir):
+def test_replaying_the_published_high_level_input_reproduces_the_published_run():
     """Published Example 1, low level on: their v, our CLF-CBF QP and loop, their integrator.
 
     Differences left: their QP is skipped (u = 0) when V <= 1e-4 or h_e >= 1 - 1e-4, and their
     1 ms planning model (int_A_B.txt) is not the exact discretisation (|dA| = 4e-6).
     """
-    data = reference_dir / "published-code" / "storedData"
     design = example("published-code/example1.toml")
-    X = np.loadtxt(data / "xcl_dt_mpc_0.5_lowLevelUsed_1.txt")
-    v_pub = np.loadtxt(data / "ucl_mpc_dt_mpc_0.5_lowLevelUsed_1.txt")
-    u_pub = np.loadtxt(data / "ucl_cbf_dt_mpc_0.5_lowLevelUsed_1.txt")
+    X = published.stored("xcl_dt_mpc_0.5_lowLevelUsed_1")
+    v_pub = published.stored("ucl_mpc_dt_mpc_0.5_lowLevelUsed_1")
+    u_pub = published.stored("ucl_cbf_dt_mpc_0.5_lowLevelUsed_1")
     replay = FixedPlanner(design.planner_period, lambda k: v_pub[k * design.steps_per_period])
     traj = simulate(design, replay, CbfQp.from_design(design), duration=1.0, integrator="euler10")
     assert np.abs(traj.x[:500] - X[:, :500].T).max() < 1e-2          # measured 3e-3
     assert np.abs(traj.u[:500, 0] - u_pub[:500]).max() < 3e-2        # measured 1e-2
     assert traj.h_e.min() > 0.4
     # and our QP at their stored (x, x_bar, v) gives their u (first 2 s)
-    Xbar = np.loadtxt(data / "xncl_dt_mpc_0.5_lowLevelUsed_1.txt")
+    Xbar = published.stored("xncl_dt_mpc_0.5_lowLevelUsed_1")
     qp = CbfQp.from_design(design)
     du = np.array([qp.solve(X[:, i], Xbar[:, i], v_pub[i:i + 1]).u[0] - u_pub[i] for i in range(2000)])
     assert np.median(np.abs(du)) < 1e-3 and np.abs(du).max() < 2e-2  # measured 5e-5 and 8e-3
