@@ -1,4 +1,7 @@
-"""Shared fixtures: paths to the project's example designs and the reference data."""
+"""Shared fixtures: the project's example designs.
+
+Reference numbers of the published code are in ``tests/data`` (``tests.data.published``).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +11,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples" / "segway"
-REFERENCE = ROOT.parent / "shared" / "reference"
 
 
 @pytest.fixture(scope="session")
@@ -30,13 +32,6 @@ def ex2():
     from mrverify.design import load_design
 
     return load_design(EXAMPLES / "example2.toml")
-
-
-@pytest.fixture(scope="session")
-def reference_dir() -> Path:
-    if not (REFERENCE / "published-code").is_dir():
-        pytest.skip(f"reference data not found at {REFERENCE}")
-    return REFERENCE
 
 
 from hypothesis import settings  # noqa: E402

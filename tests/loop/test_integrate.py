@@ -8,6 +8,7 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from mrverify.loop.integrate import PlanningFlow, compile_rhs, make_step
+from tests.data import published
 from tests.loop._doubles import example
 
 DESIGN = example("example1.toml")
@@ -80,12 +81,11 @@ def test_bad_integrator_options(kwargs, match):
         make_step(DESIGN, **kwargs)
 
 
-def test_euler10_replays_the_published_data(reference_dir):
+def test_euler10_replays_the_published_data():
     """The stored total input, held 1 ms, reproduces the stored state (6 decimals) for 0.5 s."""
-    data = reference_dir / "published-code" / "storedData"
     design = example("published-code/example1.toml")
-    X = np.loadtxt(data / "xcl_dt_mpc_0.5_lowLevelUsed_1.txt")[:, :501]
-    w = np.loadtxt(data / "ucl_dt_mpc_0.5_lowLevelUsed_1.txt")[:500]
+    X = published.stored("xcl_dt_mpc_0.5_lowLevelUsed_1")[:, :501]
+    w = published.stored("ucl_dt_mpc_0.5_lowLevelUsed_1")[:500]
     euler = np.abs(run(make_step(design, integrator="euler10"), tuple(X[:, 0]), w) - X.T).max()
     rk4 = np.abs(run(make_step(design), tuple(X[:, 0]), w) - X.T).max()
     assert euler < 2e-5                                    # rounding of the stored data

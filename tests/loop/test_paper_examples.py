@@ -15,6 +15,7 @@ import pytest
 from mrverify.design import load_design
 from mrverify.loop.properties import monitor_properties
 from mrverify.studies import RunSpec, compare, metrics
+from tests.data import published
 
 ROOT = Path(__file__).resolve().parents[2]
 SEGWAY = ROOT / "examples" / "segway"
@@ -112,12 +113,11 @@ def test_property_2_and_every_solve_accounted_for(which, request):
     assert proposed.qp_ok.all() and proposed.plan_ok.all() and not proposed.events
 
 
-def test_published_example1_matches_stored_closed_loop(pub1, reference_dir):
+def test_published_example1_matches_stored_closed_loop(pub1):
     """Low level off and on, against the authors' stored 10 s runs (README's figures)."""
     design, (proposed, linear) = pub1
-    stored = reference_dir / "published-code" / "storedData"
     for traj, used, tol in ((linear, 0, 3e-3), (proposed, 1, 1e-2)):
-        x = np.loadtxt(stored / f"xcl_dt_mpc_0.5_lowLevelUsed_{used}.txt")
+        x = published.stored(f"xcl_dt_mpc_0.5_lowLevelUsed_{used}")
         m = len(traj.t)
         err = np.abs(traj.x - x[:, :m].T).max()
         assert err < tol, (used, err)

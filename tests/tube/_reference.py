@@ -1,13 +1,10 @@
-"""Reference data of the authors' published code (see shared/reference/README.md)."""
+"""Reference data of the authors' published code (copied into ``tests/data``, see its README)."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
-import pytest
 
-REF = Path(__file__).resolve().parents[2].parent / "shared" / "reference" / "published-code"
+from tests.data import published
 
 # Continuous-time planning model of the published code (state p, v, theta, omega).
 A_CT = np.array([[0.0, 1.0, 0.0, 0.0],
@@ -19,8 +16,5 @@ STATES = ["p_x", "v_x", "theta", "omega"]
 
 
 def load(period: float, name: str) -> np.ndarray:
-    """One published-code matrix, or skip the test when the reference is absent."""
-    path = REF / f"parameter_dt_mpc_{period}" / f"{name}.txt"
-    if not path.is_file():
-        pytest.skip(f"reference data not found at {path} (shared/reference is not checked out)")
-    return np.atleast_1d(np.loadtxt(path))
+    """One published-code matrix of ``parameter_dt_mpc_<period>/`` (a writable copy)."""
+    return np.array(published.parameter(period, name))

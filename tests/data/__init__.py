@@ -1,0 +1,1 @@
+"""Reference numbers the tests compare against (see README.md and MANIFEST.json here)."""
