@@ -1,0 +1,189 @@
+"""Method (a): interval branch and bound over the condition's box (one input).
+
+Each box is closed when, on all of it (python-flint arb, natural extension meet
+mean-value form):
+
+* ``outside_S_e`` / ``outside_S_x``: ``h_e < 0`` (or ``h_x < 0``), so the box is outside I;
+* ``sign``: U = R and every row's ``a`` has the same strict sign (u can be taken large);
+* ``u``: one rational u in U makes every row ``psi + a u >= 0``.
+
+Otherwise it is bisected where the enclosure is widest (smear heuristic). The
+result is the bisection tree in preorder with rational leaf boxes. A budget
+(boxes, seconds) bounds the search; boxes left are ``open`` (inconclusive).
+At the centre of each box that does not close the search also looks for a
+counterexample (:mod:`.witness`); the first one certified stops the search.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from flint import arb
+
+from mrverify.certify.assumption2.arbeval import Enclosure, point
+from mrverify.certify.assumption2.condition import Condition
+from mrverify.certify.assumption2.witness import Witness, find_witness
+from mrverify.errors import UnsupportedDesign
+
+__all__ = ["Budget", "SearchResult", "branch_and_bound", "layout"]
+
+log = logging.getLogger(__name__)
+
+#: Boxes are not split below this fraction of the root's width (2^-30) in any variable.
+_MIN_WIDTH = Fraction(1, 2**30)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Limits of one search: boxes processed and wall-clock seconds."""
+
+    boxes: int = 200_000
+    seconds: float = 60.0
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The bisection tree (preorder nodes), counts, and a witness if one was certified."""
+
+    nodes: tuple[dict, ...]
+    counts: dict
+    witness: Witness | None
+    seconds: float
+    open_boxes: tuple[tuple[tuple[Fraction, Fraction], ...], ...] = field(default=())
+
+
+def layout(cond: Condition) -> list:
+    """The expression list enclosed per box: h_e, h_x?, then (a, psi) per row."""
+    exprs = [cond.h_e] + ([cond.h_x] if cond.h_x is not None else [])
+    for r in cond.rows:
+        exprs += [r.a[0], r.psi]
+    return exprs
+
+
+def _q(x: Fraction) -> str:
+    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+
+
+def _leaf(reason: str, lo, hi, **extra) -> dict:
+    return {"leaf": reason, "box": [[_q(a), _q(b)] for a, b in zip(lo, hi, strict=True)], **extra}
+
+
+def _candidates(cond: Condition, fc: list[float], base: int) -> list[Fraction]:
+    """Rational u to try on a box, from the rows' values at its centre (floats only propose)."""
+    ulo = cond.u_lower[0]
+    uhi = cond.u_upper[0]
+    L = float(ulo) if ulo is not None else -float("inf")
+    H = float(uhi) if uhi is not None else float("inf")
+    for k in range(len(cond.rows)):
+        a, psi = fc[base + 2 * k], fc[base + 2 * k + 1]
+        if a > 0:
+            L = max(L, -psi / a)
+        elif a < 0:
+            H = min(H, -psi / a)
+    out = []
+    if L <= H:
+        if L > -float("inf") and H < float("inf"):
+            out.append((L + H) / 2)
+        elif L > -float("inf"):
+            out += [L + 1e-3 * (1 + abs(L)), L + 0.1 * (1 + abs(L))]
+        elif H < float("inf"):
+            out += [H - 1e-3 * (1 + abs(H)), H - 0.1 * (1 + abs(H))]
+    zero_ok = (ulo is None or ulo <= 0) and (uhi is None or uhi >= 0)
+    qs = [Fraction(0)] if zero_ok else []
+    for u in out:
+        q = Fraction(u).limit_denominator(10**6)
+        if ulo is not None:
+            q = max(q, ulo)
+        if uhi is not None:
+            q = min(q, uhi)
+        qs.append(q)
+    return list(dict.fromkeys(qs))
+
+
+def branch_and_bound(cond: Condition, budget: Budget = Budget()) -> SearchResult:
+    """Run method (a) on ``cond``; see the module docstring."""
+    if len(cond.u_lower) != 1:
+        raise UnsupportedDesign("system.inputs", "one input for interval branch and bound")
+    enc = Enclosure(cond.symbols, layout(cond))
+    base = 2 if cond.h_x is not None else 1
+    m = len(cond.rows)
+    start = time.perf_counter()
+    nodes: list[dict] = []
+    counts = {"outside_S_e": 0, "outside_S_x": 0, "sign": 0, "u": 0, "open": 0, "split": 0}
+    stack = [(cond.lower, cond.upper)]
+    root_w = [b - a for a, b in zip(cond.lower, cond.upper, strict=True)]
+    witness = None
+    processed = 0
+    open_boxes = []
+    while stack:
+        lo, hi = stack.pop()
+        over = (processed >= budget.boxes or time.perf_counter() - start > budget.seconds
+                or witness is not None)
+        if over:
+            nodes.append(_leaf("open", lo, hi))
+            counts["open"] += 1
+            open_boxes.append(tuple(zip(lo, hi, strict=True)))
+            continue
+        processed += 1
+        bv = enc.over(lo, hi)
+        if bv.value(0) < 0:
+            nodes.append(_leaf("outside_S_e", lo, hi))
+            counts["outside_S_e"] += 1
+            continue
+        if cond.h_x is not None and bv.value(1) < 0:
+            nodes.append(_leaf("outside_S_x", lo, hi))
+            counts["outside_S_x"] += 1
+            continue
+        a_vals = [bv.value(base + 2 * k) for k in range(m)]
+        if cond.u_unbounded:
+            for s in (1, -1):
+                if all((a * s) > 0 for a in a_vals):
+                    nodes.append(_leaf("sign", lo, hi, sign=s))
+                    counts["sign"] += 1
+                    break
+            else:
+                s = 0
+            if s:
+                continue
+        fc = [float(v.mid()) for v in bv.centre]
+        done = False
+        for u in _candidates(cond, fc, base):
+            U = point(u)
+            if all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: U}) >= 0 for k in range(m)):
+                nodes.append(_leaf("u", lo, hi, u=[_q(u)]))
+                counts["u"] += 1
+                done = True
+                break
+        if done:
+            continue
+        witness = find_witness(cond, enc, lo, hi, bv)
+        if witness is not None:
+            log.info("Assumption 2 refuted: %s witness in box %d", witness.kind, processed)
+            nodes.append(_leaf("open", lo, hi, witness=True))
+            counts["open"] += 1
+            open_boxes.append(tuple(zip(lo, hi, strict=True)))
+            continue
+        score = [0.0] * cond.dim
+        for k in range(base, base + 2 * m):
+            score = [s + t for s, t in zip(score, bv.smear(k), strict=True)]
+        splittable = [j for j in range(cond.dim) if hi[j] - lo[j] > root_w[j] * _MIN_WIDTH]
+        if not splittable:
+            nodes.append(_leaf("open", lo, hi))
+            counts["open"] += 1
+            open_boxes.append(tuple(zip(lo, hi, strict=True)))
+            continue
+        i = max(splittable, key=lambda j: (score[j], hi[j] - lo[j]))
+        mid = (lo[i] + hi[i]) / 2
+        nodes.append({"split": i, "at": _q(mid)})
+        counts["split"] += 1
+        hi_left = hi[:i] + (mid,) + hi[i + 1:]
+        lo_right = lo[:i] + (mid,) + lo[i + 1:]
+        stack.append((lo_right, hi))
+        stack.append((lo, hi_left))
+    secs = time.perf_counter() - start
+    log.info("branch and bound: %s in %.1f s", counts, secs)
+    return SearchResult(nodes=tuple(nodes), counts=counts, witness=witness, seconds=secs,
+                        open_boxes=tuple(open_boxes))
