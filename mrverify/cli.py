@@ -2,29 +2,50 @@
 
 Exit codes: 0 = holds / succeeded; 1 = the design does not satisfy what was
 asked; 2 = bad input or usage (message on stderr naming the file and the key,
-no traceback, no output file written); 3 = a certificate was rejected.
+no traceback, no output file written); 3 = a certificate was rejected; 4 = an
+internal error (a bug): a one-line summary naming the exception and where it
+was raised, the traceback only with ``--debug``.
+
+:func:`main` is the only place that catches everything: a
+:class:`~mrverify.errors.BadInput` is exit 2, any other exception escaping a
+command is exit 4, never 1. Commands are looked up in :data:`COMMANDS`
+(name -> ``"module:function"``); a new command adds one line there and its
+arguments in :func:`build_parser`.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
 from mrverify import __version__
-from mrverify.errors import BadInput, UsageError
+from mrverify.errors import BadInput, UsageError, excerpt
 
 logger = logging.getLogger("mrverify")
 
-EXIT_OK, EXIT_FAILS, EXIT_BAD_INPUT, EXIT_REJECTED = 0, 1, 2, 3
+EXIT_OK, EXIT_FAILS, EXIT_BAD_INPUT, EXIT_REJECTED, EXIT_INTERNAL = 0, 1, 2, 3, 4
+
+#: Longest message printed for one error (user input inside is quoted by excerpt).
+MESSAGE_CHARS = 1000
+
+#: Command name -> "module:function" taking the parsed arguments and returning the exit code.
+COMMANDS: dict[str, str] = {
+    "sets": "mrverify.commands.sets:run_sets",
+    "simulate": "mrverify.commands.simulate:run_simulate",
+    "demo": "mrverify.commands.demo:run_demo",
+}
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own exit code is already 2
         self.print_usage(sys.stderr)
-        self.exit(EXIT_BAD_INPUT, f"mrverify: error: {message}\n")
+        self.exit(EXIT_BAD_INPUT, f"mrverify: error: {_one_line(message)}\n")
 
 
 def _positive_float(text: str) -> float:
@@ -55,6 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"mrverify {__version__}")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv: debug)")
     p.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
+    p.add_argument("--debug", action="store_true",
+                   help="on an internal error (exit 4), print the full traceback")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -115,35 +138,55 @@ def _restore_logging(previous: tuple) -> None:
     root.setLevel(level)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``mrverify`` console script; returns the exit code."""
-    from mrverify.design import DesignError
+def _one_line(text: str) -> str:
+    """A message on one line, at most :data:`MESSAGE_CHARS` characters."""
+    line = " ".join(str(text).split())
+    return line if len(line) <= MESSAGE_CHARS else line[: MESSAGE_CHARS - 30] + f"... ({len(line)} characters)"
 
+
+def _where(exc: BaseException) -> str:
+    """``file:line in function`` of the innermost frame of the exception's traceback."""
+    tb = traceback.extract_tb(exc.__traceback__)
+    if not tb:
+        return "unknown location"
+    frame = tb[-1]
+    return f"{os.path.basename(frame.filename)}:{frame.lineno} in {frame.name}"
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    target = COMMANDS.get(args.command)
+    if target is None:
+        raise UsageError(f"unknown command {excerpt(args.command)}; expected one of {', '.join(COMMANDS)}")
+    module, function = target.split(":")
+    return getattr(importlib.import_module(module), function)(args)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mrverify`` console script; returns the exit code.
+
+    A :class:`~mrverify.errors.BadInput` escaping a command is exit 2 with one
+    line; any other exception is exit 4 (an internal error) with a one-line
+    summary naming its type and where it was raised; ``--debug`` adds the
+    traceback.
+    """
     args = build_parser().parse_args(argv)
     previous = _configure_logging(args.verbose, args.quiet)
     try:
-        if args.command == "sets":
-            from mrverify.commands.sets import run_sets
-
-            return run_sets(args)
-        if args.command == "simulate":
-            from mrverify.commands.simulate import run_simulate
-
-            return run_simulate(args)
-        if args.command == "demo":
-            from mrverify.commands.demo import run_demo
-
-            return run_demo(args)
-        raise UsageError(f"unknown command {args.command!r}; expected sets, simulate or demo")
-    except DesignError as exc:
-        sys.stderr.write(f"mrverify: error: {exc}\n")
-        return EXIT_BAD_INPUT
-    except BadInput as exc:  # UsageError, UnsupportedDesign and the registry's errors
-        sys.stderr.write(f"mrverify: error: {exc}\n")
+        return _dispatch(args)
+    except BadInput as exc:
+        sys.stderr.write(f"mrverify: error: {_one_line(exc)}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         sys.stderr.write("mrverify: interrupted\n")
         return 130
+    except Exception as exc:  # the CLI boundary: everything else is a bug (exit 4)
+        summary = _one_line(f"{type(exc).__name__} at {_where(exc)}: {exc}")
+        sys.stderr.write(f"mrverify: internal error (a bug; please report it): {summary}\n")
+        if args.debug:
+            traceback.print_exception(exc, file=sys.stderr)
+        else:
+            sys.stderr.write("mrverify: run again with --debug for the traceback\n")
+        return EXIT_INTERNAL
     finally:
         _restore_logging(previous)
 
@@ -156,4 +199,5 @@ if __name__ == "__main__":  # pragma: no cover
     entry()
 
 
-__all__ = ["main", "build_parser", "UsageError", "Path"]
+__all__ = ["main", "entry", "build_parser", "UsageError", "COMMANDS", "EXIT_OK", "EXIT_FAILS",
+           "EXIT_BAD_INPUT", "EXIT_REJECTED", "EXIT_INTERNAL", "Path"]
