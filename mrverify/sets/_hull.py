@@ -23,8 +23,8 @@ import logging
 import numpy as np
 
 from . import _brute, _cdd, _lp
-from ._rounding import max_dot_up, violates
 from ._validate import SetError
+from .core.rounding import max_dot_up, violates
 
 logger = logging.getLogger(__name__)
 

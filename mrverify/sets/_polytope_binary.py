@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _hull
-from ._rounding import (
+from ._validate import SetError, as_matrix, as_vector
+from .core.rounding import (
     add_up,
     float_up,
     l1_up,
@@ -26,7 +27,6 @@ from ._rounding import (
     sub_up,
     sum_error,
 )
-from ._validate import SetError, as_matrix, as_vector
 
 if TYPE_CHECKING:
     from .polytope import Polytope

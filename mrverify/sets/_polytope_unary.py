@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _cdd, _hull, _lp
-from ._rounding import add_up, l1_up, max_dot, max_dot_up, mul_up, sub_down
 from ._validate import SetError, as_directions, as_vector
+from .core.rounding import add_up, l1_up, max_dot, max_dot_up, mul_up, sub_down
 
 if TYPE_CHECKING:
     from .polytope import Polytope

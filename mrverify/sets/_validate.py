@@ -1,6 +1,16 @@
 """Argument validation shared by the set classes.
 
-Every error names the argument, the expected shape and what was received.
+Every error names the argument, the expected shape and what was received, as a
+:class:`mrverify.errors.SetError` (re-exported as ``mrverify.sets.SetError``).
+
+Examples
+--------
+>>> from mrverify.sets import Polytope, SetError
+>>> try:
+...     Polytope([1.0, 2.0, 3.0], [1.0])
+... except SetError as err:
+...     print(err)
+Polytope A must be a 2-D array of shape (m, n); got shape (3,)
 """
 
 from __future__ import annotations
@@ -9,24 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from mrverify.errors import SetError
+
 __all__ = ["SetError", "as_matrix", "as_vector", "as_directions", "readonly"]
-
-
-class SetError(ValueError):
-    """Invalid input to, or failed computation on, a set.
-
-    Subclasses :class:`ValueError` so callers that catch ``ValueError`` keep
-    working.
-
-    Examples
-    --------
-    >>> from mrverify.sets import Polytope, SetError
-    >>> try:
-    ...     Polytope([1.0, 2.0, 3.0], [1.0])
-    ... except SetError as err:
-    ...     print(err)
-    Polytope A must be a 2-D array of shape (m, n); got shape (3,)
-    """
 
 
 def _to_float(x: Any, name: str, expected: str) -> np.ndarray:

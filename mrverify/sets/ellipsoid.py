@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import exact
-from ._rounding import float_down
 from ._validate import SetError, as_directions, as_matrix, as_vector, readonly
+from .core.rounding import float_down
 
 if TYPE_CHECKING:
     from .polytope import Polytope

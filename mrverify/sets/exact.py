@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ._validate import SetError, as_matrix, as_vector
+from .core.rational import FracMatrix, dot, exact_inverse, is_pd_exact, solve_exact, to_fractions
 
 if TYPE_CHECKING:
     from .polytope import Polytope
@@ -41,16 +42,10 @@ __all__ = [
     "image_in_ellipsoid_exact",
     "point_in_hull_exact",
 ]
+# exact_inverse and is_pd_exact are defined in the soundness core (:mod:`.core.rational`)
 
-FracMatrix = list[list[Fraction]]
-
-
-def _fr(M: np.ndarray) -> FracMatrix:
-    return [[Fraction(float(x)) for x in row] for row in np.atleast_2d(M)]
-
-
-def _dot(a: list[Fraction], b: list[Fraction]) -> Fraction:
-    return sum((x * y for x, y in zip(a, b, strict=True)), Fraction(0))
+_fr = to_fractions
+_dot = dot
 
 
 def points_in_hrep_exact(V: np.ndarray, A: np.ndarray, b: np.ndarray) -> bool:
@@ -104,36 +99,6 @@ def polytope_contains_exact(outer: Polytope, inner_vertices: np.ndarray) -> bool
     True
     """
     return points_in_hrep_exact(inner_vertices, outer.A, outer.b)
-
-
-def exact_inverse(Q: np.ndarray) -> FracMatrix | None:
-    """Exact inverse of the symmetric part of ``Q``, or ``None`` if it is not positive definite.
-
-    Gaussian elimination in rationals without pivoting: for a symmetric
-    matrix, all pivots positive is equivalent to positive definiteness.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> exact_inverse(np.array([[4.0, 0.0], [0.0, 0.5]]))
-    [[Fraction(1, 4), Fraction(0, 1)], [Fraction(0, 1), Fraction(2, 1)]]
-    >>> exact_inverse(np.array([[1.0, 2.0], [2.0, 1.0]])) is None
-    True
-    """
-    F = _fr(Q)
-    n = len(F)
-    M = [[(F[i][j] + F[j][i]) / 2 for j in range(n)] + [Fraction(int(i == j)) for j in range(n)]
-         for i in range(n)]
-    for k in range(n):
-        piv = M[k][k]
-        if piv <= 0:
-            return None
-        M[k] = [x / piv for x in M[k]]
-        for i in range(n):
-            if i != k and M[i][k] != 0:
-                f = M[i][k]
-                M[i] = [x - f * y for x, y in zip(M[i], M[k], strict=True)]
-    return [row[n:] for row in M]
 
 
 def halfspace_rows_exact(
@@ -216,5 +181,68 @@ def ellipsoid_in_halfspaces_exact(
     return bool(np.all(halfspace_rows_exact(Qinv, center, A, b)))
 
 
-# re-exported; defined in a sibling module that builds on the helpers above
-from ._exact_linalg import image_in_ellipsoid_exact, is_pd_exact, point_in_hull_exact  # noqa: E402
+def image_in_ellipsoid_exact(
+    Q: np.ndarray, center: np.ndarray, M: np.ndarray, offset: np.ndarray,
+    Q_out: np.ndarray, center_out: np.ndarray, eta: float,
+) -> bool:
+    """Sufficient exact test of ``M E(Q, center) + offset  subset  E(Q_out, center_out)``.
+
+    With ``d = M center + offset - center_out`` (exact), it checks
+    ``d' Q_out d <= eta^2`` and ``(1 - eta)^2 Q_out^{-1} - M Q^{-1} M'``
+    positive definite; together these imply the inclusion (triangle
+    inequality in the ``Q_out`` norm).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mrverify.sets.exact import image_in_ellipsoid_exact
+    >>> I = np.eye(2)
+    >>> image_in_ellipsoid_exact(I, np.zeros(2), I, np.zeros(2), 0.9 * I, np.zeros(2), 0.01)
+    True
+    >>> image_in_ellipsoid_exact(I, np.zeros(2), I, np.zeros(2), 1.1 * I, np.zeros(2), 0.01)
+    False
+    """
+    Qinv = exact_inverse(Q)
+    S2 = exact_inverse(Q_out)
+    if Qinv is None or S2 is None or not 0 < eta < 1:
+        return False
+    Mf = _fr(M)
+    Qo = _fr(Q_out)
+    c = [Fraction(float(x)) for x in center]
+    d = [_dot(row, c) + Fraction(float(o)) - Fraction(float(co))
+         for row, o, co in zip(Mf, offset, center_out, strict=True)]
+    e = Fraction(eta)
+    if _dot(d, [_dot(row, d) for row in Qo]) > e * e:
+        return False
+    MS = [[_dot(row, [Qinv[k][j] for k in range(len(Qinv))]) for j in range(len(Qinv))]
+          for row in Mf]
+    S1 = [[_dot(ms, mj) for mj in Mf] for ms in MS]
+    w = (1 - e) ** 2
+    D = [[w * S2[i][j] - S1[i][j] for j in range(len(S2))] for i in range(len(S2))]
+    return is_pd_exact(D)
+
+
+def point_in_hull_exact(q: np.ndarray, V: np.ndarray, support: np.ndarray) -> bool:
+    """Whether ``q`` is a convex combination of the rows ``V[support]``, decided exactly.
+
+    ``support`` is a hint (e.g. the non-zero weights of an LP); the weights
+    are recomputed exactly and must be non-negative and sum to one.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mrverify.sets.exact import point_in_hull_exact
+    >>> V = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    >>> point_in_hull_exact(np.array([0.25, 0.25]), V, np.arange(3))
+    True
+    >>> point_in_hull_exact(np.array([0.75, 0.5]), V, np.arange(3))
+    False
+    """
+    S = _fr(V[np.asarray(support, dtype=int)])
+    if not S:
+        return False
+    n = len(S[0])
+    M = [[S[j][i] for j in range(len(S))] for i in range(n)] + [[Fraction(1)] * len(S)]
+    rhs = [Fraction(float(x)) for x in q] + [Fraction(1)]
+    lam = solve_exact(M, rhs)
+    return lam is not None and all(x >= 0 for x in lam)

@@ -32,7 +32,7 @@ enclosures of it, and every query is answered soundly with respect to ``S``:
   conversion only cdd's normals are kept (together with brute-force normals
   through every ``n`` points, for small inputs); every offset is recomputed as
   the *exact* maximum of ``a_i . v`` over the generators rounded up
-  (:mod:`mrverify.sets._rounding`), plus ``verr * ||a_i||_1``, so every
+  (:mod:`mrverify.sets.core.rounding`), plus ``verr * ||a_i||_1``, so every
   generator satisfies every row exactly, whatever cdd lost (re-check with
   :func:`mrverify.sets.exact.points_in_hrep_exact`).  Facets cdd lost are
   recovered by LP separation; the remaining distance by which the
@@ -71,8 +71,8 @@ from . import _hull, _lp
 from ._polytope_binary import PolytopeBinary
 from ._polytope_containment import PolytopeContainment
 from ._polytope_unary import PolytopeUnary
-from ._rounding import add_up, l1_up, mul_up, sub_down
 from ._validate import SetError, as_matrix, as_vector, readonly
+from .core.rounding import add_up, l1_up, mul_up, sub_down
 
 logger = logging.getLogger(__name__)
 

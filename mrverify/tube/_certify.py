@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog, nnls
 
-from mrverify.tube._linalg import U, frac_up, gamma, inner_hrep, solve_exact
+from mrverify.sets.core import U, float_up, gamma, solve_exact
+from mrverify.tube._arrays import inner_hrep
 
 
 class HPolyCert:
@@ -96,7 +97,7 @@ class HPolyCert:
             return np.inf
         q = self._exact(d, y)
         if q is not None:
-            return frac_up(q)
+            return float_up(q)
         if not allow_residual:
             return np.inf
         R = self.radius()
@@ -107,7 +108,7 @@ class HPolyCert:
             return np.inf
         val = sum((a * b for a, b in zip(yq, self._kq, strict=True) if a), Fraction(0))
         val += sum((abs(r[c]) * Fraction(float(R[c])) for c in range(self.n) if r[c]), Fraction(0))
-        return frac_up(val)
+        return float_up(val)
 
     def uppers(self, D: np.ndarray, E: np.ndarray | None = None) -> np.ndarray:
         """Upper bounds for each row of ``D`` where the exact direction is within ``E``.
@@ -122,7 +123,7 @@ class HPolyCert:
         R = self.radius() if self.hint is not None else np.full(self.n, np.inf)
         todo = np.ones(D.shape[0], dtype=bool)
         if self.hint is not None and np.all(np.isfinite(R)):
-            g = gamma(self.H.shape[0] + self.n + 2)
+            g = 2.0 * gamma(self.H.shape[0] + self.n + 2)
             best = np.argmax(self.hint @ D.T, axis=0)
             for vi in np.unique(best):
                 sel = np.flatnonzero(best == vi)
@@ -145,7 +146,7 @@ class HPolyCert:
             R = self.radius()
             with np.errstate(invalid="ignore"):
                 extra = np.where(E > 0, E * R, 0.0).sum(axis=1)
-            out = np.nextafter(out + extra * (1 + gamma(self.n + 2)), np.inf)
+            out = np.nextafter(out + extra * (1 + 2.0 * gamma(self.n + 2)), np.inf)
         return out
 
 
@@ -234,7 +235,7 @@ class SupportOracle:
             V = self._inside_vertices()
             if V.shape[0] == 0:
                 return np.full(D.shape[0], -np.inf)
-            g = gamma(self.dim + 2)
+            g = 2.0 * gamma(self.dim + 2)
             val = np.max(V @ D.T - g * (np.abs(V) @ np.abs(D).T), axis=0)
             return np.nextafter(val - np.abs(val) * g, -np.inf)
         h = self.value(D)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from mrverify.tube._linalg import as_matrix, as_square, freeze
+from mrverify.tube._arrays import as_matrix, as_square, freeze
 
 __all__ = ["DiscreteModel", "convert_gain", "discretise", "lqr_gain", "spectral_radius"]
 

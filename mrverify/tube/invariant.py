@@ -44,8 +44,9 @@ import numpy as np
 from scipy.optimize import linprog
 
 from mrverify.sets import Polytope
+from mrverify.sets.core import U, sub_down
+from mrverify.tube._arrays import as_square, inner_hrep, product_error
 from mrverify.tube._certify import HPolyCert, SupportOracle, nonneg_null
-from mrverify.tube._linalg import U, as_square, inner_hrep, product_error, sub_down
 
 __all__ = ["RPIResult", "maximal_rpi"]
 

@@ -17,8 +17,9 @@ from typing import Any
 import numpy as np
 
 from mrverify.sets import Polytope
+from mrverify.sets.core import U
+from mrverify.tube._arrays import as_square, convex_hull, inner_hrep, power_rows
 from mrverify.tube._certify import SupportOracle
-from mrverify.tube._linalg import U, as_square, convex_hull, inner_hrep, power_rows
 from mrverify.tube.tube import tube_support
 
 __all__ = ["MRPIResult", "mrpi_outer"]

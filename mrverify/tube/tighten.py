@@ -21,16 +21,16 @@ import numpy as np
 from scipy.optimize import linprog
 
 from mrverify.sets import Polytope
-from mrverify.tube._certify import SupportOracle
-from mrverify.tube._linalg import (
+from mrverify.sets.core import sub_down
+from mrverify.tube._arrays import (
     as_matrix,
     as_square,
     freeze,
     inner_hrep,
     power_rows,
     product_error,
-    sub_down,
 )
+from mrverify.tube._certify import SupportOracle
 from mrverify.tube.tube import _horizon, tube_support
 
 __all__ = ["Emptiness", "TightenedConstraints", "tighten", "tightened_constraints"]

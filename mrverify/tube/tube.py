@@ -11,7 +11,7 @@ Conventions: ``K`` in the paper's convention (planner input ``v = v_bar + K x``,
 ``v_bar_k + K x_bar_k ∈ V ⊖ K E_k`` (the applied input adds ``K e_k``).
 
 Soundness: with ``sound=True`` every support value is a certified upper bound of
-the exact one (see :mod:`mrverify.tube._linalg`), tightened right-hand sides are
+the exact one (see :mod:`mrverify.sets.core`), tightened right-hand sides are
 then rounded **down** (inner sets) and the polytopes ``E_k`` get right-hand sides
 rounded **up** (outer sets).
 """
@@ -26,8 +26,9 @@ from typing import Any
 import numpy as np
 
 from mrverify.sets import Polytope
+from mrverify.sets.core import add_up
+from mrverify.tube._arrays import as_matrix, as_square, convex_hull, power_rows
 from mrverify.tube._certify import SupportOracle
-from mrverify.tube._linalg import add_up, as_matrix, as_square, convex_hull, power_rows
 
 __all__ = ["PolytopeTube", "interface_dict", "outer_bound_ratios", "sound_sum", "tube_interface",
            "tube_polytopes", "tube_support"]

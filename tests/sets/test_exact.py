@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mrverify.sets import Polytope
-from mrverify.sets._rounding import float_down, float_up, max_dot, sum_error, violates
+from mrverify.sets.core.rounding import float_down, float_up, max_dot, sum_error, violates
 from mrverify.sets.exact import (
     ellipsoid_in_halfspaces_exact,
     exact_inverse,

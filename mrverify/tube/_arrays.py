@@ -1,29 +1,25 @@
-"""Private numerics for :mod:`mrverify.tube`: input checks, directed rounding, exact solves.
+"""Private helpers of :mod:`mrverify.tube`: argument checks, matrix powers with error bounds.
 
-Soundness model: matrices given as floats are exact data.  Directions
+Soundness model: matrices given as floats are exact data. Directions
 ``c' A^j`` are computed in floats together with an elementwise bound on their
-rounding error (``gamma_n |X||Y|`` model, inflated); sums and differences are
-rounded in the safe direction with the exact TwoSum error; a Fraction becomes a
-float by explicit upward or downward rounding.  Certified support bounds live
-in :mod:`mrverify.tube._certify`.
+rounding error (``gamma_n |X||Y|`` model, doubled); every rounding that
+decides a bound goes through the one soundness core,
+:mod:`mrverify.sets.core`. Certified support bounds live in
+:mod:`mrverify.tube._certify`.
 """
 
 from __future__ import annotations
 
 import logging
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
+from mrverify.errors import SetError
+from mrverify.sets import Polytope
+from mrverify.sets.core import float_up, gamma, to_fractions
+
 logger = logging.getLogger(__name__)
-
-U = np.finfo(float).eps / 2.0
-
-
-def gamma(k: int) -> float:
-    """Higham's ``gamma_k = k u / (1 - k u)``, inflated by 2 for the bound's own rounding."""
-    return 2.0 * k * U / (1.0 - k * U)
 
 
 def as_matrix(M: Any, name: str, *, rows: int | None = None, cols: int | None = None,
@@ -59,38 +55,19 @@ def freeze(X: np.ndarray) -> np.ndarray:
     return Y
 
 
-def _two_sum(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Knuth's TwoSum: ``s = fl(a + b)`` and the exact error ``a + b - s``."""
-    with np.errstate(invalid="ignore"):
-        s = a + b
-        bb = s - a
-        err = (a - (s - bb)) + (b - bb)
-    return s, np.where(np.isfinite(s), err, 0.0)
-
-
-def add_up(a: Any, b: Any) -> np.ndarray:
-    """Smallest float ``>= a + b`` (exact), elementwise."""
-    s, err = _two_sum(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
-    return np.where(err > 0, np.nextafter(s, np.inf), s)
-
-
-def sub_down(a: Any, b: Any) -> np.ndarray:
-    """Largest float ``<= a - b`` (exact), elementwise."""
-    s, err = _two_sum(np.asarray(a, dtype=float), -np.asarray(b, dtype=float))
-    return np.where(err < 0, np.nextafter(s, -np.inf), s)
-
-
 def inner_hrep(P: Any) -> tuple[np.ndarray, np.ndarray]:
-    """``(A, b_in)`` with ``{A x <= b_in} ⊆ P``.
+    """``(A, b_in)`` with ``{A x <= b_in} ⊆ P`` (:meth:`mrverify.sets.Polytope.inner_hrep`).
 
-    :class:`mrverify.sets.Polytope` keeps a bracket ``{A x <= b_in} ⊆ P ⊆ {A x <= b}``;
-    ``.b`` is the outer side, equal to ``b_in`` for polytopes given by inequalities.
-    The bracket has no public accessor yet, hence the private ``_hbracket``.
+    Raises
+    ------
+    SetError
+        When ``P`` is not a :class:`~mrverify.sets.Polytope` (no duck-typed fallback:
+        the inner side is what makes a tightening sound).
     """
-    if hasattr(P, "_hbracket"):
-        A, b_in, _ = P._hbracket()
-        return np.asarray(A, dtype=float), np.asarray(b_in, dtype=float)
-    return np.asarray(P.A, dtype=float), np.asarray(P.b, dtype=float)
+    if not isinstance(P, Polytope):
+        raise SetError(f"expected a Polytope (its inner H-representation); got {type(P).__name__}")
+    A, b_in = P.inner_hrep()
+    return np.asarray(A, dtype=float), np.asarray(b_in, dtype=float)
 
 
 def power_rows(A: np.ndarray, C: np.ndarray, N: int) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +79,7 @@ def power_rows(A: np.ndarray, C: np.ndarray, N: int) -> tuple[np.ndarray, np.nda
     D = np.empty((N,) + C.shape)
     E = np.zeros((N,) + C.shape)
     absA = np.abs(A)
-    g = gamma(n + 2)
+    g = 2.0 * gamma(n + 2)  # doubled: the bound is itself computed in floats
     if N == 0:
         return D, E
     D[0] = C
@@ -114,13 +91,13 @@ def power_rows(A: np.ndarray, C: np.ndarray, N: int) -> tuple[np.ndarray, np.nda
 
 def product_error(H: np.ndarray, A: np.ndarray, C: np.ndarray) -> np.ndarray:
     """Exact ``|C - H A|`` elementwise (rationals), rounded up to floats."""
-    Aq = [[Fraction(v) for v in row] for row in A]
+    Aq = to_fractions(A)
+    Cq = to_fractions(C)
     out = np.zeros(C.shape)
-    for i, row in enumerate(H):
-        hq = [Fraction(v) for v in row]
+    for i, hq in enumerate(to_fractions(H) if H.size else []):
         for j in range(A.shape[1]):
-            exact = sum((hq[t] * Aq[t][j] for t in range(len(hq)) if hq[t]), Fraction(0))
-            out[i, j] = frac_up(abs(Fraction(C[i, j]) - exact))
+            exact = sum((hq[t] * Aq[t][j] for t in range(len(hq)) if hq[t]), 0)
+            out[i, j] = float_up(abs(Cq[i][j] - exact))
     return out
 
 
@@ -146,38 +123,5 @@ def convex_hull(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         _, idx = np.unique(np.round(normals, 12), axis=0, return_index=True)
         return P[np.sort(hull.vertices)], normals[np.sort(idx)]
     except (QhullError, ValueError):
-        from mrverify.sets import Polytope
         Q = Polytope.from_vertices(P).remove_redundancy()
         return np.asarray(Q.vertices, float), np.asarray(Q.A, float)
-
-
-def frac_up(q: Fraction) -> float:
-    f = float(q)
-    return float(np.nextafter(f, np.inf)) if Fraction(f) < q else f
-
-
-def frac_down(q: Fraction) -> float:
-    f = float(q)
-    return float(np.nextafter(f, -np.inf)) if Fraction(f) > q else f
-
-
-def solve_exact(M: list[list[Fraction]], rhs: list[Fraction]) -> list[Fraction] | None:
-    """Solve the n x s system ``M y = rhs`` exactly (full column rank, consistent) or None."""
-    n, s = len(M), len(M[0]) if M else 0
-    aug = [row[:] + [r] for row, r in zip(M, rhs, strict=True)]
-    piv_rows: list[int] = []
-    r = 0
-    for c in range(s):
-        p = next((i for i in range(r, n) if aug[i][c] != 0), None)
-        if p is None:
-            return None
-        aug[r], aug[p] = aug[p], aug[r]
-        for i in range(n):
-            if i != r and aug[i][c] != 0:
-                f = aug[i][c] / aug[r][c]
-                aug[i] = [a - f * b for a, b in zip(aug[i], aug[r], strict=True)]
-        piv_rows.append(r)
-        r += 1
-    if any(aug[i][s] != 0 for i in range(r, n)):
-        return None
-    return [aug[i][s] / aug[i][i] for i in range(s)]
