@@ -219,6 +219,9 @@ def _build(top: Table, file: str, sha: str, exact) -> Design:
     U, _ = read_set(st, "U", inputs)
     V, _ = read_set(st, "V", inputs)
     h_x = _expr(st, "h_x", x_syms) if st.has("h_x") else None
+    h_x_affine = None if h_x is None else affine_form(h_x, x_syms)
+    if h_x_affine is not None and not any(h_x_affine[0]) and h_x_affine[1] < 0:
+        raise st.error("h_x", f"is the negative constant {h_x}: S_x = {{x : h_x(x) >= 0}} is empty")
     S_e, S_e_outer = read_error_sets(st, states)
     st.finish()
 
@@ -271,6 +274,6 @@ def _build(top: Table, file: str, sha: str, exact) -> Design:
         horizon=N, Q=Q, R=R, Q_F=Q_F, goal=goal, gain=gain, cost_convention=cost_convention, low_level=low,
         initial_state=x_init, duration=duration,
         domain_lower=frozen_array(lo), domain_upper=frozen_array(hi),
-        h_x_affine=None if h_x is None else affine_form(h_x, x_syms),
+        h_x_affine=h_x_affine,
         exact=exact,
     )

@@ -19,7 +19,7 @@ import numpy as np
 
 from mrverify.design import Design
 from mrverify.design.schema import HalfSpaces
-from mrverify.errors import UnsupportedDesign
+from mrverify.errors import UnsupportedDesign, excerpt
 from mrverify.sets import Ellipsoid, Polytope
 from mrverify.tube.discretise import DiscreteModel, discretise, lqr_gain, spectral_radius
 from mrverify.tube.invariant import RPIResult, maximal_rpi
@@ -127,19 +127,14 @@ def _state_constraints(design: Design) -> HalfSpaces:
     X = design.X_d
     if design.h_x is None:
         return X
-    import sympy
-
-    syms = sorted(design.h_x.free_symbols, key=lambda s: design.states.index(s.name))
-    poly = sympy.Poly(design.h_x, *syms) if syms else None
-    if poly is None or poly.total_degree() > 1:
+    if design.h_x_affine is None:
         raise UnsupportedDesign("sets.h_x", "the tube tightening needs an affine h_x (S_x a half-space); "
-                                "got a nonlinear expression")
-    from mrverify.design.symbolic import make_symbols
-
-    x = make_symbols(design.states)
-    row = np.array([-float(sympy.diff(design.h_x, s)) for s in x])
-    rhs = float(design.h_x.subs({s: 0 for s in x}))
-    return HalfSpaces(np.vstack([X.A, row]), np.concatenate([X.b, [rhs]]))
+                                f"got the nonlinear expression {excerpt(str(design.h_x))}")
+    c, c0 = design.h_x_affine
+    if not any(c):  # a constant h_x >= 0 (the loader refuses a negative one): S_x = R^n
+        return X
+    row = np.array([-float(v) for v in c])
+    return HalfSpaces(np.vstack([X.A, row]), np.concatenate([X.b, [float(c0)]]))
 
 
 def resolve_gain(design: Design, A_bar: np.ndarray, B_bar: np.ndarray) -> np.ndarray:
