@@ -117,7 +117,7 @@ def derive(design) -> Derived:
     names, a_list, psi_list = [], [], []
     h_x = None
     if design.h_x is not None:
-        h_x = _rat(design.h_x).xreplace(to_x)
+        h_x = sympy.expand(_rat(design.h_x).xreplace(to_x))
         dx = [sympy.diff(h_x, s) for s in xs]
         a_list.append(sympy.expand(sum(dx[i] * g[i, 0] for i in range(len(xs)))))
         x_dot = f + g * w

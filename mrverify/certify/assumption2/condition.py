@@ -193,10 +193,10 @@ def derive_condition(design: Design) -> Condition:
     rows = []
     h_x = None
     if design.h_x is not None:
-        h_x = rationalize(design.h_x).xreplace(state_syms)
+        h_x = sympy.expand(rationalize(design.h_x).xreplace(state_syms))
         grad_x = sympy.Matrix([[sympy.diff(h_x, s) for s in x]])
-        rows.append(Row("h_x", tuple(sympy.simplify((grad_x * g)[0, j]) for j in range(d)),
-                        sympy.simplify((grad_x * (f + g * Vv))[0, 0] + sympy.Rational(str(exact(ll.alpha_x))) * h_x)))
+        rows.append(Row("h_x", tuple(sympy.expand((grad_x * g)[0, j]) for j in range(d)),
+                        sympy.expand((grad_x * (f + g * Vv))[0, 0] + sympy.Rational(str(exact(ll.alpha_x))) * h_x)))
     rows.append(Row("h_e", tuple(sympy.expand((grad_e * g)[0, j]) for j in range(d)),
                     sympy.expand((grad_e * drift_e)[0, 0] + sympy.Rational(str(exact(ll.alpha_e))) * h_e)))
     used = set().union(*(r.psi.free_symbols | set().union(*(a.free_symbols for a in r.a)) for r in rows),

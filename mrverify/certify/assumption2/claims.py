@@ -1,0 +1,122 @@
+"""The ``assumption_2`` and ``sampled_data`` claims of the certificate (issue 10).
+
+``assumption_2`` is decided by interval branch and bound (:mod:`.bnb`): proved
+when every leaf of the bisection tree is closed, failed when a counterexample
+is proved (:mod:`.witness`), inconclusive otherwise, with the open boxes
+listed. The claim is about ``I`` within the verification domain D: that the
+closed loop stays in D is listed under ``trusted``, since nothing here proves it.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from mrverify.certify.assumption2.bnb import Budget, SearchResult, branch_and_bound
+from mrverify.certify.assumption2.condition import Condition, derive_condition
+from mrverify.errors import UnsupportedDesign
+
+__all__ = ["claims", "assumption_2_claim", "sampled_data_claim"]
+
+log = logging.getLogger(__name__)
+
+_TRUSTED = [
+    "the design file's f and g model the plant",
+    "the closed loop keeps x in the verification domain D (the claim covers I within D only; "
+    "D is not implied by S_x and its rows are not CBF rows of the QP)",
+    "python-flint's arb ball arithmetic is correct",
+]
+_STATEMENT = {
+    "words": ("for every x in the verification domain D, every e with h_e(e) >= 0 (and h_x(x) >= 0), "
+              "and every v in V, some u in U satisfies every CBF row of the CLF-CBF QP "
+              "(the CLF row always holds through its slack), so the QP is feasible"),
+    "symbols": ("forall (x, e, v) in (D x R^n x V) with h_e(e) >= 0, h_x(x) >= 0: exists u in U: "
+                "psi_i(x, e, v) + a_i(x, e) u >= 0 for every row i"),
+}
+
+
+def _q(x) -> str:
+    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+
+
+def _side(x) -> str | None:
+    return None if x is None else _q(x)
+
+
+def _condition_json(cond: Condition) -> dict:
+    return {
+        "variables": list(cond.names),
+        "dropped": list(cond.dropped),
+        "box": [[_q(a), _q(b)] for a, b in zip(cond.lower, cond.upper, strict=True)],
+        "U": [[_side(a), _side(b)] for a, b in zip(cond.u_lower, cond.u_upper, strict=True)],
+        "rows": [{"name": r.name, "a": [str(a) for a in r.a], "psi": str(r.psi)} for r in cond.rows],
+        "h_e": str(cond.h_e),
+        "h_x": None if cond.h_x is None else str(cond.h_x),
+    }
+
+
+def _witness_json(res: SearchResult) -> dict | None:
+    w = res.witness
+    if w is None:
+        return None
+    if w.kind == "point":
+        return {"kind": "point", "z": [_q(q) for q in w.z]}
+    return {"kind": "segment", "z0": [_q(q) for q in w.z], "z1": [_q(q) for q in w.z1],
+            "row": w.row, "pieces": w.pieces}
+
+
+def _inconclusive(what: str, seconds: float, method: str) -> dict:
+    return {"id": "assumption_2", "statement": _STATEMENT, "status": "inconclusive", "method": method,
+            "depends_on": [], "trusted": list(_TRUSTED), "seconds": seconds, "evidence": {},
+            "remaining": what}
+
+
+def assumption_2_claim(design, *, budget: Budget | None = None) -> dict:
+    """The ``assumption_2`` claim of ``design`` (see the module docstring)."""
+    start = time.perf_counter()
+    method = "interval branch and bound (python-flint arb, natural extension meet mean-value form)"
+    try:
+        cond = derive_condition(design)
+        res = branch_and_bound(cond, budget or Budget())
+    except UnsupportedDesign as exc:
+        return _inconclusive(f"Assumption 2 was not attempted: {exc}", time.perf_counter() - start, method)
+    evidence = {"condition": _condition_json(cond), "tree": list(res.nodes), "counts": dict(res.counts),
+                "witness": _witness_json(res),
+                "open_region": [[[_q(a), _q(b)] for a, b in box] for box in res.open_boxes[:200]]}
+    if res.witness is not None:
+        status, remaining = "failed", None
+        kind = res.witness.kind
+        method += f"; refuted by a {kind} witness"
+    elif res.counts["open"] == 0:
+        status, remaining = "proved", None
+    else:
+        status = "inconclusive"
+        remaining = (f"{res.counts['open']} boxes of the bisection tree are open (budget or the width "
+                     f"limit reached; the first {min(200, len(res.open_boxes))} are listed in "
+                     "evidence.open_region): on them Assumption 2 is neither proved nor refuted")
+    return {"id": "assumption_2", "statement": _STATEMENT, "status": status, "method": method,
+            "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
+            "evidence": evidence, "remaining": remaining}
+
+
+def sampled_data_claim(design) -> dict:
+    """The ``sampled_data`` claim: not computed yet, said so (inconclusive)."""
+    return {
+        "id": "sampled_data",
+        "statement": {"words": ("Assumption 2 with the sampled-data margin nu of the zero-order hold at the "
+                                "low-level period, so that S_e (and S_x) stay invariant on the flow"),
+                      "symbols": "forall z in I within D, v in V: exists u in U: psi_i + a_i u >= nu_i"},
+        "status": "inconclusive", "method": "none (issue 10 item 6 is not implemented)",
+        "depends_on": ["assumption_2"], "trusted": [], "seconds": 0.0, "evidence": {},
+        "remaining": ("the sampled-data margin (Lipschitz bounds of L_f h, L_g h, alpha h and a bound on "
+                      "z_dot over D) is not computed, so the zero-order hold is not covered"),
+    }
+
+
+def claims(design, sets=None, *, budget: Budget | None = None) -> list[dict]:
+    """The ``assumption_2`` and ``sampled_data`` claim dicts for H5's claim assembly.
+
+    ``sets`` (the design's ``DesignSets``) is not needed: the condition depends on
+    the design only.
+    """
+    return [assumption_2_claim(design, budget=budget), sampled_data_claim(design)]

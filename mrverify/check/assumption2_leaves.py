@@ -1,0 +1,201 @@
+"""Checker: every leaf, the cover, and the counterexample of an ``assumption_2`` claim.
+
+The expressions are the checker's own (:mod:`mrverify.check.assumption2_derive`);
+the certificate supplies only boxes, split points, rational inputs u and
+witness points. Nothing here searches: each item holds or the claim is rejected.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import sympy
+from flint import arb
+
+from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
+from mrverify.check.assumption2_derive import Derived
+
+__all__ = ["Evaluator", "walk_tree", "check_point", "check_segment"]
+
+
+class Evaluator:
+    """Enclosures of h_e, h_x, (a_i, psi_i) and of their gradients over boxes and at points."""
+
+    def __init__(self, der: Derived) -> None:
+        self.der = der
+        exprs = [der.h_e] + ([der.h_x] if der.h_x is not None else [])
+        self.k_row = []
+        for a, psi in zip(der.row_a, der.row_psi, strict=True):
+            self.k_row.append((len(exprs), len(exprs) + 1))
+            exprs += [a, psi]
+        self.m = len(exprs)
+        self.n = len(der.symbols)
+        self.val = Tape(der.symbols, exprs)
+        self.grad = Tape(der.symbols, [sympy.diff(e, s) for e in exprs for s in der.symbols])
+
+    def point(self, z) -> list:
+        return self.val.run([q_ball(q) for q in z])
+
+    def box(self, box) -> _Box:
+        X = [q_hull(lo, hi) for lo, hi in box]
+        C = [q_ball((lo + hi) / 2) for lo, hi in box]
+        return _Box(X, C, self.val.run(X), self.val.run(C), self.grad.run(X), self.n)
+
+
+class _Box:
+    def __init__(self, X, C, nat, mid, G, n) -> None:
+        self.D = [x - c for x, c in zip(X, C, strict=True)]
+        self.nat, self.mid, self.G, self.n = nat, mid, G, n
+
+    def lin(self, terms: list[tuple[int, arb]]) -> arb:
+        """Enclosure of sum coef * expr_k over the box (natural meet mean-value)."""
+        nat = arb(0)
+        mv = arb(0)
+        for k, c in terms:
+            nat += c * self.nat[k]
+            mv += c * self.mid[k]
+        for i in range(self.n):
+            g = arb(0)
+            for k, c in terms:
+                g += c * self.G[k * self.n + i]
+            mv += g * self.D[i]
+        if nat.is_finite() and mv.is_finite():
+            return nat.intersection(mv)
+        return mv if mv.is_finite() else nat
+
+
+def _frac(s) -> Fraction:
+    return Fraction(s)
+
+
+def _box_json(b) -> list[tuple[Fraction, Fraction]]:
+    return [(_frac(lo), _frac(hi)) for lo, hi in b]
+
+
+def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> str | None:
+    """None when the leaf's reason holds on its box, else what fails."""
+    reason = node["leaf"]
+    bx = ev.box(box)
+    one = arb(1)
+    if reason == "outside_S_e":
+        return None if bx.lin([(0, one)]) < 0 else "h_e < 0 is not proved on the box"
+    if reason == "outside_S_x":
+        if ev.der.h_x is None:
+            return "the design has no h_x"
+        return None if bx.lin([(1, one)]) < 0 else "h_x < 0 is not proved on the box"
+    if reason == "sign":
+        if u_lo is not None or u_hi is not None:
+            return "a sign leaf needs U = R"
+        s = arb(int(node["sign"]))
+        for ka, _ in ev.k_row:
+            if not (bx.lin([(ka, s)]) > 0):
+                return "the sign of a row's L_g h is not fixed on the box"
+        return None
+    if reason == "u":
+        if len(node["u"]) != 1:
+            return "u must have one entry"
+        u = _frac(node["u"][0])
+        if (u_lo is not None and u < u_lo) or (u_hi is not None and u > u_hi):
+            return "u is not in U"
+        U = q_ball(u)
+        for ka, kp in ev.k_row:
+            if not (bx.lin([(kp, one), (ka, U)]) >= 0):
+                return f"psi + a u >= 0 is not proved on the box for u = {node['u'][0]}"
+        return None
+    return f"unknown leaf reason {reason!r}"
+
+
+def walk_tree(ev: Evaluator, nodes: list, root) -> tuple[str | None, int, int]:
+    """Check the cover and every closed leaf; returns (problem or None, leaves, open leaves)."""
+    stack = [list(root)]
+    leaves = opened = 0
+    u_lo, u_hi = ev.der.u_lower, ev.der.u_upper
+    for idx, node in enumerate(nodes):
+        if not stack:
+            return f"tree node {idx}: past the end of the cover (extra nodes)", leaves, opened
+        box = stack.pop()
+        if "split" in node:
+            i, at = node["split"], _frac(node["at"])
+            if i >= len(box) or not (box[i][0] < at < box[i][1]):
+                return f"tree node {idx}: split {i} at {node['at']} is not inside its box", leaves, opened
+            left, right = list(box), list(box)
+            left[i] = (box[i][0], at)
+            right[i] = (at, box[i][1])
+            stack.append(right)
+            stack.append(left)
+            continue
+        leaves += 1
+        stated = _box_json(node["box"])
+        if stated != box:
+            return (f"tree node {idx}: the leaf's box is not the box its place in the tree implies "
+                    "(the leaves do not cover the domain)"), leaves, opened
+        if node["leaf"] == "open":
+            opened += 1
+            continue
+        why = _leaf_ok(ev, node, box, u_lo, u_hi)
+        if why is not None:
+            return f"tree node {idx} ({node['leaf']}): {why}", leaves, opened
+    if stack:
+        return f"the tree ends with {len(stack)} boxes of the domain not covered", leaves, opened
+    return None, leaves, opened
+
+
+def _in_box(z, domain) -> bool:
+    """z within the design's D and V (sides None, as for e, are unconstrained)."""
+    return len(z) == len(domain) and all((lo is None or lo <= q) and (hi is None or q <= hi)
+                                         for q, (lo, hi) in zip(z, domain, strict=True))
+
+
+def _in_i(ev: Evaluator, vals) -> bool:
+    return vals[0] >= 0 and (ev.der.h_x is None or vals[1] >= 0)
+
+
+def check_point(ev: Evaluator, z, domain) -> str | None:
+    """None when no u in U satisfies the rows at the rational point z in I and the domain."""
+    if not _in_box(z, domain):
+        return "the witness point is outside the domain and V"
+    vals = ev.point(z)
+    if not _in_i(ev, vals):
+        return "h_e >= 0 (and h_x >= 0) is not proved at the witness"
+    lows = [] if ev.der.u_lower is None else [q_ball(ev.der.u_lower)]
+    highs = [] if ev.der.u_upper is None else [q_ball(ev.der.u_upper)]
+    for ka, kp in ev.k_row:
+        a, psi = vals[ka], vals[kp]
+        if a.is_zero() and psi < 0:
+            return None
+        if a > 0:
+            lows.append(-psi / a)
+        elif a < 0:
+            highs.append(-psi / a)
+        else:
+            return "the sign of a row's L_g h is not decided at the witness"
+    if any(lo > hi for lo in lows for hi in highs):
+        return None
+    return "the rows are not proved infeasible at the witness point"
+
+
+def check_segment(ev: Evaluator, z0, z1, row: str, pieces: int, domain) -> str | None:
+    """None when the IVT argument of a segment witness holds (see the generator's SPEC)."""
+    if ev.der.u_lower is not None or ev.der.u_upper is not None:
+        return "a segment witness needs U = R"
+    if not (_in_box(z0, domain) and _in_box(z1, domain)):
+        return "a segment end is outside the domain and V"
+    if row not in ev.der.row_names:
+        return f"no row {row!r}"
+    ka, kp = ev.k_row[ev.der.row_names.index(row)]
+    a0, a1 = ev.point(z0)[ka], ev.point(z1)[ka]
+    if not ((a0 < 0 and a1 > 0) or (a0 > 0 and a1 < 0)):
+        return "L_g h does not change sign between the segment's ends"
+    one = arb(1)
+    for j in range(pieces):
+        t0, t1 = Fraction(j, pieces), Fraction(j + 1, pieces)
+        pa = [p + t0 * (q - p) for p, q in zip(z0, z1, strict=True)]
+        pb = [p + t1 * (q - p) for p, q in zip(z0, z1, strict=True)]
+        bx = ev.box([(min(s, t), max(s, t)) for s, t in zip(pa, pb, strict=True)])
+        if not bx.lin([(kp, one)]) < 0:
+            return f"piece {j}: psi < 0 is not proved"
+        if not bx.lin([(0, one)]) >= 0:
+            return f"piece {j}: h_e >= 0 is not proved"
+        if ev.der.h_x is not None and not bx.lin([(1, one)]) >= 0:
+            return f"piece {j}: h_x >= 0 is not proved"
+    return None

@@ -1,0 +1,111 @@
+"""Checker of the ``assumption_2`` claim (issue 10; SPEC.md, section assumption_2).
+
+1. The condition is re-derived from the design (:mod:`mrverify.check.assumption2_derive`):
+   the certificate's variables, U, rows (as text) must be the checker's, and its
+   root box must contain D x (bounding box of S_e) x V.
+2. The bisection tree is walked in preorder: every split point lies inside its
+   box, every leaf's box is the one its place implies, and the tree covers the
+   root exactly. Every closed leaf is re-evaluated with the checker's own arb code.
+3. ``proved`` needs no open leaf; ``failed`` needs a witness (point or segment)
+   that the checker proves; ``inconclusive`` needs a ``remaining`` text and no
+   witness.
+"""
+
+from __future__ import annotations
+
+import time
+from fractions import Fraction
+
+import sympy
+
+from mrverify.check.assumption2_derive import derive
+from mrverify.check.assumption2_leaves import Evaluator, check_point, check_segment, walk_tree
+from mrverify.check.verdict import Verdict
+
+__all__ = ["check", "verify"]
+
+
+def _root_problem(der, root) -> str | None:
+    if len(root) != len(der.names):
+        return f"the root box has {len(root)} sides, the condition {len(der.names)} variables"
+    for name, (lo, hi), dlo, dhi, sq in zip(der.names, root, der.lower, der.upper, der.half_sq, strict=True):
+        if sq is not None:
+            if not (lo <= 0 <= hi and lo * lo >= sq and hi * hi >= sq):
+                return f"the root box side of {name} does not contain S_e's range"
+        elif not (lo <= dlo and dhi <= hi):
+            return f"the root box side of {name} does not contain [{dlo}, {dhi}]"
+    return None
+
+
+def _side(s) -> Fraction | None:
+    return None if s is None else Fraction(s)
+
+
+def check(claim: dict, design) -> tuple[bool, str]:
+    """``(ok, message)`` for an ``assumption_2`` claim against ``design``."""
+    status, ev = claim.get("status"), claim.get("evidence", {})
+    if status == "inconclusive" and not ev:
+        return bool(claim.get("remaining")), "inconclusive with no evidence"
+    if "condition" not in ev:
+        return False, f"a {status} claim needs evidence.condition"
+    try:
+        der = derive(design)
+    except (ValueError, ZeroDivisionError, TypeError) as exc:
+        return False, f"the checker cannot re-derive the condition: {exc}"
+    cond = ev["condition"]
+    if tuple(cond["variables"]) != der.names:
+        return False, f"condition.variables {cond['variables']} differ from the design's {list(der.names)}"
+    if [[_side(a), _side(b)] for a, b in cond["U"]] != [[der.u_lower, der.u_upper]]:
+        return False, "condition.U differs from the design's U"
+    rows = cond["rows"]
+    if tuple(r["name"] for r in rows) != der.row_names:
+        return False, "condition.rows name other rows than the design's"
+    for r, a, psi in zip(rows, der.row_a, der.row_psi, strict=True):
+        if r["a"] != [str(a)] or r["psi"] != str(psi):
+            return False, f"condition.rows[{r['name']}] is not the row the design gives"
+    if cond["h_e"] != str(der.h_e) or cond["h_x"] != (None if der.h_x is None else str(der.h_x)):
+        return False, "condition.h_e or h_x differs from the design's"
+    root = [(Fraction(lo), Fraction(hi)) for lo, hi in cond["box"]]
+    why = _root_problem(der, root)
+    if why:
+        return False, why
+    evaluator = Evaluator(der)
+    leaves = opened = 0
+    if "tree" in ev:
+        why, leaves, opened = walk_tree(evaluator, ev["tree"], root)
+        if why:
+            return False, why
+    witness = ev.get("witness")
+    domain = list(zip(der.lower, der.upper, strict=True))
+    if status == "proved":
+        if "tree" not in ev or opened or witness:
+            return False, "proved needs a complete tree with no open leaf and no witness"
+        return True, f"{leaves} leaves verified; they cover the domain"
+    if status == "failed":
+        if not witness:
+            return False, "failed needs a witness"
+        if witness["kind"] == "point":
+            why = check_point(evaluator, [Fraction(s) for s in witness["z"]], domain)
+        else:
+            why = check_segment(evaluator, [Fraction(s) for s in witness["z0"]],
+                                [Fraction(s) for s in witness["z1"]], witness["row"],
+                                int(witness["pieces"]), domain)
+        if why:
+            return False, f"witness ({witness['kind']}): {why}"
+        return True, f"{witness['kind']} witness verified: the QP is infeasible there"
+    if witness:
+        return False, f"a {status} claim carries a witness"
+    if not claim.get("remaining"):
+        return False, "inconclusive needs a remaining text"
+    return True, f"{leaves} leaves verified, {opened} open"
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
+    start = time.perf_counter()
+    try:
+        ok, msg = check(claim, ctx.design)
+    except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
+        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
+    status = claim.get("status", "inconclusive")
+    return Verdict(ok, status if ok else "inconclusive", f"assumption_2: {msg}", time.perf_counter() - start)
