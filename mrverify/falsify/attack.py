@@ -1,0 +1,190 @@
+"""What a campaign attacks, as a map from the unit box to trial inputs.
+
+A trial is a point ``theta`` of ``[0, 1]^p`` (random search draws it, the
+optimiser moves it). :class:`AttackSpace` decodes it into what Theorem 1
+covers, and nothing else (no ``[uncertainty]`` table is read yet):
+
+* ``x0``: ``theta[:n]`` scaled to the box of the design's verification domain
+  intersected with the single-variable rows of X_d; a point outside
+  ``X_d ∩ S_x`` or from which the planner's FTOCP is infeasible is pulled
+  along the segment towards a feasible centre (the goal, else the design's
+  initial state) by bisection, so every trial starts where the theorem
+  applies (``x0`` in ``X_d ∩ S_x`` with the MPC feasible);
+* ``e0`` (when ``errors``): ``theta[n:2n]`` scaled to S_e's bounding box, then
+  pulled towards 0 along the ray until ``h_e(e0) >= 0`` and the true initial
+  state ``x0 + e0`` is in ``X_d ∩ S_x``: an initial error in S_e;
+* one reset ``k >= 1`` (``theta[2n]``) and an error ``e`` in S_e
+  (``theta[2n+1:3n+1]``), so that ``x^-(t_k) = x_bar^-(t_k) + e``: a point of
+  ``{x_bar^-} ⊕ S_e`` at which the reset Δ is applied (Property 3's premise).
+
+Decoding is deterministic: the same ``theta`` gives the same trial anywhere.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrverify.design.schema import Design
+from mrverify.errors import UnsupportedDesign
+from mrverify.loop.barriers import h_e_function, h_x_function, halfspace_margins
+
+__all__ = ["AttackSpace", "TrialInput"]
+
+_BISECT = 30
+
+
+@dataclass(frozen=True)
+class TrialInput:
+    """One trial's attacked inputs (``reset_k`` None: no reset is attacked)."""
+
+    x0: tuple[float, ...]
+    e0: tuple[float, ...]
+    reset_k: int | None
+    reset_e: tuple[float, ...] | None
+
+    def to_json(self) -> dict:
+        return {"initial_state": list(self.x0), "initial_error": list(self.e0),
+                "reset": None if self.reset_k is None else {"k": self.reset_k,
+                                                              "error": list(self.reset_e)}}
+
+    @classmethod
+    def from_json(cls, data: dict) -> TrialInput:
+        reset = data.get("reset")
+        return cls(tuple(float(v) for v in data["initial_state"]),
+                   tuple(float(v) for v in data["initial_error"]),
+                   None if reset is None else int(reset["k"]),
+                   None if reset is None else tuple(float(v) for v in reset["error"]))
+
+
+def _error_halfwidths(design: Design) -> np.ndarray:
+    Q_e = design.S_e.Q_e
+    if Q_e is not None:
+        return np.sqrt(np.diag(np.linalg.inv(np.asarray(Q_e, dtype=float))))
+    given = design.S_e_outer.given
+    if given is not None and not given.is_universe:
+        widths = np.zeros(design.n)
+        for i in range(design.n):
+            rows = [r for r in range(len(given.b)) if np.count_nonzero(given.A[r]) == 1
+                    and given.A[r, i] != 0]
+            if not rows:
+                break
+            widths[i] = max(abs(given.b[r] / given.A[r, i]) for r in rows)
+        else:
+            return widths
+    raise UnsupportedDesign("sets.S_e", "an ellipsoid, or a box S_e_outer of kind 'given', "
+                            "to draw errors from")
+
+
+class AttackSpace:
+    """Decode ``theta`` in ``[0, 1]^dim`` into a :class:`TrialInput` (module docstring).
+
+    Parameters
+    ----------
+    design : Design
+    feasible : callable
+        ``feasible(x) -> bool``: the planner's FTOCP from ``x`` is solved to optimality.
+    resets : int
+        Number of resets in a trial (planner calls); a reset is attacked only when >= 2.
+    errors : bool
+        Attack the initial error and a reset (the proposed strategy); False for a
+        baseline without a low level, where S_e plays no part.
+    """
+
+    def __init__(self, design: Design, feasible, *, resets: int, errors: bool = True) -> None:
+        self.design, self.n = design, design.n
+        self._feasible = feasible
+        self._h_e, self._h_x = h_e_function(design), h_x_function(design)
+        lo = np.array(design.domain_lower, dtype=float)
+        hi = np.array(design.domain_upper, dtype=float)
+        X_d = design.X_d
+        if not X_d.is_universe:
+            for a, b in zip(X_d.A, X_d.b, strict=True):
+                nz = np.flatnonzero(a)
+                if len(nz) == 1:
+                    i = int(nz[0])
+                    if a[i] > 0:
+                        hi[i] = min(hi[i], b / a[i])
+                    else:
+                        lo[i] = max(lo[i], b / a[i])
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo <= hi)):
+            raise UnsupportedDesign("verification.domain", "a bounded box meeting X_d to draw "
+                                    "initial states from")
+        self.lo, self.hi = lo, hi
+        self.errors = bool(errors)
+        self.resets = int(resets)
+        self.halfwidths = _error_halfwidths(design) if self.errors else np.zeros(self.n)
+        self.centre = self._centre()
+        self.dim = self.dimension(self.n, errors=self.errors)
+
+    @staticmethod
+    def dimension(n: int, *, errors: bool) -> int:
+        """Entries of ``theta``: ``n`` (x0), plus ``2 n + 1`` (e0, reset index, reset error)."""
+        return n + (2 * n + 1 if errors else 0)
+
+    def _admissible(self, x: np.ndarray) -> bool:
+        return self._in_X_d_S_x(x) and bool(self._feasible(x))
+
+    def _centre(self) -> np.ndarray:
+        for c in (self.design.goal, self.design.initial_state):
+            c = np.array(c, dtype=float)
+            if self._admissible(c):
+                return c
+        raise UnsupportedDesign("planner.goal", "a goal or simulation.initial_state in X_d ∩ S_x "
+                                "from which the MPC is feasible (the centre initial states are "
+                                "pulled towards)")
+
+    def _initial_state(self, theta: np.ndarray) -> np.ndarray:
+        raw = self.lo + theta * (self.hi - self.lo)
+        if self._admissible(raw):
+            return raw
+        good, bad = 0.0, 1.0
+        for _ in range(_BISECT):
+            mid = 0.5 * (good + bad)
+            if self._admissible(self.centre + mid * (raw - self.centre)):
+                good = mid
+            else:
+                bad = mid
+        return self.centre + good * (raw - self.centre)
+
+    def _in_X_d_S_x(self, x: np.ndarray) -> bool:
+        m = halfspace_margins(self.design.X_d, x[None, :])
+        return bool(np.all(np.isfinite(x)) and not (m.size and m.min() < 0.0)
+                    and (self._h_x is None or self._h_x(x[None, :])[0] >= 0.0))
+
+    def _error(self, theta: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
+        """A point of S_e (and, with ``base``, with ``base + e`` in X_d ∩ S_x)."""
+        raw = (2.0 * theta - 1.0) * self.halfwidths
+
+        def ok(e: np.ndarray) -> bool:
+            return bool(self._h_e(e[None, :])[0] >= 0.0) and (base is None
+                                                              or self._in_X_d_S_x(base + e))
+
+        if ok(raw):
+            return raw
+        good, bad = 0.0, 1.0
+        for _ in range(2 * _BISECT):
+            mid = 0.5 * (good + bad)
+            if ok(mid * raw):
+                good = mid
+            else:
+                bad = mid
+        return good * raw
+
+    def decode(self, theta) -> TrialInput:
+        """The trial of the point ``theta`` (clipped to the unit box)."""
+        th = np.clip(np.asarray(theta, dtype=float).reshape(-1), 0.0, 1.0)
+        if th.shape != (self.dim,):
+            raise ValueError(f"theta must have {self.dim} entries, got {th.shape}")
+        n = self.n
+        x0 = self._initial_state(th[:n])
+        if not self.errors:
+            return TrialInput(tuple(x0.tolist()), (0.0,) * n, None, None)
+        e0 = self._error(th[n:2 * n], base=x0)
+        k = reset_e = None
+        if self.resets >= 2:
+            k = 1 + min(int(math.floor(th[2 * n] * (self.resets - 1))), self.resets - 2)
+            reset_e = tuple(self._error(th[2 * n + 1:]).tolist())
+        return TrialInput(tuple(x0.tolist()), tuple(e0.tolist()), k, reset_e)

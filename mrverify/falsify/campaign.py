@@ -1,0 +1,248 @@
+"""Falsification campaigns: random search, then an optimiser minimising the margin.
+
+``N`` trials (:func:`run_campaign`):
+
+1. **Random search** (the first ``ceil(random_fraction * N)`` trials): trial
+   i's point of the unit box is drawn from ``SeedSequence(seed,
+   spawn_key=(i,))``, i.e. ``SeedSequence(seed).spawn(N)[i]``, so it does not
+   depend on how trials are split among workers.
+2. **Optimiser** on the remaining trials, started from the random trial with
+   the smallest margin: CMA-ES (the ``cma`` package, extra ``falsify``;
+   population ``2 * batch``, seeded from ``seed``), else scipy's
+   Nelder-Mead, both on the unit box, minimising
+   :attr:`~mrverify.falsify.robustness.Robustness.objective`.
+
+This is the scheme of the field's falsifiers (S-TaLiRo, Breach, PSY-TaLiRo):
+sample, then minimise the robustness. PSY-TaLiRo is not used as a backend:
+its optimisers call one simulation at a time through its own model
+interface, which would give up the batched simulator, and the problem here
+needs no more than a box-constrained minimiser.
+
+Trials are run in fixed batches of ``batch`` consecutive jobs; with
+``workers > 1`` the batches go to a process pool (one evaluator per worker,
+built once). The same seed gives the same trials and the same report,
+serial or parallel. A KeyboardInterrupt stops the campaign after the trials
+already done; the report says so (``interrupted``).
+
+A campaign is evidence: a violation it reports replays (see
+:mod:`mrverify.falsify.replay`); finding none proves nothing.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import importlib.util
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mrverify.falsify.attack import AttackSpace
+from mrverify.falsify.evaluate import Setup, TrialResult, default_attacked, evaluate
+from mrverify.loop.properties import DEFAULT_TOL
+
+__all__ = ["CampaignReport", "cma_installed", "run_campaign"]
+
+logger = logging.getLogger(__name__)
+
+_CLIP = 1e6           # the optimiser sees margins clipped to [-_CLIP, _CLIP] (no infinities)
+
+
+def cma_installed() -> bool:
+    """Whether the optional CMA-ES package ``cma`` (extra ``falsify``) can be imported."""
+    return importlib.util.find_spec("cma") is not None
+
+
+@dataclass
+class CampaignReport:
+    """What a campaign ran and found (see :func:`run_campaign`)."""
+
+    setup: Setup
+    seed: int
+    requested: int
+    optimiser: str
+    trials: list[TrialResult] = field(default_factory=list)
+    interrupted: bool = False
+
+    @property
+    def violations(self) -> list[TrialResult]:
+        return [t for t in self.trials if t.robustness.violated]
+
+    def worst(self, prop: str) -> TrialResult | None:
+        """The trial with the smallest margin of ``prop`` (the earliest index on ties)."""
+        if not self.trials:
+            return None
+        return min(self.trials, key=lambda t: (t.robustness.properties[prop].margin, t.index))
+
+    def worst_violation(self, prop: str) -> TrialResult | None:
+        bad = [t for t in self.trials if prop in t.robustness.violated]
+        return min(bad, key=lambda t: (t.robustness.properties[prop].margin, t.index)) if bad else None
+
+
+class _Runner:
+    """Evaluates job lists serially or on a process pool, in fixed batches."""
+
+    def __init__(self, setup: Setup, workers: int) -> None:
+        self.setup = setup
+        self.pool = cf.ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+
+    def __call__(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
+        L = self.setup.lanes
+        chunks = [jobs[s:s + L] for s in range(0, len(jobs), L)]
+        if self.pool is None:
+            return [r for c in chunks for r in evaluate(self.setup, c)]
+        futures = [self.pool.submit(evaluate, self.setup, c) for c in chunks]
+        return [r for f in futures for r in f.result()]
+
+    def close(self, cancel: bool = False) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
+
+
+def _random_theta(seed: int, index: int, dim: int) -> tuple[float, ...]:
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(index,)))
+    return tuple(rng.random(dim).tolist())
+
+
+def run_campaign(design_path: str, *, controller: str = "proposed", trials: int = 100,
+                 seed: int = 0, workers: int = 1, duration: float | None = None,
+                 batch: int = 16, random_fraction: float = 0.5, optimiser: str = "auto",
+                 attacked: tuple[str, ...] | None = None, tol: float = DEFAULT_TOL,
+                 stop_on_violation: bool = False,
+                 progress: Callable[[CampaignReport], None] | None = None) -> CampaignReport:
+    """Run a falsification campaign of ``trials`` trials on the design file ``design_path``.
+
+    Parameters
+    ----------
+    design_path : str
+    controller : {"proposed", "linear-mpc"}
+        ``"linear-mpc"`` is the baseline without the low level.
+    trials : int
+        Simulated trials in all.
+    seed : int
+    workers : int
+        Processes; the report does not depend on it.
+    duration : float, optional
+        Seconds per trial (default: the design's ``simulation.duration``).
+    batch : int
+        Trials simulated together (the batch composition, and so every number, depends
+        on it but not on ``workers``).
+    random_fraction : float
+        Share of the trials drawn at random before the optimiser.
+    optimiser : {"auto", "cma", "nelder-mead", "none"}
+    attacked : tuple of str, optional
+        Properties whose margins are minimised (default
+        :func:`~mrverify.falsify.evaluate.default_attacked`).
+    tol : float
+        Monitor tolerance (a margin below ``-tol`` is a violation).
+    stop_on_violation : bool
+        Stop after the batch in which the first violation is found.
+    progress : callable, optional
+        Called with the report after every round of batches.
+    """
+    from mrverify.design import load_design
+
+    if trials < 1 or batch < 1 or workers < 1:
+        raise ValueError(f"trials, batch and workers must be positive; got {trials}, {batch}, "
+                         f"{workers}")
+    if not 0.0 < random_fraction <= 1.0:
+        raise ValueError(f"random_fraction must be in (0, 1], got {random_fraction}")
+    if optimiser == "auto":
+        optimiser = "cma" if cma_installed() else "nelder-mead"
+    if optimiser not in ("cma", "nelder-mead", "none"):
+        raise ValueError(f"optimiser must be 'auto', 'cma', 'nelder-mead' or 'none', got {optimiser!r}")
+    design = load_design(design_path)
+    duration = float(design.duration if duration is None else duration)
+    setup = Setup(str(design_path), controller, duration, batch, float(tol),
+                  tuple(attacked) if attacked else default_attacked(controller))
+    report = CampaignReport(setup, int(seed), int(trials), optimiser)
+    runner = _Runner(setup, workers)
+    try:
+        dim = AttackSpace.dimension(design.n, errors=controller == "proposed")
+        n_random = trials if optimiser == "none" else max(1, math.ceil(random_fraction * trials))
+        round_size = batch * max(1, workers)
+        for s in range(0, n_random, round_size):
+            jobs = [(i, "random", _random_theta(seed, i, dim))
+                    for i in range(s, min(s + round_size, n_random))]
+            report.trials.extend(runner(jobs))
+            _progress(report, progress)
+            if stop_on_violation and report.violations:
+                return report
+        if n_random < trials:
+            _optimise(report, runner, dim, n_random, trials, progress, stop_on_violation)
+    except KeyboardInterrupt:
+        report.interrupted = True
+        logger.warning("campaign interrupted after %d trials", len(report.trials))
+        runner.close(cancel=True)
+        runner = None
+    finally:
+        if runner is not None:
+            runner.close()
+    return report
+
+
+def _progress(report: CampaignReport, progress) -> None:
+    worst = min((t.objective for t in report.trials), default=math.inf)
+    logger.info("falsify: %d/%d trials, %d violating, worst margin so far %.4g",
+                len(report.trials), report.requested, len(report.violations), worst)
+    if progress is not None:
+        progress(report)
+
+
+def _optimise(report: CampaignReport, runner: _Runner, dim: int, start: int, trials: int,
+              progress, stop_on_violation: bool) -> None:
+    best = min(report.trials, key=lambda t: (t.objective, t.index))
+    x_start = np.array(best.theta)
+    seed = report.seed
+    counter = [start]
+
+    def clipped(r: TrialResult) -> float:
+        return float(np.clip(r.objective, -_CLIP, _CLIP))
+
+    if report.optimiser == "cma":
+        import cma
+
+        popsize = 2 * report.setup.lanes
+        opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": int(seed) % (2**31 - 2) + 1,
+                "verbose": -9, "maxfevals": trials - start}
+        es = cma.CMAEvolutionStrategy(x_start.tolist(), 0.2, opts)
+        while counter[0] < trials:
+            cands = es.ask()[: trials - counter[0]]
+            jobs = [(counter[0] + j, "cma", tuple(np.clip(c, 0.0, 1.0).tolist()))
+                    for j, c in enumerate(cands)]
+            counter[0] += len(jobs)
+            results = runner(jobs)
+            report.trials.extend(results)
+            _progress(report, progress)
+            if stop_on_violation and report.violations:
+                return
+            if len(results) < popsize:
+                return
+            es.tell(cands, [clipped(r) for r in results])
+        return
+    from scipy.optimize import minimize
+
+    class _Done(Exception):
+        pass
+
+    def f(theta: np.ndarray) -> float:
+        if counter[0] >= trials:
+            raise _Done
+        job = (counter[0], "nelder-mead", tuple(np.clip(theta, 0.0, 1.0).tolist()))
+        counter[0] += 1
+        (result,) = runner([job])
+        report.trials.append(result)
+        if counter[0] % report.setup.lanes == 0:
+            _progress(report, progress)
+        if stop_on_violation and result.robustness.violated:
+            raise _Done
+        return clipped(result)
+
+    try:
+        minimize(f, x_start, method="Nelder-Mead", bounds=[(0.0, 1.0)] * dim,
+                 options={"maxfev": trials - start, "xatol": 1e-6, "fatol": 1e-9})
+    except _Done:
+        pass
+    _progress(report, progress)

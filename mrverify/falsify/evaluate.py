@@ -1,0 +1,135 @@
+"""Running trials: one evaluator per process, planners built once and reused.
+
+:class:`Evaluator` holds, for one (design file, controller, duration), the
+planners of ``lanes`` trials (each :meth:`reset` per trial; only their data
+change), the low level and the :class:`~mrverify.falsify.attack.AttackSpace`.
+:func:`evaluate` is what a worker process runs: it keeps its evaluator in a
+module-level cache, so a pool builds it once per worker.
+
+Every trial is simulated with :func:`~mrverify.loop.batch.simulate_batch` on
+the vectorised path (``vector_min=1``) in a batch whose composition depends
+only on the trial indices, so a trial's numbers are the same whatever the
+number of workers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrverify.control.registry import build_controller
+from mrverify.design import load_design
+from mrverify.falsify.attack import AttackSpace, TrialInput
+from mrverify.falsify.robustness import PROPERTIES, Robustness, robustness
+from mrverify.loop.batch import simulate_batch
+from mrverify.loop.trajectory import Trajectory
+
+__all__ = ["Evaluator", "Setup", "TrialResult", "default_attacked", "evaluate", "trajectory_digest"]
+
+logger = logging.getLogger(__name__)
+
+
+def default_attacked(controller: str) -> tuple[str, ...]:
+    """Properties 1-4 for the proposed strategy; 1 and 3 (safety) for a baseline without a
+    low level, where the error e = x - x_bar has no controller keeping it in S_e."""
+    return PROPERTIES if controller == "proposed" else ("property_1", "property_3")
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything a worker needs to rebuild the evaluator (picklable)."""
+
+    design_path: str
+    controller: str
+    duration: float
+    lanes: int
+    tol: float
+    attacked: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One simulated trial."""
+
+    index: int
+    source: str
+    theta: tuple[float, ...]
+    inputs: TrialInput
+    robustness: Robustness
+    digest: str
+    stopped: bool
+
+    @property
+    def objective(self) -> float:
+        return self.robustness.objective
+
+
+def trajectory_digest(traj: Trajectory) -> str:
+    """SHA-256 of the logged states, planner states and inputs (bit for bit)."""
+    h = hashlib.sha256()
+    for arr in (traj.x, traj.xbar, traj.u, traj.v, traj.x_plus):
+        h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+class Evaluator:
+    """Planners, low level and attack space of one :class:`Setup`, built once."""
+
+    def __init__(self, setup: Setup) -> None:
+        self.setup = setup
+        self.design = design = load_design(setup.design_path)
+        built = [build_controller(design, setup.controller) for _ in range(max(1, setup.lanes))]
+        self.planners = [b[0] for b in built]
+        self.low_level = built[0][1]
+        self.label = built[0][2]
+        m = int(round(design.planner_period / design.low_level_period))
+        total = int(round(setup.duration / design.low_level_period))
+        probe = self.planners[0]
+        self.space = AttackSpace(design, lambda x: probe.solve(x).ok,
+                                 resets=(total + m - 1) // m,
+                                 errors=setup.controller == "proposed")
+
+    def simulate(self, inputs: list[TrialInput]) -> list[Trajectory]:
+        """The trajectories of ``inputs`` (at most ``lanes`` of them), one batch."""
+        if len(inputs) > len(self.planners):
+            raise ValueError(f"at most {len(self.planners)} trials per batch, got {len(inputs)}")
+        n = self.design.n
+        x0 = np.array([t.x0 for t in inputs], dtype=float).reshape(-1, n)
+        e0 = np.array([t.e0 for t in inputs], dtype=float).reshape(-1, n)
+        K = max([t.reset_k + 1 for t in inputs if t.reset_k is not None], default=0)
+        reset = None
+        if K:
+            reset = np.full((len(inputs), K, n), np.nan)
+            for b, t in enumerate(inputs):
+                if t.reset_k is not None:
+                    reset[b, t.reset_k] = t.reset_e
+        return simulate_batch(self.design, self.planners, self.low_level, x0, initial_error=e0,
+                              reset_error=reset, duration=self.setup.duration, vector_min=1)
+
+    def run(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
+        """Decode and simulate ``(index, source, theta)`` jobs, in batches of ``lanes``."""
+        out: list[TrialResult] = []
+        L = len(self.planners)
+        for s in range(0, len(jobs), L):
+            chunk = jobs[s:s + L]
+            inputs = [self.space.decode(theta) for _, _, theta in chunk]
+            for (i, src, theta), inp, traj in zip(chunk, inputs, self.simulate(inputs), strict=True):
+                rob = robustness(traj, self.design, tol=self.setup.tol, attacked=self.setup.attacked)
+                out.append(TrialResult(i, src, tuple(theta), inp, rob, trajectory_digest(traj),
+                                       bool(traj.stopped)))
+        return out
+
+
+_CACHE: dict[Setup, Evaluator] = {}
+
+
+def evaluate(setup: Setup, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
+    """Run ``jobs`` with this process's evaluator for ``setup`` (built on first use)."""
+    ev = _CACHE.get(setup)
+    if ev is None:
+        _CACHE.clear()
+        ev = _CACHE[setup] = Evaluator(setup)
+    return ev.run(jobs)
