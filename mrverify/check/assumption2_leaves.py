@@ -161,8 +161,12 @@ def check_point(ev: Evaluator, z, domain) -> str | None:
     highs = [] if ev.der.u_upper is None else [q_ball(ev.der.u_upper)]
     for ka, kp in ev.k_row:
         a, psi = vals[ka], vals[kp]
-        if a.is_zero() and psi < 0:
-            return None
+        if a.is_zero():
+            if psi < 0:
+                return None
+            if psi >= 0:
+                continue
+            return "the sign of psi is not decided at the witness (a = 0 there)"
         if a > 0:
             lows.append(-psi / a)
         elif a < 0:

@@ -61,6 +61,8 @@ def certify_point(cond: Condition, enc: Enclosure, z: tuple[Fraction, ...]) -> b
         elif a.is_zero():
             if psi < 0:
                 return True
+            if not psi >= 0:
+                return False
         else:
             return False
     return any(lo > hi for lo in lows for hi in highs)
