@@ -1,0 +1,107 @@
+"""Claims on the error set: ``S_e_outer`` (S_e ⊆ S_e_bar) and ``property_4`` (Δ_e maps into S_e).
+
+S_e = {e : e' Q_e e <= 1}. A half-space ``a'e <= b`` contains it iff ``b >= 0`` and
+``a' Q_e^{-1} a <= b^2`` (the support of S_e along ``a`` is ``sqrt(a' Q_e^{-1} a)``),
+decided in rationals. When a facet fails, the point ``e* = Q_e^{-1} a / sqrt(a'Q_e^{-1}a)``
+of S_e violates it; a rational point just inside S_e near ``e*`` is the counterexample.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import sympy
+
+from mrverify.certify.exact import design_array, qs
+from mrverify.certify.model import exact_expr
+from mrverify.certify.rational import dot
+from mrverify.certify.record import claim
+
+__all__ = ["exact_Q_e", "claim_property_4", "claim_S_e_outer"]
+
+
+def _shortest_axis(Qii: float) -> Fraction:
+    """The shortest decimal ``a`` with ``1.0 / a**2 == Qii`` (how the loader built Q_e)."""
+    for digits in range(1, 18):
+        a = float(f"{1.0 / math.sqrt(Qii):.{digits}g}")
+        if 1.0 / a**2 == Qii:
+            return Fraction(repr(a))
+    return Fraction(1) / Fraction(Qii)   # not from semi-axes: use Q_ii itself below
+
+
+def exact_Q_e(design: Any) -> list | None:
+    """The error ellipsoid's exact Q_e (None when S_e is an expression)."""
+    spec = design.S_e
+    if spec.kind != "ellipsoid":
+        return None
+    exact = getattr(design, "exact", None) or {}
+    axes = exact.get("sets.S_e.ellipsoid.semi_axes")
+    Q = np.asarray(spec.Q_e, dtype=float)
+    n = Q.shape[0]
+    if axes is None and np.count_nonzero(Q - np.diag(np.diag(Q))) == 0:
+        axes = []
+        for i in range(n):
+            a = _shortest_axis(float(Q[i, i]))
+            if 1.0 / float(a) ** 2 != Q[i, i]:
+                axes = None
+                break
+            axes.append(a)
+    if axes is not None:
+        return [[Fraction(1) / Fraction(axes[i]) ** 2 if i == j else Fraction(0) for j in range(n)]
+                for i in range(n)]
+    return design_array(design, "sets.S_e.ellipsoid.Q", Q)
+
+
+def claim_S_e_outer(ctx: Any) -> dict:
+    """``S_e ⊆ S_e_bar`` per facet, exactly."""
+    words = "the error set S_e is contained in the polytope S_e_bar"
+    symbols = "S_e = {e : e' Q_e e <= 1} ⊆ S_e_bar = {e : G e <= g}"
+    Q, S_bar = ctx.Q_e, ctx.S_bar
+    if Q is None:
+        return claim("S_e_outer", words=words, symbols=symbols, status="inconclusive",
+                     method="none (S_e is given by an expression)",
+                     remaining="S_e is given by an expression h_e; the containment of "
+                               "{h_e >= 0} in S_e_bar needs the Assumption 2 methods (sums of "
+                               "squares or branch and bound)")
+    Qinv = _inverse(Q)
+    bad = None
+    for i, (a, b) in enumerate(zip(S_bar.H, S_bar.b, strict=True)):
+        lhs = dot(a, [dot(row, a) for row in Qinv])
+        if not (b >= 0 and lhs <= b * b):
+            bad = i
+            break
+    ev = {"Q_e_inverse": [[qs(v) for v in r] for r in Qinv]}
+    if bad is None:
+        return claim("S_e_outer", words=words, symbols=symbols, status="proved",
+                     method="exact ellipsoid-in-half-space test g_i' Q_e^{-1} g_i <= g_i^2, "
+                            "g_i >= 0 per facet", evidence=ev)
+    ev["failing_facet"] = bad
+    return claim("S_e_outer", words=words, symbols=symbols, status="failed",
+                 method=f"facet {bad} of S_e_bar cuts S_e: g' Q_e^{{-1}} g > b^2 or b < 0",
+                 evidence=ev)
+
+
+def _inverse(Q: list) -> list:
+    M = sympy.Matrix([[sympy.Rational(v.numerator, v.denominator) for v in r] for r in Q]).inv()
+    return [[Fraction(int(M[i, j].p), int(M[i, j].q)) for j in range(M.cols)] for i in range(M.rows)]
+
+
+def claim_property_4(ctx: Any) -> dict:
+    """Δ_e = 0 (x_bar^+ = x^+): the error after a reset is 0, so 0 ∈ S_e must hold."""
+    words = "high level tracking: the error reset Δ_e maps into S_e"
+    symbols = "Δ_e(z) = 0 ∈ S_e for every z  ⇔  h_e(0) >= 0"
+    kw = {"words": words, "symbols": symbols, "depends_on": ["assumption_1"],
+          "method": "exact evaluation of h_e at e = 0",
+          "trusted": ["the planner resets its state to the measured state at every t_k "
+                      "(x_bar^+ = Δ(x^-) = x^+, paper eq. errorDynForCLF-CBF), so e^+ = 0"]}
+    h = exact_expr(ctx.design.S_e.h_e)
+    val = sympy.simplify(h.subs({s: 0 for s in h.free_symbols}))
+    if not val.is_Rational:
+        return claim("property_4", status="inconclusive", **kw,
+                     remaining=f"h_e(0) = {val} is not a rational number; decide its sign")
+    v = Fraction(int(val.p), int(val.q))
+    return claim("property_4", status="proved" if v >= 0 else "failed",
+                 evidence={"h_e_at_zero": qs(v)}, **kw)

@@ -1,0 +1,183 @@
+"""The terminal-set claims ``terminal_set_rpi`` and ``assumption_3`` (SPEC.md).
+
+Proof form. X_F = {H x <= h} (stated). For each facet i, exact multipliers
+``mu >= 0`` with ``H' mu = Ã' H_i`` (Ã the stated centre of A_K) and ``nu >= 0``
+with ``G' nu = T_r' H_i`` give, for every A_K = Ã + Δ with |Δ| <= R,
+
+    sup_{x ∈ X_F} H_i' A_K x + h(W, H_i) <= mu'h + Σ_j (Σ_l |H_il| R_lj) M_j + nu'g + H_i'p,
+
+M the box of X_F. Refutation form (``width``): any nonempty RPI set S ⊆ C contains
+{A_K^k x} ⊕ E_k, so its width along c is at least Σ_{j<k} width(A_K^j W, c); a
+direction c where that exceeds the width of C proves that no terminal set exists.
+"""
+
+from __future__ import annotations
+
+import logging
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+
+from mrverify.certify.context import bound_json, box_json
+from mrverify.certify.duals import QPoly, box_radius, support_evidence
+from mrverify.certify.exact import dyadic, qs
+from mrverify.certify.rational import ZERO, dot, row_times
+from mrverify.certify.record import claim
+from mrverify.certify.tube import _round_ball
+
+__all__ = ["claim_assumption_3", "claim_terminal_set_rpi", "width_refutation"]
+
+logger = logging.getLogger(__name__)
+
+RPI_WORDS = ("the terminal set X_F is robust positive invariant for the tube dynamics, for "
+             "every A_K in the stated enclosure")
+RPI_SYMBOLS = "A_K X_F ⊕ Δ(S_e_bar) ⊆ X_F  for all A_K ∈ center ± radius"
+A3_WORDS = ("Assumption 3 as the tube MPC's recursive feasibility uses it: X_F is robust "
+            "positive invariant, X_F ⊆ X_d ∩ S_x and K X_F ⊆ V")
+A3_SYMBOLS = "A_K X_F ⊕ W ⊆ X_F,  X_F ⊆ X_d ∩ S_x,  K X_F ⊆ V"
+MAX_STEPS = 400
+
+
+def _no_set_reason(ctx: Any) -> str:
+    if ctx.sets is None:
+        return f"the tube floor computed no sets: {ctx.sets_error}"
+    return f"no terminal set was produced ({ctx.sets.terminal.status}): {ctx.sets.terminal.reason}"
+
+
+def _points(ctx: Any, d: list) -> tuple[list, list] | None:
+    """Rational points of S_e_bar (checked exactly) maximising / minimising d'e (nearly)."""
+    V = ctx.S_vertices
+    if V is None or len(V) == 0:
+        return None
+    df = np.array([float(v) for v in d])
+    out = []
+    for idx in (int(np.argmax(V @ df)), int(np.argmin(V @ df))):
+        for shrink in (0.0, 1e-12, 1e-9, 1e-6):
+            e = [dyadic(float(v) * (1.0 - shrink), 52) for v in V[idx]]
+            if ctx.S_bar.contains(e):
+                out.append(e)
+                break
+        else:
+            return None
+    return out[0], out[1]
+
+
+def width_refutation(ctx: Any) -> dict | None:
+    """A ``width`` refutation (SPEC.md) for some row of C or unstable left eigenvector."""
+    C = ctx.C
+    if C.m == 0:
+        return None
+    cands = [list(r) for r in C.H]
+    if ctx.sets is not None:
+        for m in ctx.sets.terminal.modes:
+            left = np.real(np.asarray(m["left"]))
+            if abs(complex(m["eigenvalue"]).imag) < 1e-12 and np.any(left):
+                cands.insert(0, [dyadic(float(v), 40) for v in left / np.max(np.abs(left))])
+    floats = C.floats()
+    AK, Tr = ctx.model.A_K, ctx.model.reset_T
+    absTr = [[abs(v) for v in row] for row in Tr]
+    for c in cands:
+        hi = support_evidence(C, c, floats=floats)
+        lo = support_evidence(C, [-v for v in c], floats=floats)
+        if hi is None or lo is None:
+            continue
+        width = hi.value + lo.value
+        mid, rad, acc = list(c), [ZERO] * len(c), Fraction(0)
+        plus, minus = [], []
+        for k in range(1, MAX_STEPS + 1):
+            dm, dr = row_times(mid, Tr), row_times(rad, absTr)
+            pts = _points(ctx, dm)
+            if pts is None:
+                break
+            ep, em = pts
+            diff = [a - b for a, b in zip(ep, em, strict=True)]
+            acc += dot(dm, diff) - dot(dr, [abs(v) for v in diff])
+            plus.append(ep)
+            minus.append(em)
+            if acc > width:
+                return {"kind": "width", "c": [qs(v) for v in c], "k": k,
+                        "C_upper": bound_json(hi, C.m), "C_lower": bound_json(lo, C.m),
+                        "e_plus": [[qs(v) for v in e] for e in plus],
+                        "e_minus": [[qs(v) for v in e] for e in minus]}
+            mid, rad = _round_ball(*AK.row_image(mid, rad))
+    return None
+
+
+def _facet_evidence(ctx: Any, XF: QPoly, box: list) -> tuple[list, list | None]:
+    """(mu, nu) per facet, or the list of facets whose inequality could not be shown."""
+    AKc, R = ctx.model.A_K.centre, ctx.model.A_K.radius
+    Tr, p = ctx.model.reset_T, ctx.model.reset_p
+    fl, gl = XF.floats(), ctx.S_bar.floats()
+    facets, bad = [], []
+    for i, (Hi, hi) in enumerate(zip(XF.H, XF.b, strict=True)):
+        mu = support_evidence(XF, row_times(Hi, AKc), floats=fl)
+        nu = support_evidence(ctx.S_bar, row_times(Hi, Tr), floats=gl)
+        if mu is None or nu is None:
+            bad.append(i)
+            continue
+        coef = row_times([abs(v) for v in Hi], R)
+        if any(cj and box[j] is None for j, cj in enumerate(coef)):
+            bad.append(i)
+            continue
+        pert = sum((cj * box[j] for j, cj in enumerate(coef) if cj), ZERO)
+        if mu.value + pert + nu.value + dot(Hi, p) > hi:
+            bad.append(i)
+            continue
+        facets.append({"mu": [qs(mu.y.get(r, ZERO)) for r in range(XF.m)],
+                       "nu": [qs(nu.y.get(r, ZERO)) for r in range(ctx.S_bar.m)]})
+    return facets, bad or None
+
+
+def claim_terminal_set_rpi(ctx: Any) -> dict:
+    kw = {"words": RPI_WORDS, "symbols": RPI_SYMBOLS, "depends_on": []}
+    XF = ctx.X_F
+    if XF is None:
+        ref = width_refutation(ctx) if ctx.sets is not None else None
+        if ref is not None:
+            return claim("terminal_set_rpi", status="failed", evidence={"refutation": ref},
+                         method=f"width refutation along c after k = {ref['k']} steps: the tube "
+                                "E_k is wider than C = X ∩ {x : K x ∈ V}, so no nonempty RPI "
+                                "set lies in C", **kw)
+        return claim("terminal_set_rpi", status="inconclusive", method="none", **kw,
+                     remaining=_no_set_reason(ctx) + "; neither an invariant set nor a "
+                               "refutation was found")
+    box, box_ev = box_radius(XF)
+    facets, bad = _facet_evidence(ctx, XF, box)
+    if bad:
+        return claim("terminal_set_rpi", status="inconclusive", method="exact LP duality", **kw,
+                     remaining=f"the invariance inequality of facets {bad[:10]} of X_F could "
+                               "not be shown with exact multipliers on the stated enclosure")
+    return claim("terminal_set_rpi", status="proved",
+                 evidence={"X_F_box": box_json(box_ev, XF.m), "facets": facets}, **kw,
+                 method="exact LP-duality multipliers per facet (HiGHS duals re-solved exactly "
+                        "on their active rows); the enclosure radius charged to the box of X_F")
+
+
+def claim_assumption_3(ctx: Any, rpi: dict) -> dict:
+    kw = {"words": A3_WORDS, "symbols": A3_SYMBOLS, "depends_on": ["terminal_set_rpi"],
+          "trusted": []}
+    XF = ctx.X_F
+    if XF is None:
+        ref = rpi["evidence"].get("refutation")
+        if rpi["status"] == "failed" and ref is not None:
+            return claim("assumption_3", status="failed", evidence={"refutation": ref}, **kw,
+                         method="the refutation of terminal_set_rpi: no RPI set lies in C")
+        return claim("assumption_3", status="inconclusive", method="none", **kw,
+                     remaining=_no_set_reason(ctx))
+    fl = XF.floats()
+    xs, vs = [], []
+    for rows, rhs, dirs, out in ((ctx.X.H, ctx.X.b, None, xs),
+                                 (ctx.V.H, ctx.V.b, True, vs)):
+        for i, (a, b) in enumerate(zip(rows, rhs, strict=True)):
+            c = ctx.input_direction(i) if dirs else list(a)
+            s = support_evidence(XF, c, floats=fl)
+            if s is None or s.value > b:
+                which = "V" if dirs else "X"
+                return claim("assumption_3", status="inconclusive", method="exact LP duality",
+                             **kw, remaining=f"X_F ⊆ C could not be shown for row {i} of {which}")
+            out.append(bound_json(s, XF.m))
+    status = "proved" if rpi["status"] == "proved" else "inconclusive"
+    return claim("assumption_3", status=status, evidence={"X": xs, "V": vs}, **kw,
+                 method="exact LP-duality bounds of the rows of X and of V K over X_F",
+                 remaining=None if status == "proved" else "terminal_set_rpi is not proved")
