@@ -84,6 +84,7 @@ RESERVED_NAMES = frozenset(FUNCTIONS) | frozenset(CONSTANTS) | frozenset({
 })
 
 _BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
+_CHAIN = (ast.Add, ast.Sub, ast.Mult, ast.Div)
 
 _DESCRIBE = {
     ast.Attribute: "an attribute access ('.')", ast.Subscript: "a subscript ('[...]')",
@@ -108,6 +109,8 @@ def check_name(name: str) -> str | None:
     """
     if not name.isidentifier():
         return f"{excerpt(name)} is not an identifier"
+    if len(name) > 64:
+        return f"{excerpt(name)} is longer than 64 characters (the limit)"
     if name in RESERVED_NAMES or name.startswith("_"):
         return f"{name!r} is reserved (a function, constant or keyword of the expression language)"
     return None
@@ -145,7 +148,7 @@ def parse_expression(text: object, symbols: Sequence[sympy.Symbol]) -> sympy.Exp
     try:
         tree = ast.parse(text.strip(), mode="eval")
     except (SyntaxError, ValueError, RecursionError, MemoryError) as exc:
-        detail = exc.msg if isinstance(exc, SyntaxError) else type(exc).__name__
+        detail = exc.msg if isinstance(exc, SyntaxError) else "nested too deeply for the parser"
         raise ExpressionError(f"cannot parse {excerpt(text)}: {detail}") from None
     _check_size(tree, text)
     names = {s.name: s for s in symbols}
@@ -163,6 +166,7 @@ def parse_expression(text: object, symbols: Sequence[sympy.Symbol]) -> sympy.Exp
 
 
 def _check_size(tree: ast.AST, text: str) -> None:
+    """Count nodes and nesting; a left chain ``a + b - c * d / e`` counts as one level."""
     count, stack = 0, [(tree, 0)]
     while stack:
         node, depth = stack.pop()
@@ -171,7 +175,10 @@ def _check_size(tree: ast.AST, text: str) -> None:
             raise ExpressionError(f"{excerpt(text)} has more than {LIMITS['nodes']} syntax nodes (the limit)")
         if depth > LIMITS["depth"]:
             raise ExpressionError(f"{excerpt(text)} is nested deeper than {LIMITS['depth']} (the limit)")
-        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+        for child in ast.iter_child_nodes(node):
+            chained = (isinstance(node, ast.BinOp) and child is node.left and isinstance(child, ast.BinOp)
+                       and type(node.op) in _CHAIN and type(child.op) in _CHAIN)
+            stack.append((child, depth if chained else depth + 1))
 
 
 class _Builder:
@@ -196,25 +203,32 @@ class _Builder:
                 return self.build(node.operand, depth + 1)
             raise self.fail(f"the operator {type(node.op).__name__}")
         if isinstance(node, ast.BinOp):
-            op = _BINOPS.get(type(node.op))
-            if op is None:
+            if type(node.op) not in _BINOPS:
                 raise self.fail(f"the operator {type(node.op).__name__}")
-            left = self.build(node.left, depth + 1)
-            right = self.build(node.right, depth + 1)
-            if op == "+":
-                return left + right
-            if op == "-":
-                return left - right
-            if op == "*":
-                return left * right
-            if op == "/":
-                if right == 0:
-                    raise ExpressionError(f"{excerpt(self.text)} divides by zero")
-                return left / right
-            return self.power(left, right)
+            if isinstance(node.op, ast.Pow):
+                return self.power(self.build(node.left, depth + 1), self.build(node.right, depth + 1))
+            chain = []  # a left chain a + b - c * d ..., built without recursion along it
+            while isinstance(node, ast.BinOp) and isinstance(node.op, _CHAIN):
+                chain.append((node.op, node.right))
+                node = node.left
+            value = self.build(node, depth + 1)
+            for op, right in reversed(chain):
+                value = self.apply(op, value, self.build(right, depth + 1))
+            return value
         if isinstance(node, ast.Call):
             return self.call(node, depth)
         raise self.fail(_DESCRIBE.get(type(node), f"the construct {type(node).__name__}"))
+
+    def apply(self, op: ast.operator, left: sympy.Expr, right: sympy.Expr) -> sympy.Expr:
+        if isinstance(op, ast.Add):
+            return left + right
+        if isinstance(op, ast.Sub):
+            return left - right
+        if isinstance(op, ast.Mult):
+            return left * right
+        if right == 0:
+            raise ExpressionError(f"{excerpt(self.text)} divides by zero")
+        return left / right
 
     def number(self, node: ast.Constant) -> sympy.Expr:
         value = node.value

@@ -104,7 +104,7 @@ class Table:
         self._used: set[str] = set()
 
     def key(self, name: str) -> str:
-        name = name if len(name) <= 60 else excerpt(name, 60)
+        name = name if len(name) <= 60 else f"{name[:50]}... ({len(name)} characters)"
         return f"{self.prefix}.{name}" if self.prefix else name
 
     def error(self, name: str, expected: str) -> DesignError:

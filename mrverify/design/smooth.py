@@ -69,6 +69,9 @@ def _problem(node: sympy.Expr, point: dict) -> str | None:
     elif isinstance(node, sympy.tan):
         if _sign(at(sympy.cos(node.args[0]))) in (0, None):
             return f"{node} has a pole (cos({node.args[0]}) = 0)"
+    elif isinstance(node, sympy.cot):  # sympy writes tan(x + pi/2) as -cot(x)
+        if _sign(at(sympy.sin(node.args[0]))) in (0, None):
+            return f"{node} has a pole (sin({node.args[0]}) = 0)"
     elif isinstance(node, (sympy.asin, sympy.acos)):
         if _sign(at(1 - node.args[0] ** 2)) != 1:
             return f"{node} needs -1 < {node.args[0]} < 1"
