@@ -39,6 +39,7 @@ COMMANDS: dict[str, str] = {
     "sets": "mrverify.commands.sets:run_sets",
     "simulate": "mrverify.commands.simulate:run_simulate",
     "demo": "mrverify.commands.demo:run_demo",
+    "certify": "mrverify.commands.certify:run_certify",
 }
 
 
@@ -108,6 +109,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--integrator", choices=("rk4", "euler10"), default="rk4",
                    help="rk4: classical Runge-Kutta, 2 sub-steps per low-level period (default); "
                         "euler10: forward Euler with 10 sub-steps, as the published code")
+
+    from mrverify.commands.certify import add_parser as add_certify_parser
+
+    add_certify_parser(sub, _positive_int)
 
     d = sub.add_parser("demo", help="the main job on the embedded Segway design",
                        description="Run the embedded default design (the paper's Segway, Example 1) "
