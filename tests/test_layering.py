@@ -4,7 +4,7 @@ The graph is built from the source with :mod:`ast` (module-level and
 function-level imports, relative imports resolved), not by importing anything.
 Floors, bottom up::
 
-    0  errors, io, progress (low utilities), the package root, data
+    0  errors, io, progress, timing (low utilities), the package root, data
     1  design, sets
     2  tube
     3  control, certify, format
@@ -28,7 +28,7 @@ import pytest
 import mrverify
 
 FLOORS = {
-    "mrverify": 0, "errors": 0, "io": 0, "progress": 0, "data": 0,
+    "mrverify": 0, "errors": 0, "io": 0, "progress": 0, "timing": 0, "data": 0,
     "design": 1, "sets": 1,
     "tube": 2,
     "control": 3, "certify": 3, "format": 3,

@@ -56,7 +56,7 @@ def sets_json(ds) -> dict:
             "terminal_A": None if ds.terminal_rows is None else ds.terminal_rows.tolist(),
             "terminal_b": None if ds.terminal_rhs is None else ds.terminal_rhs.tolist(),
             "empty": [{"kind": e.kind, "k": e.k, "rows": list(e.rows), "reason": e.reason}
-                      for e in ds.tightening.empty],
+                      for e in ds.empty],
         },
         "X_F": X_F,
         "X_F_status": rpi.status,
@@ -89,8 +89,8 @@ def sets_table(ds) -> str:
         row = tube["state_support_pos"][k] + tube["input_support"][k]
         lines.append(f"  {k:2d} " + "".join(_fmt(v) for v in row))
     lines.append("")
-    if ds.tightening.empty:
-        for e in ds.tightening.empty:
+    if ds.empty:
+        for e in ds.empty:
             lines.append(f"  EMPTY tightened {e.kind} set at k = {e.k}: {e.reason}")
     else:
         lines.append("  tightened constraints: nonempty for k = 0..N")

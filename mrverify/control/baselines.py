@@ -81,7 +81,7 @@ class LinearMpc:
     def from_design(cls, design: Any, *, rate_hz: float, horizon: int,
                     tightening: bool | str = True, prestabilised: bool = True,
                     sets: Any = None, backend: str = "clarabel",
-                    weights: str = "per-step") -> LinearMpc:
+                    weights: str = "per-time") -> LinearMpc:
         """Linear MPC of ``design`` at ``rate_hz`` with ``horizon`` steps.
 
         Parameters
@@ -103,9 +103,9 @@ class LinearMpc:
         sets : optional
             Precomputed sets at this period and horizon (skips ``compute_sets``).
         backend : {"clarabel", "cvxpy"}
-        weights : {"per-step", "per-time"}
-            Stage weights as given at every step, or scaled by the period ratio
-            (see :func:`~mrverify.control.mpc_sets.stage_weights`).
+        weights : {"per-time", "per-step"}
+            Stage weights scaled by the period ratio (default, as the CLI's), or as
+            given at every step (see :func:`~mrverify.control.mpc_sets.stage_weights`).
         """
         period = rate_period(design, rate_hz)
         Q, R = stage_weights(design, period, weights)

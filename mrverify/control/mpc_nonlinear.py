@@ -86,7 +86,7 @@ class NonlinearMpc:
 
     def __init__(self, design: Any, *, period: float, sets: MpcSets, substeps: int = 1,
                  accept_acceptable: bool = False, ipopt_options: dict | None = None,
-                 name: str = "nonlinear-mpc", weights: str = "per-step"):
+                 name: str = "nonlinear-mpc", weights: str = "per-time"):
         ca = _casadi()
         n, d, N = design.n, design.d, sets.horizon
         self.period, self.name, self.accept_acceptable = float(period), name, accept_acceptable
@@ -145,7 +145,7 @@ class NonlinearMpc:
     @classmethod
     def from_design(cls, design: Any, *, rate_hz: float, horizon: int, tightening: bool | str = False,
                     sets: Any = None, substeps: int = 1, accept_acceptable: bool = False,
-                    ipopt_options: dict | None = None, weights: str = "per-step") -> NonlinearMpc:
+                    ipopt_options: dict | None = None, weights: str = "per-time") -> NonlinearMpc:
         """Nonlinear MPC of ``design`` at ``rate_hz`` with ``horizon`` steps.
 
         ``weights`` as in :meth:`LinearMpc.from_design`.

@@ -1,8 +1,9 @@
 """The constraint data an MPC planner reads, validated once: :class:`MpcSets`.
 
-The tube floor (``mrverify.tube.sets_for_design.compute_sets``) returns an object with the
-fields listed below; :meth:`MpcSets.coerce` copies them into an immutable value
-and checks every shape, so that a mismatch is reported by field name when the
+The tube floor's one record, :class:`mrverify.tube.sets_for_design.DesignSets`,
+carries these fields under the same names; :meth:`MpcSets.from_design_sets`
+takes them as they are (the arrays are already read-only, nothing is copied) and
+checks every shape, so that a mismatch is reported by field name when the
 planner is built and not as a solver error later.
 
 :meth:`MpcSets.untightened` builds the same data without a tube (``E_k = {0}``
@@ -14,20 +15,27 @@ time grid (the baselines' ``tightening="design-time"``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+
+from mrverify.timing import ceil_steps, same_time, whole_steps
+from mrverify.tube.discretise import closed_loop, discretise
+from mrverify.tube.sets_for_design import DesignSets, compute_sets, resolve_gain
 
 __all__ = ["MpcSets", "baseline_sets", "check_horizon", "compute_mpc_sets", "rate_period",
            "resample_tightening"]
 
 
 def _frozen(a: Any, name: str, shape: tuple[int | None, ...]) -> np.ndarray:
-    try:
-        arr = np.array(a, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"sets.{name} must be a numeric array, got {type(a).__name__}") from None
+    if (isinstance(a, np.ndarray) and a.dtype == np.float64 and not a.flags.writeable
+            and a.base is None):
+        arr = a  # a read-only array that owns its data (the tube floor's): shared, not copied
+    else:
+        try:
+            arr = np.array(a, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"sets.{name} must be a numeric array, got {type(a).__name__}") from None
     if arr.ndim != len(shape) or any(s is not None and s != t for s, t in zip(shape, arr.shape,
                                                                              strict=True)):
         want = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
@@ -114,25 +122,30 @@ class MpcSets:
         fix(self, "terminal_reason", str(self.terminal_reason or ""))
 
     @classmethod
-    def coerce(cls, sets: Any) -> MpcSets:
-        """Validate any object carrying the ``compute_sets`` field names.
+    def from_design_sets(cls, ds: DesignSets) -> MpcSets:
+        """The FTOCP data of the tube floor's record (same arrays, checked, not copied)."""
+        if not isinstance(ds, DesignSets):
+            raise TypeError(f"expected a DesignSets (mrverify.tube.sets_for_design.compute_sets); "
+                            f"got {type(ds).__name__}")
+        return cls(ds.A_K, ds.B_K, ds.K, ds.state_rows, ds.state_rhs, ds.input_rows,
+                   ds.input_rhs, ds.terminal_rows, ds.terminal_rhs, ds.terminal_reason)
+
+    @classmethod
+    def coerce(cls, sets: MpcSets | DesignSets) -> MpcSets:
+        """``sets`` itself, or :meth:`from_design_sets` of the tube floor's record.
 
         Raises
         ------
+        TypeError
+            For anything else (no matching by attribute names).
         ValueError
             Naming the field, the expected and the received shape.
-        AttributeError
-            When a required field is missing.
         """
         if isinstance(sets, MpcSets):
             return sets
-        missing = [f for f in ("A_K", "B_K", "K", "state_rows", "state_rhs", "input_rows",
-                               "input_rhs") if not hasattr(sets, f)]
-        if missing:
-            raise AttributeError(f"sets ({type(sets).__name__}) lacks field(s) {missing}")
-        return cls(sets.A_K, sets.B_K, sets.K, sets.state_rows, sets.state_rhs, sets.input_rows,
-                   sets.input_rhs, getattr(sets, "terminal_rows", None),
-                   getattr(sets, "terminal_rhs", None), getattr(sets, "terminal_reason", ""))
+        if isinstance(sets, DesignSets):
+            return cls.from_design_sets(sets)
+        raise TypeError(f"sets must be an MpcSets or a DesignSets; got {type(sets).__name__}")
 
     @classmethod
     def untightened(cls, design: Any, *, period: float, horizon: int) -> MpcSets:
@@ -140,7 +153,8 @@ class MpcSets:
 
         The model is the design's planning model discretised (zero-order hold)
         at ``period``; ``K`` is the design's gain, or its discrete LQR
-        recomputed at ``period`` when the design asks for one. State rows are
+        recomputed at ``period`` when the design asks for one
+        (:func:`~mrverify.tube.sets_for_design.resolve_gain`). State rows are
         those of ``X_d`` only (no low level, so no ``S_x``), input rows those of
         ``V``, with the untightened right-hand sides at every step.
 
@@ -151,22 +165,14 @@ class MpcSets:
         >>> s.horizon, s.input_rhs.shape
         (100, (101, 2))
         """
-        from mrverify.tube.discretise import discretise, lqr_gain
-
         horizon = check_horizon(horizon)
         A_bar, B_bar = discretise(design.A, design.B, period)
-        gain = design.gain
-        if gain.K is not None:
-            K = np.asarray(gain.K, dtype=float)
-        else:
-            K = lqr_gain(A_bar, B_bar, gain.lqr_Q, gain.lqr_R, states=gain.lqr_states)
-        T = np.asarray(design.reset_T, dtype=float)
+        K = resolve_gain(design, A_bar, B_bar)
+        A_K, B_K = closed_loop(A_bar, B_bar, K, design.reset_T)
         N1 = horizon + 1
-        return cls.coerce(SimpleNamespace(
-            A_K=T @ (A_bar + B_bar @ K), B_K=T @ B_bar, K=K,
-            state_rows=design.X_d.A, state_rhs=np.tile(design.X_d.b, (N1, 1)),
-            input_rows=design.V.A, input_rhs=np.tile(design.V.b, (N1, 1)),
-            terminal_reason="untightened problem: no terminal set"))
+        return cls(A_K, B_K, K, design.X_d.A, np.tile(design.X_d.b, (N1, 1)),
+                   design.V.A, np.tile(design.V.b, (N1, 1)),
+                   terminal_reason="untightened problem: no terminal set")
 
     def __repr__(self) -> str:
         term = "none" if self.terminal_rows is None else f"{self.terminal_rows.shape[0]} rows"
@@ -178,14 +184,20 @@ class MpcSets:
 
 def compute_mpc_sets(design: Any, *, period: float | None = None,
                      horizon: int | None = None) -> MpcSets:
-    """``mrverify.tube.sets_for_design.compute_sets(design, period=..., horizon=...)``, validated."""
-    from mrverify.tube.sets_for_design import compute_sets
-
-    return MpcSets.coerce(compute_sets(design, period=period, horizon=horizon))
+    """:func:`~mrverify.tube.sets_for_design.compute_sets` as the planner's data."""
+    return MpcSets.from_design_sets(compute_sets(design, period=period, horizon=horizon))
 
 
 def rate_period(design: Any, rate_hz: float) -> float:
     """``1 / rate_hz`` after checking it is a whole number of low-level periods.
+
+    Raises
+    ------
+    TypeError
+        When ``rate_hz`` is not a number.
+    BadInput (a ValueError)
+        When the period is not a whole multiple of the low-level period
+        (:func:`mrverify.timing.whole_steps`).
 
     Examples
     --------
@@ -200,10 +212,7 @@ def rate_period(design: Any, rate_hz: float) -> float:
     if not np.isfinite(rate) or rate <= 0:
         raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
     period = 1.0 / rate
-    steps = period / design.low_level_period
-    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps) or round(steps) < 1:
-        raise ValueError(f"rate_hz={rate_hz!r} gives a period {period:g} s that is not a multiple "
-                         f"of the low-level period {design.low_level_period:g} s")
+    whole_steps(period, design.low_level_period, what=f"rate_hz={rate_hz!r}: period")
     return period
 
 
@@ -241,7 +250,7 @@ def resample_tightening(design_sets: Any, *, design_period: float, base: MpcSets
     """
     ds = MpcSets.coerce(design_sets)
     N, Nd = base.horizon, ds.horizon
-    idx = np.ceil(np.arange(N + 1) * (period / design_period) - 1e-9).astype(int)
+    idx = np.array([ceil_steps(k * period, design_period) for k in range(N + 1)], dtype=int)
     if idx[-1] > Nd:
         raise ValueError(f"horizon {N} at period {period:g} s covers {N * period:g} s, more than "
                          f"the design tube's {Nd} x {design_period:g} s")
@@ -249,7 +258,7 @@ def resample_tightening(design_sets: Any, *, design_period: float, base: MpcSets
         a, b = getattr(ds, name), getattr(base, name)
         if a.shape != b.shape or not np.allclose(a, b, rtol=0.0, atol=1e-12):
             raise ValueError(f"{name} of the design-rate sets {a.shape} and of the base {b.shape} differ")
-    same_end = idx[-1] == Nd and abs(N * period - Nd * design_period) <= 1e-9 * Nd * design_period
+    same_end = idx[-1] == Nd and same_time(N * period, Nd * design_period)
     keep = same_end and ds.terminal_rows is not None
     reason = ds.terminal_reason if same_end else (
         "design-time tightening: the horizons end at different times, no terminal set")
@@ -281,7 +290,8 @@ def baseline_sets(design: Any, *, period: float, horizon: int, tightening: bool 
                          "'design-time', False/'none'")
 
 
-WEIGHT_SCALINGS = ("per-step", "per-time")
+#: Baselines' stage-weight scalings; the first is the default of the library and the CLI.
+WEIGHT_SCALINGS = ("per-time", "per-step")
 
 
 def stage_weights(design: Any, period: float, scaling: str) -> tuple[np.ndarray, np.ndarray]:

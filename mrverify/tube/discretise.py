@@ -30,7 +30,7 @@ import scipy.linalg as sla
 
 from mrverify.tube._arrays import as_matrix, as_square, freeze
 
-__all__ = ["DiscreteModel", "convert_gain", "discretise", "lqr_gain", "spectral_radius"]
+__all__ = ["closed_loop", "DiscreteModel", "convert_gain", "discretise", "lqr_gain", "spectral_radius"]
 
 logger = logging.getLogger(__name__)
 
@@ -203,8 +203,8 @@ class DiscreteModel:
         W = S_e_outer if reset_T is None else T @ S_e_outer
         if np.any(p != 0.0):
             W = W + p
-        A_K = T @ (A_bar + B_bar @ K)
-        model = cls(freeze(A_bar), freeze(B_bar), freeze(K), freeze(A_K), freeze(T @ B_bar), W,
+        A_K, B_K = closed_loop(A_bar, B_bar, K, T)
+        model = cls(freeze(A_bar), freeze(B_bar), freeze(K), A_K, B_K, W,
                     freeze(T), freeze(p), float(period))
         logger.debug("DiscreteModel: T=%g, spectral radius of A_K %.6g", period,
                      model.spectral_radius)
@@ -214,6 +214,25 @@ class DiscreteModel:
     def spectral_radius(self) -> float:
         """Spectral radius of ``A_K``."""
         return spectral_radius(self.A_K)
+
+
+def closed_loop(A_bar: Any, B_bar: Any, K: Any, reset_T: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(A_K, B_K) = (T (A_bar + B_bar K), T B_bar)``, read-only (the one place they are formed).
+
+    ``K`` is in the paper's convention; ``reset_T`` defaults to the identity.
+
+    Examples
+    --------
+    >>> A_K, B_K = closed_loop([[1.0]], [[1.0]], [[-0.5]])
+    >>> A_K.tolist(), B_K.tolist()
+    ([[0.5]], [[1.0]])
+    """
+    A_bar = as_square(A_bar, "A_bar")
+    n = A_bar.shape[0]
+    B_bar = as_matrix(B_bar, "B_bar", rows=n, vector_as_column=True)
+    K = as_matrix(np.atleast_2d(np.asarray(K, dtype=float)), "K", rows=B_bar.shape[1], cols=n)
+    T = np.eye(n) if reset_T is None else as_matrix(reset_T, "reset_T", rows=n, cols=n)
+    return freeze(T @ (A_bar + B_bar @ K)), freeze(T @ B_bar)
 
 
 def _positive(value: Any, name: str) -> float:

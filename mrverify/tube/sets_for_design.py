@@ -23,7 +23,7 @@ from mrverify.errors import UnsupportedDesign, excerpt
 from mrverify.sets import Ellipsoid, Polytope
 from mrverify.tube.discretise import DiscreteModel, discretise, lqr_gain, spectral_radius
 from mrverify.tube.invariant import RPIResult, maximal_rpi
-from mrverify.tube.tighten import TightenedConstraints, tightened_constraints
+from mrverify.tube.tighten import tightened_constraints
 from mrverify.tube.tube import tube_interface
 
 logger = logging.getLogger(__name__)
@@ -33,80 +33,90 @@ __all__ = ["DesignSets", "UnsupportedDesign", "compute_sets", "error_set_outer",
 
 @dataclass(frozen=True)
 class DesignSets:
-    """Everything the tube MPC needs, with the evidence of how it was obtained.
+    """The one record of everything the planner and the certificate need from the tube floor.
 
-    Attributes mirror the names the planner uses: ``A_bar, B_bar, K, A_K,
-    B_K``; ``state_rows`` (m_x, n) with ``state_rhs`` (N+1, m_x);
-    ``input_rows`` (m_v, d) with ``input_rhs`` (N+1, m_v) constraining
-    ``v_bar_k + K x_bar_k``; ``terminal_rows`` / ``terminal_rhs`` for
-    X_F ⊖ E_N, or None with ``terminal_reason``.
+    Every array is read-only; each quantity is stored once (the planners read
+    this record as it is, see :meth:`mrverify.control.mpc_sets.MpcSets.from_design_sets`).
+
+    Attributes
+    ----------
+    design : Design
+    period : float
+        Planner period T.
+    horizon : int
+        N.
+    S_e_outer : Polytope
+        S_e_bar, the polytope containing the error set S_e.
+    A_bar, B_bar : ndarray, shapes (n, n), (n, d)
+        Zero-order hold of the planning model at ``period``.
+    K : ndarray, shape (d, n)
+        Tube gain in the paper's convention (given or by LQR, :func:`resolve_gain`).
+    A_K, B_K : ndarray
+        ``T_reset (A_bar + B_bar K)`` and ``T_reset B_bar``.
+    W : Polytope
+        ``T_reset S_e_bar + p``, the disturbance of the discrete model.
+    reset_T, reset_p : ndarray
+        The reset map ``Delta(x) = T x + p``.
+    state_rows, state_rhs : ndarray, shapes (m_x, n), (N + 1, m_x)
+        ``(X_d ∩ S_x) ⊖ E_k`` as ``state_rows @ x <= state_rhs[k]`` (inner, rounded down).
+    input_rows, input_rhs : ndarray, shapes (m_v, d), (N + 1, m_v)
+        ``V ⊖ K E_k`` on the applied input ``v_k + K x_k``.
+    state_support, input_support : ndarray
+        The certified supports ``h(E_k, a_i)`` and ``h(K E_k, a_j)`` that were subtracted.
+    terminal_rows, terminal_rhs : ndarray or None
+        ``X_F ⊖ E_N``, or None when there is no terminal set.
+    empty : tuple of Emptiness
+        Every tightened set found empty.
+    terminal : RPIResult
+        The terminal-set computation: its set, status (a :class:`mrverify.errors.SetResult`
+        value) and reason.
+    constraint_set : Polytope
+        ``(X_d ∩ S_x) ∩ {x : K x ∈ V}``, inside which X_F was computed.
     """
 
     design: Design
     period: float
     horizon: int
     S_e_outer: Polytope
-    model: DiscreteModel
-    tightening: TightenedConstraints
+    A_bar: np.ndarray
+    B_bar: np.ndarray
+    K: np.ndarray
+    A_K: np.ndarray
+    B_K: np.ndarray
+    W: Any
+    reset_T: np.ndarray
+    reset_p: np.ndarray
+    state_rows: np.ndarray
+    state_rhs: np.ndarray
+    input_rows: np.ndarray
+    input_rhs: np.ndarray
+    state_support: np.ndarray
+    input_support: np.ndarray
+    terminal_rows: np.ndarray | None
+    terminal_rhs: np.ndarray | None
+    empty: tuple
     terminal: RPIResult
     constraint_set: Polytope
 
-    # names used by the planners -------------------------------------------------
     @property
-    def A_bar(self) -> np.ndarray:
-        return self.model.A_bar
-
-    @property
-    def B_bar(self) -> np.ndarray:
-        return self.model.B_bar
-
-    @property
-    def K(self) -> np.ndarray:
-        return self.model.K
-
-    @property
-    def A_K(self) -> np.ndarray:
-        return self.model.A_K
-
-    @property
-    def B_K(self) -> np.ndarray:
-        return self.model.B_K
-
-    @property
-    def W(self) -> Any:
-        return self.model.W
-
-    @property
-    def state_rows(self) -> np.ndarray:
-        return self.tightening.state_A
-
-    @property
-    def state_rhs(self) -> np.ndarray:
-        return self.tightening.state_b
-
-    @property
-    def input_rows(self) -> np.ndarray:
-        return self.tightening.input_A
-
-    @property
-    def input_rhs(self) -> np.ndarray:
-        return self.tightening.input_b
-
-    @property
-    def terminal_rows(self) -> np.ndarray | None:
-        return self.tightening.terminal_A
-
-    @property
-    def terminal_rhs(self) -> np.ndarray | None:
-        return self.tightening.terminal_b
+    def terminal_status(self) -> str:
+        """The terminal set's status (``"converged"`` when X_F exists)."""
+        return self.terminal.status
 
     @property
     def terminal_reason(self) -> str:
-        return self.terminal.reason
+        """Why there is no terminal set ("" when there is one)."""
+        return "" if self.terminal_rows is not None else self.terminal.reason
+
+    @property
+    def feasible(self) -> bool:
+        """True when no tightened set is empty."""
+        return not self.empty
 
     @property
     def spectral_radius(self) -> float:
-        return spectral_radius(self.model.A_K)
+        """Spectral radius of ``A_K``."""
+        return spectral_radius(self.A_K)
 
     def tube_table(self) -> dict:
         """The INTERFACE.md ``tube`` object: supports of E_k along ±e_i and of K E_k along +e_j."""
@@ -141,7 +151,7 @@ def resolve_gain(design: Design, A_bar: np.ndarray, B_bar: np.ndarray) -> np.nda
     """K in the paper's convention: given, or the discrete LQR the design asks for."""
     g = design.gain
     if g.K is not None:
-        return np.asarray(g.K)
+        return np.array(g.K, dtype=float)
     return lqr_gain(A_bar, B_bar, g.lqr_Q, g.lqr_R, states=list(g.lqr_states))
 
 
@@ -181,6 +191,11 @@ def compute_sets(design: Design, *, period: float | None = None,
         "" if rpi.status == "converged" else f" ({rpi.reason})")
     terminal = rpi.set if rpi.status == "converged" else None
     tc = tightened_constraints(X, V, model.K, model.A_K, model.W, N, terminal=terminal)
-    for e in tc.empty:
-        logger.warning("tightened %s set at k = %d is empty: %s", e.kind, e.k, e.reason)
-    return DesignSets(design, period, N, S_bar, model, tc, rpi, C)
+    return DesignSets(
+        design=design, period=period, horizon=N, S_e_outer=S_bar,
+        A_bar=model.A_bar, B_bar=model.B_bar, K=model.K, A_K=model.A_K, B_K=model.B_K, W=model.W,
+        reset_T=model.reset_T, reset_p=model.reset_p,
+        state_rows=tc.state_A, state_rhs=tc.state_b, input_rows=tc.input_A, input_rhs=tc.input_b,
+        state_support=tc.state_support, input_support=tc.input_support,
+        terminal_rows=tc.terminal_A, terminal_rhs=tc.terminal_b, empty=tc.empty,
+        terminal=rpi, constraint_set=C)

@@ -90,10 +90,10 @@ def test_resample_refuses_a_longer_window(ex2):
 
 
 @pytest.mark.parametrize("rate,horizon,exc,match", [
-    (3, 10, ValueError, "not a multiple of the low-level period"),
+    (3, 10, ValueError, r"rate_hz=3: period 0.333333 s: expected a positive whole multiple of 0.001 s"),
     (0, 10, ValueError, "rate_hz must be positive"),
     ("fast", 10, TypeError, "rate_hz must be a number"),
-    (2000, 10, ValueError, "not a multiple"),
+    (2000, 10, ValueError, "expected a positive whole multiple"),
     (20, 0, ValueError, "horizon must be a positive integer"),
     (20, 2.5, ValueError, "horizon must be a positive integer"),
 ])
@@ -207,5 +207,5 @@ def test_stage_weights_rejects_unknown_scaling():
     from mrverify.control.mpc_sets import stage_weights
     from mrverify.design import load_embedded
 
-    with pytest.raises(ValueError, match="per-step, per-time"):
+    with pytest.raises(ValueError, match="per-time, per-step"):
         stage_weights(load_embedded(), 0.05, "per-hour")

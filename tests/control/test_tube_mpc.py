@@ -228,7 +228,7 @@ def _bad(**changes):
     (_bad(state_rows=np.zeros((1, 4))), ValueError, r"sets\.state_rhs must have shape"),
     (_bad(terminal_rows=np.zeros((1, 4))), ValueError, "both given or both None"),
     (_bad(input_rhs=np.full((11, 2), np.inf)), ValueError, "finite"),
-    (lambda d: object(), AttributeError, "lacks field"),
+    (lambda d: object(), TypeError, "sets must be an MpcSets or a DesignSets; got object"),
 ])
 def test_bad_sets_are_rejected(ex1, make_sets, exc, match):
     with pytest.raises(exc, match=match):

@@ -50,4 +50,4 @@ def test_example2_needs_a_finer_outer_bound_for_a_terminal_set():
     fine = compute_sets(dataclasses.replace(design, S_e_outer=OuterBoundSpec("polytope", 64)))
     assert fine.terminal.status == "converged" and not fine.terminal.bounded
     # the finer S_e_bar gives a smaller tube everywhere
-    assert np.all(fine.tightening.state_support <= box.tightening.state_support + 1e-12)
+    assert np.all(fine.state_support <= box.state_support + 1e-12)
