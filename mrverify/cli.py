@@ -114,6 +114,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_certify_parser(sub, _positive_int)
 
+    c = sub.add_parser("check", help="re-verify a certificate with the independent checker",
+                       description="Re-verify a certificate (mrverify-certificate/1) against its "
+                                   "design file, independently of the generator. Exit 0: "
+                                   "theorem_1 and everything it rests on proved and verified; "
+                                   "1: valid, not everything proved; 2: bad input; 3: rejected.")
+    c.add_argument("certificate", help="certificate file (JSON)")
+    c.add_argument("--design", metavar="DESIGN",
+                   help="the design file (default: the path the certificate records); its "
+                        "SHA-256 must match the certificate's")
+    c.add_argument("--json", metavar="REPORT", help="write the report as JSON (atomically)")
+    c.add_argument("--simulate", action="store_true",
+                   help="also run the closed loop of the design's scenario with the Property "
+                        "1-4 monitors (evidence, not proof; reported separately)")
+
     d = sub.add_parser("demo", help="the main job on the embedded Segway design",
                        description="Run the embedded default design (the paper's Segway, Example 1) "
                                    "end to end: sets, closed loop, plots; say where the files went.")

@@ -1,0 +1,56 @@
+"""The status policy every claim verifier shares (SPEC.md, "Common rules of the checker")."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+from mrverify.check._exact import CheckFailure, precision
+from mrverify.check.verdict import Verdict
+
+__all__ = ["run", "combine"]
+
+Check = Callable[[dict, Any], str]
+
+
+def run(claim: dict, ctx: Any, *, proved: Check | None = None, failed: Check | None = None,
+        inconclusive: Check | None = None) -> Verdict:
+    """Verify ``claim`` with the check of its stated status; a CheckFailure becomes a rejection.
+
+    ``proved`` / ``failed`` receive the evidence and return a one-line message; a status with
+    no check is never accepted. ``inconclusive`` claims need a ``remaining`` text.
+    """
+    start = time.perf_counter()
+    status = claim["status"]
+    try:
+        with precision():
+            if status == "inconclusive":
+                remaining = claim.get("remaining")
+                if not remaining:
+                    raise CheckFailure("inconclusive without a 'remaining' statement")
+                message = (inconclusive(claim["evidence"], ctx) if inconclusive
+                           else f"not proved: {remaining}")
+            else:
+                if claim.get("remaining") is not None:
+                    raise CheckFailure(f"'remaining' must be null for a {status} claim")
+                check = proved if status == "proved" else failed
+                if check is None:
+                    raise CheckFailure(f"status '{status}' is never accepted for this claim")
+                message = check(claim["evidence"], ctx)
+    except CheckFailure as exc:
+        return Verdict(False, "inconclusive", str(exc), time.perf_counter() - start)
+    return Verdict(True, status, message, time.perf_counter() - start)
+
+
+def combine(statuses: list[str]) -> str:
+    """proved iff all proved; failed if one failed; else inconclusive.
+
+    Examples
+    --------
+    >>> combine(["proved", "inconclusive"]), combine(["failed", "inconclusive"]), combine([])
+    ('inconclusive', 'failed', 'proved')
+    """
+    if all(s == "proved" for s in statuses):
+        return "proved"
+    return "failed" if "failed" in statuses else "inconclusive"

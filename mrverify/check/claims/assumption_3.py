@@ -1,0 +1,39 @@
+"""``assumption_3``: X_F is RPI (``terminal_set_rpi``), X_F ⊆ X_d ∩ S_x and K X_F ⊆ V.
+
+Each containment by one LP-duality bound per row, over X_F. ``failed``: a
+refutation (``mode``/``width``: no RPI set in C; ``point``: a point of X_F outside C).
+"""
+
+from __future__ import annotations
+
+from mrverify.check._exact import CheckFailure, fmt, verify_bound
+from mrverify.check.claims._common import run
+from mrverify.check.claims.refutation import verify_refutation
+from mrverify.check.verdict import Verdict
+
+__all__ = ["verify"]
+
+
+def _proved(evidence: dict, ctx) -> str:
+    d = ctx.data
+    if d.XF_A is None:
+        raise CheckFailure("data.X_F is null")
+    for key, A, b in (("X", d.X_A, d.X_b), ("V", d.VK, d.V_b)):
+        bounds = evidence.get(key)
+        if not isinstance(bounds, list) or len(bounds) != len(A):
+            raise CheckFailure(f"evidence.{key}: expected one bound per row of {key} ({len(A)})")
+        for i, (a, rhs) in enumerate(zip(A, b, strict=True)):
+            value = verify_bound(d.XF_A, d.XF_b, a, bounds[i], f"evidence.{key}[{i}]")
+            if value > rhs:
+                raise CheckFailure(f"evidence.{key}[{i}]: h(X_F, row) <= {fmt(value)} exceeds "
+                                   f"the bound {fmt(rhs)}")
+    return (f"X_F inside X_d ∩ S_x ({len(d.X_A)} rows) and K X_F inside V ({len(d.V_A)} rows); "
+            "X_F RPI by terminal_set_rpi")
+
+
+def _failed(evidence: dict, ctx) -> str:
+    return verify_refutation(evidence, ctx, allow_point=True)
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    return run(claim, ctx, proved=_proved, failed=_failed)

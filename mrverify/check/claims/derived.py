@@ -1,0 +1,53 @@
+"""Derived claims (``property_3``, ``theorem_1``, ``theorem_1_sampled_data``).
+
+The status is recomputed from the claim's dependencies taken transitively:
+proved iff all are proved, failed if one failed, else inconclusive; it must equal
+the stated status. Evidence is ``{}``.
+"""
+
+from __future__ import annotations
+
+import time
+
+from mrverify.check.claims._common import combine
+from mrverify.check.verdict import Verdict
+
+__all__ = ["verify", "closure"]
+
+
+def closure(cid: str, claims: dict) -> list[str]:
+    """Every claim ``cid`` rests on, transitively (the graph is acyclic by then)."""
+    seen: list[str] = []
+    stack = list(claims[cid]["depends_on"])
+    while stack:
+        c = stack.pop()
+        if c not in seen:
+            seen.append(c)
+            stack.extend(claims[c]["depends_on"])
+    return sorted(seen)
+
+
+def recompute(claim: dict, ctx, own: list[str] | None = None) -> Verdict:
+    start = time.perf_counter()
+    deps = closure(claim["id"], ctx.claims)
+    statuses = [ctx.claims[c]["status"] for c in deps] + (own or [])
+    expected = combine(statuses)
+    stated = claim["status"]
+    waiting = [c for c in deps if ctx.claims[c]["status"] != "proved"]
+    if stated != expected:
+        return Verdict(False, expected, f"stated '{stated}' but its dependencies give "
+                       f"'{expected}' (not proved: {', '.join(waiting) or 'none'})",
+                       time.perf_counter() - start)
+    if stated == "inconclusive" and not claim.get("remaining"):
+        return Verdict(False, expected, "inconclusive without a 'remaining' statement",
+                       time.perf_counter() - start)
+    if stated != "inconclusive" and claim.get("remaining") is not None:
+        return Verdict(False, expected, f"'remaining' must be null for a {stated} claim",
+                       time.perf_counter() - start)
+    text = (f"follows from {len(deps)} claims" if expected == "proved"
+            else f"{expected}: not proved: {', '.join(waiting)}")
+    return Verdict(True, expected, text, time.perf_counter() - start)
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    return recompute(claim, ctx)

@@ -1,0 +1,58 @@
+"""``S_e_outer``: the ellipsoid S_e = {e'Q_e e <= 1} lies in S_e_bar = {G e <= g}.
+
+Per facet: h(S_e, g_i) = sqrt(g_i' Q_e^{-1} g_i) <= b_i, checked as b_i >= 0 and
+g_i' Q_e^{-1} g_i <= b_i^2 in rationals, with Q_e^{-1} from the evidence and
+Q_e Q_e^{-1} = I verified exactly.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from mrverify.check._exact import CheckFailure, dot, fmt, matmul, matvec, qmat
+from mrverify.check.claims._common import run
+from mrverify.check.verdict import Verdict
+
+__all__ = ["verify"]
+
+
+def _inverse(evidence: dict, ctx) -> tuple:
+    d = ctx.data
+    if d.Q_e is None:
+        raise CheckFailure("S_e is given by an expression: only 'inconclusive' is accepted here")
+    if "Q_e_inverse" not in evidence:
+        raise CheckFailure("evidence.Q_e_inverse is missing")
+    P = qmat(evidence["Q_e_inverse"], "evidence.Q_e_inverse", (d.n, d.n))
+    eye = tuple(tuple(Fraction(int(i == j)) for j in range(d.n)) for i in range(d.n))
+    if matmul(d.Q_e, P) != eye:
+        raise CheckFailure("evidence.Q_e_inverse: Q_e times it is not the identity")
+    return P
+
+
+def _facet_ok(P, a, b) -> bool:
+    return b >= 0 and dot(a, matvec(P, a)) <= b * b
+
+
+def _proved(evidence: dict, ctx) -> str:
+    P = _inverse(evidence, ctx)
+    d = ctx.data
+    for i, (a, b) in enumerate(zip(d.G, d.g, strict=True)):
+        if not _facet_ok(P, a, b):
+            raise CheckFailure(f"facet {i}: g'Q_e^-1 g = {fmt(dot(a, matvec(P, a)))} exceeds "
+                               f"b^2 = {fmt(b * b)} (or b < 0)")
+    return f"{len(d.g)} facets: g_i' Q_e^-1 g_i <= b_i^2 exactly"
+
+
+def _failed(evidence: dict, ctx) -> str:
+    P = _inverse(evidence, ctx)
+    d = ctx.data
+    i = evidence.get("failing_facet")
+    if not isinstance(i, int) or not 0 <= i < len(d.g):
+        raise CheckFailure(f"evidence.failing_facet: expected a facet index < {len(d.g)}")
+    if _facet_ok(P, d.G[i], d.g[i]):
+        raise CheckFailure(f"facet {i} does contain S_e: the refutation does not hold")
+    return f"facet {i} cuts S_e: g'Q_e^-1 g = {fmt(dot(d.G[i], matvec(P, d.G[i])))} > b^2"
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    return run(claim, ctx, proved=_proved, failed=_failed)

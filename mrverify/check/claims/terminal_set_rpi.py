@@ -1,0 +1,57 @@
+"""``terminal_set_rpi``: A_K X_F ⊕ W ⊆ X_F for every A_K in ``data.A_K`` (center A~, radius R).
+
+Per facet (H_i, h_i): mu >= 0 with H' mu = A~' H_i and nu >= 0 with G' nu = T_r' H_i
+(exactly); then mu'h + pert_i + nu'g + H_i'p <= h_i, where
+pert_i = Σ_j (Σ_l |H_il| R_lj) M_j and M bounds |x_j| on X_F (a certified box).
+``failed``: a refutation (no nonempty RPI set inside C). See SPEC.md.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from mrverify.check._exact import CheckFailure, dot, dual_value, fmt, transpose, verify_box
+from mrverify.check.claims._common import run
+from mrverify.check.claims.refutation import verify_refutation
+from mrverify.check.verdict import Verdict
+
+__all__ = ["verify"]
+
+
+def _proved(evidence: dict, ctx) -> str:
+    d = ctx.data
+    if d.XF_A is None:
+        raise CheckFailure("data.X_F is null: there is no terminal set to be invariant")
+    n, H, h = d.n, d.XF_A, d.XF_b
+    M = verify_box(H, h, evidence.get("X_F_box"), n, "evidence.X_F_box")
+    facets = evidence.get("facets")
+    if not isinstance(facets, list) or len(facets) != len(H):
+        raise CheckFailure(f"evidence.facets: expected one entry per row of X_F ({len(H)})")
+    AcT, TrT, R = transpose(d.AK_center), transpose(d.reset_T), d.AK_radius
+    least = None
+    for i, (Hi, hi) in enumerate(zip(H, h, strict=True)):
+        what = f"facet {i}"
+        mu_h = dual_value(H, h, [dot(r, Hi) for r in AcT], facets[i]["mu"], f"{what}.mu")
+        nu_g = dual_value(d.G, d.g, [dot(r, Hi) for r in TrT], facets[i]["nu"], f"{what}.nu")
+        pert = Fraction(0)
+        for j in range(n):
+            coef = sum((abs(Hi[l_]) * R[l_][j] for l_ in range(n)), Fraction(0))
+            if coef:
+                if M[j] is None:
+                    raise CheckFailure(f"{what}: X_F is not bounded along coordinate {j}, where "
+                                       f"the enclosure radius enters")
+                pert += coef * M[j]
+        lhs = mu_h + pert + nu_g + dot(Hi, d.reset_p)
+        if lhs > hi:
+            raise CheckFailure(f"{what}: h(A_K X_F ⊕ W, H_i) <= {fmt(lhs)} is not <= h_i = {fmt(hi)}")
+        least = hi - lhs if least is None else min(least, hi - lhs)
+    return (f"{len(H)} facets invariant for every A_K in the enclosure; least slack "
+            f"{float(least or 0):.3g}")
+
+
+def _failed(evidence: dict, ctx) -> str:
+    return verify_refutation(evidence, ctx, allow_point=False)
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    return run(claim, ctx, proved=_proved, failed=_failed)

@@ -1,0 +1,100 @@
+"""``tube``: the stated supports s_k(c) bound h(E_k, c) from above, k = 0..N.
+
+h(E_k, c) = Σ_{j<k} h(W, (A_K^j)' c), W = T_r S_e_bar + p. For each j the
+evidence gives lambda_j >= 0; with d_j = T_r' (A_K^j)' c enclosed in arb and
+r_j = d_j - G' lambda_j, h(S_e_bar, d_j) <= lambda_j' g + Σ_i |r_j,i| M_i,
+where M bounds |e_i| on S_e_bar (a certified box). See SPEC.md, ``tube``.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+from mrverify.check._exact import (
+    CheckFailure,
+    arb_matrix,
+    column,
+    dot,
+    entries,
+    fmt,
+    qmat,
+    qvec,
+    to_arb,
+    transpose,
+    upper,
+    verify_box,
+)
+from mrverify.check.claims._common import run
+from mrverify.check.verdict import Verdict
+
+__all__ = ["verify", "stated_supports", "required_rows"]
+
+
+def required_rows(ctx) -> list[tuple[str, int]]:
+    """Every row the planner tightens: X, V, and X_F when there is one."""
+    d = ctx.data
+    rows = [("X", i) for i in range(len(d.X_A))] + [("V", i) for i in range(len(d.V_A))]
+    rows += [("X_F", i) for i in range(len(d.XF_A or ()))]
+    return rows
+
+
+def stated_supports(evidence: dict, ctx) -> dict[tuple[str, int], tuple[Fraction, ...]]:
+    """The supports s_0..s_N of each direction, by row (shapes and coverage checked)."""
+    N = ctx.data.N
+    dirs = evidence.get("directions")
+    if not isinstance(dirs, list):
+        raise CheckFailure("evidence.directions is missing")
+    out = {}
+    for t, entry in enumerate(dirs):
+        what = f"directions[{t}]"
+        c_expected, _ = ctx.row(entry["source"], f"{what}.source")
+        key = (entry["source"]["set"], entry["source"]["row"])
+        if key in out:
+            raise CheckFailure(f"{what}: row {key[0]}[{key[1]}] appears twice")
+        if qvec(entry["c"], f"{what}.c", ctx.data.n) != tuple(c_expected):
+            raise CheckFailure(f"{what}.c: differs from the row {key[0]}[{key[1]}] it names")
+        out[key] = qvec(entry["support"], f"{what}.support", N + 1)
+    missing = [r for r in required_rows(ctx) if r not in out]
+    if missing:
+        raise CheckFailure(f"row {missing[0][0]}[{missing[0][1]}] has no stated support")
+    return out
+
+
+def _proved(evidence: dict, ctx) -> str:
+    d = ctx.data
+    n, N, m = d.n, d.N, len(d.G)
+    M = verify_box(d.G, d.g, evidence.get("S_e_outer_box"), n, "evidence.S_e_outer_box",
+                   complete=True)
+    supports = stated_supports(evidence, ctx)
+    powers = ctx.A_K_powers(max(N - 1, 0))
+    TrT = arb_matrix(transpose(d.reset_T))
+    GT = arb_matrix(transpose(d.G))
+    p = column(d.reset_p)
+    worst = None
+    for t, entry in enumerate(evidence["directions"]):
+        what = f"directions[{t}] ({entry['source']['set']}[{entry['source']['row']}])"
+        c = column(qvec(entry["c"], what, n))
+        lam = qmat(entry["multipliers"], f"{what}.multipliers", (N, m))
+        s = supports[(entry["source"]["set"], entry["source"]["row"])]
+        if s[0] < 0:
+            raise CheckFailure(f"{what}: s_0 = {fmt(s[0])} < 0 = h(E_0, c)")
+        exact, balls = Fraction(0), to_arb(0)   # the rational part stays exact
+        for j in range(N):
+            v = powers[j].transpose() * c                   # (A_K^j)' c
+            r = entries(TrT * v - GT * column(lam[j]))
+            exact += dot(lam[j], d.g)
+            balls += entries(p.transpose() * v)[0]
+            for ri, Mi in zip(r, M, strict=True):
+                balls += abs(ri) * to_arb(Mi)
+            bound = upper(balls)
+            if exact + bound > s[j + 1]:
+                raise CheckFailure(f"{what}, k = {j + 1}: stated support {fmt(s[j + 1])} is below "
+                                   f"the certified bound {float(exact + bound):.6g}")
+            slack = float(s[j + 1] - exact - bound)
+            worst = slack if worst is None else min(worst, slack)
+    return (f"{len(supports)} directions x {N} steps bounded; least slack "
+            f"{worst if worst is not None else 0:.3g}")
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    return run(claim, ctx, proved=_proved)

@@ -1,0 +1,182 @@
+"""Check a certificate file against its design, claim by claim (the ``mrverify check`` core).
+
+Order: schema (``mrverify.format``), design hash (file bytes), the design-derived
+``data``, the enclosure of A_K, the claim graph, then each claim's evidence in
+dependency order. Imports nothing of the generator (see the import test).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from mrverify.check._exact import CheckFailure
+from mrverify.check.claims import verifier
+from mrverify.check.claims.derived import closure
+from mrverify.check.context import CheckContext
+from mrverify.check.design_data import compare, derive, parse_data
+from mrverify.check.enclose import contains, enclose
+from mrverify.check.graph import check_graph
+from mrverify.check.verdict import Verdict
+from mrverify.format import CertificateInvalid, read_certificate
+
+__all__ = ["CheckInputError", "ClaimResult", "Report", "check_certificate", "resolve_design"]
+
+logger = logging.getLogger(__name__)
+
+EXIT_PROVED, EXIT_NOT_PROVED, EXIT_REJECTED = 0, 1, 3
+
+
+class CheckInputError(ValueError):
+    """Bad input to the checker (exit 2): unreadable certificate or design file."""
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    id: str
+    status: str
+    method: str
+    verdict: Verdict
+
+
+@dataclass(frozen=True)
+class Report:
+    """The outcome of checking one certificate."""
+
+    certificate: str
+    design: str | None
+    results: tuple[ClaimResult, ...]
+    rejected: str | None
+    exit_code: int
+    seconds: float
+
+    def to_dict(self) -> dict:
+        return {
+            "certificate": self.certificate, "design": self.design, "exit_code": self.exit_code,
+            "rejected": self.rejected, "seconds": round(self.seconds, 6),
+            "claims": [{"id": r.id, "status": r.status, "verdict": r.verdict.label,
+                        "checker_status": r.verdict.status, "method": r.method,
+                        "seconds": round(r.verdict.seconds, 6), "message": r.verdict.message}
+                       for r in self.results],
+        }
+
+    def table(self) -> str:
+        rows = [("claim", "status", "verdict", "seconds", "method")]
+        rows += [(r.id, r.status, r.verdict.label, f"{r.verdict.seconds:.3f}", r.method[:60])
+                 for r in self.results]
+        widths = [max(len(row[i]) for row in rows) for i in range(4)]
+        lines = ["  ".join(c.ljust(w) for c, w in zip(row[:4], widths, strict=True)) + "  " + row[4]
+                 for row in rows]
+        lines += [f"{r.id}: {r.verdict.message}" for r in self.results]
+        if self.rejected:
+            lines.append(f"REJECTED: {self.rejected}")
+        lines.append(self.summary())
+        return "\n".join(lines)
+
+    def summary(self) -> str:
+        if self.exit_code == EXIT_PROVED:
+            return "theorem_1: proved, and every claim it rests on verified"
+        if self.exit_code == EXIT_REJECTED:
+            return f"certificate rejected: {self.rejected}"
+        t1 = next((r for r in self.results if r.id == "theorem_1"), None)
+        return (f"certificate valid; theorem_1 is {t1.status if t1 else 'absent'}: "
+                "not everything it rests on is proved")
+
+
+def resolve_design(recorded: str, certificate: Path) -> Path:
+    """The recorded design path: as is, else against the cwd, else each ancestor of the cert."""
+    p = Path(recorded)
+    if p.is_absolute() or p.exists():
+        return p
+    for base in certificate.resolve().parents:
+        if (base / p).exists():
+            return base / p
+    return p
+
+
+def _reject(cert_path: str, design: str | None, message: str, start: float,
+            results: tuple = ()) -> Report:
+    return Report(cert_path, design, results, message, EXIT_REJECTED, time.perf_counter() - start)
+
+
+def check_certificate(path: str | Path, design_path: str | Path | None = None) -> Report:
+    """Verify the certificate at ``path``.
+
+    Raises
+    ------
+    CheckInputError
+        For exit 2: the certificate unreadable, not JSON or another schema version; the
+        design file missing or invalid.
+    """
+    from mrverify.design import DesignError, load_design_bytes
+    from mrverify.format import CertificateUnreadable
+
+    start = time.perf_counter()
+    cert_path = str(path)
+    try:
+        cert = read_certificate(path)
+    except CertificateUnreadable as exc:
+        raise CheckInputError(str(exc)) from None
+    except CertificateInvalid as exc:
+        return _reject(cert_path, None, f"schema: {exc.path}: {exc.problem}", start)
+    dfile = Path(design_path) if design_path is not None else resolve_design(
+        cert["design"]["path"], Path(path))
+    try:
+        raw = dfile.read_bytes()
+    except OSError as exc:
+        raise CheckInputError(f"{dfile}: key '<file>': the design file cannot be read: "
+                              f"{exc.strerror or exc}") from None
+    digest = hashlib.sha256(raw).hexdigest()
+    if digest != cert["design"]["sha256"]:
+        return _reject(cert_path, str(dfile), f"design: SHA-256 of {dfile} is {digest[:16]}..., "
+                       f"the certificate records {cert['design']['sha256'][:16]}... (the design "
+                       "changed after certification, or --design names another file)", start)
+    try:
+        design = load_design_bytes(raw, str(dfile))
+    except DesignError as exc:
+        raise CheckInputError(str(exc)) from None
+    try:
+        if design.name != cert["design"]["name"]:
+            raise CheckFailure(f"design.name: the certificate says {cert['design']['name']!r}, "
+                               f"the design file {design.name!r}")
+        data = parse_data(cert["data"])
+        compare(derive(design), data)
+        enc = enclose(data.A, data.B, data.T, data.reset_T, data.K)
+        outside = contains(data.AK_center, data.AK_radius, enc.A_K)
+        if outside is not None:
+            raise CheckFailure(f"data.A_K: entry {list(outside)} of the checker's enclosure of A_K "
+                               "is not inside center ± radius")
+        claims, order = check_graph(cert["claims"])
+    except CheckFailure as exc:
+        return _reject(cert_path, str(dfile), str(exc), start)
+    ctx = CheckContext(design=design, data=data, enclosure=enc, claims=claims)
+    for cid in order:
+        ctx.verdicts[cid] = _verify_one(claims[cid], ctx)
+    results = tuple(ClaimResult(c["id"], c["status"], c["method"], ctx.verdicts[c["id"]])
+                    for c in cert["claims"])
+    bad = [r for r in results if not r.verdict.ok]
+    if bad:
+        return _reject(cert_path, str(dfile), f"claim '{bad[0].id}': {bad[0].verdict.message}",
+                       start, results)
+    needed = ["theorem_1"] + closure("theorem_1", claims)
+    proved = all(claims[c]["status"] == "proved" for c in needed)
+    return Report(cert_path, str(dfile), results, None,
+                  EXIT_PROVED if proved else EXIT_NOT_PROVED, time.perf_counter() - start)
+
+
+def _verify_one(claim: dict, ctx: CheckContext) -> Verdict:
+    for dep in claim["depends_on"]:
+        if not ctx.verdicts[dep].ok:
+            return Verdict(False, "inconclusive", f"depends on the rejected claim '{dep}'")
+        if claim["status"] == "proved" and ctx.claims[dep]["status"] != "proved":
+            return Verdict(False, "inconclusive", f"stated 'proved' but depends on '{dep}', "
+                           f"which is {ctx.claims[dep]['status']}")
+    try:
+        return verifier(claim["id"])(claim, ctx)
+    except (KeyError, TypeError, IndexError, ValueError, ZeroDivisionError) as exc:
+        logger.debug("claim %s: malformed evidence", claim["id"], exc_info=True)
+        return Verdict(False, "inconclusive", f"malformed evidence ({type(exc).__name__}: "
+                       f"{str(exc)[:80]})")

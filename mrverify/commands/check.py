@@ -1,0 +1,59 @@
+"""``mrverify check CERT``: re-verify a certificate with the independent checker.
+
+Exit codes (INTERFACE.md): 0 every claim ``theorem_1`` rests on is proved and
+verified; 1 the certificate is valid but not everything is proved; 2 bad input
+(missing file, not JSON, another schema version, unreadable design); 3 rejected.
+``--simulate`` adds one closed-loop run of the design's scenario with the
+Property 1-4 monitors. That run is evidence, not proof: it is reported
+separately and never changes the checker's verdict (a violation makes the
+exit code 1 when the certificate would otherwise give 0). The checker package
+itself never imports the simulator; this command does.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+
+from mrverify.check import CheckInputError, check_certificate
+from mrverify.errors import UsageError
+from mrverify.io import atomic_write_text
+
+logger = logging.getLogger(__name__)
+
+
+def _simulate(design_file: str) -> tuple[dict, str]:
+    from mrverify.commands.simulate import summarise
+    from mrverify.design import load_design
+    from mrverify.loop.properties import monitor_properties
+    from mrverify.studies import run_one
+
+    design = load_design(design_file)
+    traj, label = run_one(design, "proposed")
+    text, ok = summarise(traj, design, label)
+    props = monitor_properties(traj, design)
+    return ({"controller": "proposed", "passed": bool(ok), "note": "evidence, not proof",
+             "properties": {k: {"passed": bool(r.passed), "worst_margin": float(r.worst_margin)}
+                            for k, r in props.items()}}, text)
+
+
+def run_check(args) -> int:
+    try:
+        report = check_certificate(args.certificate, args.design)
+    except CheckInputError as exc:
+        raise UsageError(str(exc)) from None
+    out = report.to_dict()
+    sys.stdout.write(report.table() + "\n")
+    code = report.exit_code
+    if args.simulate and report.design is not None and code != 3:
+        sim, text = _simulate(report.design)
+        out["simulation"] = sim
+        sys.stdout.write("\nclosed-loop run (evidence, not proof):\n" + text + "\n")
+        if not sim["passed"] and code == 0:
+            code = 1
+    out["exit_code"] = code
+    if args.json:
+        atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")
+        logger.info("wrote %s", args.json)
+    return code

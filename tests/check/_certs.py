@@ -1,0 +1,129 @@
+"""Hand-made certificates for the scalar integrator of ``data/integrator.toml``.
+
+x_dot = w, T = 1/2, K = -1 (paper convention): A_bar = 1, B_bar = 1/2, A_K = 1/2,
+B_K = 1/2 exactly. S_e = {|e| <= 1/10} = S_e_bar = W. N = 2, so
+h(E_1, ±1) = 1/10, h(E_2, ±1) = 1/10 + 1/20 = 3/20. X = [-1, 1], V = [-2, 2],
+X_F = [-1/2, 1/2]: A_K X_F ⊕ W = [-7/20, 7/20] ⊆ X_F. From x_0 = 1/2 the zero plan
+gives x_1 = 1/4, x_2 = 1/8, inside X_F ⊖ E_2 = [-7/20, 7/20]. Every number below is
+this arithmetic, written by hand; nothing comes from the generator.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import shutil
+from pathlib import Path
+
+DATA = Path(__file__).parent / "data"
+
+DEPS = {
+    "S_e_outer": [], "tube": [], "terminal_set_rpi": [], "assumption_1": [],
+    "assumption_2": [], "assumption_3": ["terminal_set_rpi"],
+    "mpc_initial_feasibility": ["tube"],
+    "property_3": ["S_e_outer", "tube", "assumption_3", "mpc_initial_feasibility"],
+    "property_4": ["assumption_1"], "sampled_data": [],
+    "theorem_1": ["assumption_1", "assumption_2", "assumption_3", "mpc_initial_feasibility",
+                  "property_3", "property_4"],
+    "theorem_1_sampled_data": ["theorem_1", "sampled_data"],
+}
+
+
+def bound(value: str, multipliers: list[str]) -> dict:
+    return {"value": value, "multipliers": multipliers}
+
+
+def box1(up: str, lo: str) -> dict:
+    """Box of an interval {x <= up, -x <= lo} written as rows [1], [-1]."""
+    return {"upper": [bound(up, ["1", "0"])], "lower": [bound(lo, ["0", "1"])]}
+
+
+def claim(cid: str, status: str, evidence: dict, remaining: str | None = None) -> dict:
+    return {"id": cid, "statement": {"words": f"{cid} holds", "symbols": cid}, "status": status,
+            "method": "by hand", "depends_on": list(DEPS[cid]), "trusted": [], "seconds": 0.0,
+            "evidence": evidence, "remaining": remaining}
+
+
+def tube_evidence() -> dict:
+    s = ["0", "1/10", "3/20"]
+    lam_plus = [["1", "0"], ["1/2", "0"]]     # G' lambda_j = (A_K^j)' c = (1/2)^j for c = +1
+    lam_minus = [["0", "1"], ["0", "1/2"]]
+    dirs = []
+    for name in ("X", "X_F"):
+        dirs.append({"source": {"set": name, "row": 0}, "c": ["1"], "support": s,
+                     "multipliers": lam_plus})
+        dirs.append({"source": {"set": name, "row": 1}, "c": ["-1"], "support": s,
+                     "multipliers": lam_minus})
+    # rows of V mapped by K = -1: V row 0 (w <= 2) is the state direction -1
+    dirs.append({"source": {"set": "V", "row": 0}, "c": ["-1"], "support": s,
+                 "multipliers": lam_minus})
+    dirs.append({"source": {"set": "V", "row": 1}, "c": ["1"], "support": s,
+                 "multipliers": lam_plus})
+    return {"S_e_outer_box": box1("1/10", "1/10"), "directions": dirs}
+
+
+def integrator(design: Path) -> dict:
+    """The certificate of ``design`` (a copy of data/integrator.toml): all but A2 proved."""
+    raw = design.read_bytes()
+    open_ = "the Assumption 2 methods are not implemented"
+    claims = [
+        claim("S_e_outer", "proved", {"Q_e_inverse": [["1/100"]]}),
+        claim("tube", "proved", tube_evidence()),
+        claim("terminal_set_rpi", "proved", {
+            "X_F_box": box1("1/2", "1/2"),
+            "facets": [{"mu": ["1/2", "0"], "nu": ["1", "0"]},
+                       {"mu": ["0", "1/2"], "nu": ["0", "1"]}]}),
+        claim("assumption_1", "proved", {
+            "reset": "affine", "splits": [2], "jacobian_f": [[["0", "0"]]],
+            "jacobian_g": [[[["0", "0"]]]], "lipschitz_f": "0", "lipschitz_g": ["0"],
+            "attained": "f and g are constant"}),
+        claim("assumption_2", "inconclusive", {}, open_),
+        claim("assumption_3", "proved", {
+            "X": [bound("1/2", ["1", "0"]), bound("1/2", ["0", "1"])],
+            "V": [bound("1/2", ["0", "1"]), bound("1/2", ["1", "0"])]}),
+        claim("mpc_initial_feasibility", "proved", {"inputs": [["0"], ["0"], ["0"]]}),
+        claim("property_3", "proved", {}),
+        claim("property_4", "proved", {"h_e_at_zero": "1"}),
+        claim("sampled_data", "inconclusive", {}, open_),
+        claim("theorem_1", "inconclusive", {}, "waits for assumption_2"),
+        claim("theorem_1_sampled_data", "inconclusive", {}, "waits for theorem_1, sampled_data"),
+    ]
+    return {
+        "schema": "mrverify-certificate/1", "tool": {"name": "mrverify", "version": "0.1.0"},
+        "solvers": [], "created": "2026-12-16T00:00:00Z",
+        "design": {"name": "scalar-integrator", "sha256": hashlib.sha256(raw).hexdigest(),
+                   "path": str(design)},
+        "data": {
+            "states": ["x"], "inputs": ["w"], "period": "1/2", "horizon": 2,
+            "A": [["0"]], "B": [["1"]], "reset": {"T": [["1"]], "p": ["0"]},
+            "Q_e": [["100"]], "K": [["-1"]],
+            "S_e_outer": {"A": [["1"], ["-1"]], "b": ["1/10", "1/10"]},
+            "X": {"A": [["1"], ["-1"]], "b": ["1", "1"]},
+            "V": {"A": [["1"], ["-1"]], "b": ["2", "2"]},
+            "X_F": {"A": [["1"], ["-1"]], "b": ["1/2", "1/2"]},
+            "initial_state": ["1/2"], "domain": {"lower": ["-1"], "upper": ["1"]},
+            "A_K": {"center": [["1/2"]], "radius": [["0"]]},
+        },
+        "claims": claims,
+    }
+
+
+def find(cert: dict, cid: str) -> dict:
+    return next(c for c in cert["claims"] if c["id"] == cid)
+
+
+def copy_design(tmp: Path, name: str = "integrator.toml", edit=None) -> Path:
+    """A copy of a test design in ``tmp`` (optionally with its text edited)."""
+    target = tmp / name
+    shutil.copy(DATA / name, target)
+    if edit is not None:
+        target.write_text(edit(target.read_text()))
+    return target
+
+
+def variant(cert: dict, **changes) -> dict:
+    out = copy.deepcopy(cert)
+    for cid, (status, evidence, remaining) in changes.items():
+        c = find(out, cid)
+        c["status"], c["evidence"], c["remaining"] = status, evidence, remaining
+    return out
