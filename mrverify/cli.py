@@ -40,6 +40,7 @@ COMMANDS: dict[str, str] = {
     "simulate": "mrverify.commands.simulate:run_simulate",
     "demo": "mrverify.commands.demo:run_demo",
     "certify": "mrverify.commands.certify:run_certify",
+    "check": "mrverify.commands.check:run_check",
 }
 
 
