@@ -20,7 +20,8 @@ __all__ = ["TIME_RTOL", "ceil_steps", "same_time", "whole_steps"]
 TIME_RTOL = 1e-9
 
 
-def whole_steps(period: float, base: float, *, what: str = "period") -> int:
+def whole_steps(period: float, base: float, *, what: str = "period",
+                base_name: str = "the low-level period") -> int:
     """The integer ``m >= 1`` with ``period = m * base`` (to :data:`TIME_RTOL`).
 
     Raises
@@ -36,7 +37,7 @@ def whole_steps(period: float, base: float, *, what: str = "period") -> int:
     >>> whole_steps(1 / 3, 0.001)
     Traceback (most recent call last):
     ...
-    mrverify.errors.BadInput: period 0.333333 s: expected a positive whole multiple of 0.001 s (ratio 333.333)
+    mrverify.errors.BadInput: period 0.333333 s: expected a positive whole multiple of the low-level period 0.001 s (ratio 333.333)
     """
     p, b = float(period), float(base)
     if not (math.isfinite(p) and p > 0 and math.isfinite(b) and b > 0):
@@ -45,8 +46,8 @@ def whole_steps(period: float, base: float, *, what: str = "period") -> int:
     ratio = p / b
     m = round(ratio)
     if m < 1 or abs(ratio - m) > TIME_RTOL * max(1.0, ratio):
-        raise BadInput(f"{what} {p:g} s: expected a positive whole multiple of {b:g} s "
-                       f"(ratio {ratio:.6g})")
+        raise BadInput(f"{what} {p:g} s: expected a positive whole multiple of {base_name} "
+                       f"{b:g} s (ratio {ratio:.6g})")
     return int(m)
 
 

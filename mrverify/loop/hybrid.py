@@ -33,6 +33,7 @@ from mrverify.loop.barriers import (
 )
 from mrverify.loop.integrate import PlanningFlow, make_step
 from mrverify.loop.trajectory import Event, Trajectory
+from mrverify.timing import whole_steps
 
 __all__ = ["simulate"]
 
@@ -43,12 +44,7 @@ _EVENT_KIND = {"infeasible": "qp_infeasible", "nonfinite": "qp_nonfinite"}
 
 def _steps_per_period(planner: Planner, dt: float) -> tuple[float, int]:
     period = float(planner.period)
-    ratio = period / dt
-    if not (period > 0 and math.isfinite(period)) or abs(ratio - round(ratio)) > 1e-9 * max(ratio, 1.0) \
-            or round(ratio) < 1:
-        raise ValueError(f"planner.period must be a positive whole multiple of the low-level period "
-                         f"{dt} s; got {period} s (ratio {ratio:.6g})")
-    return period, int(round(ratio))
+    return period, whole_steps(period, dt, what="planner.period")  # one check: mrverify.timing
 
 
 def _low_level_fn(low_level: LowLevel | None, n: int, d: int):

@@ -90,7 +90,7 @@ def test_resample_refuses_a_longer_window(ex2):
 
 
 @pytest.mark.parametrize("rate,horizon,exc,match", [
-    (3, 10, ValueError, r"rate_hz=3: period 0.333333 s: expected a positive whole multiple of 0.001 s"),
+    (3, 10, ValueError, r"rate_hz=3: period 0.333333 s: expected a positive whole multiple of the low-level period 0.001 s"),
     (0, 10, ValueError, "rate_hz must be positive"),
     ("fast", 10, TypeError, "rate_hz must be a number"),
     (2000, 10, ValueError, "expected a positive whole multiple"),
