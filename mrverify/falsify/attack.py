@@ -91,9 +91,12 @@ class AttackSpace:
     errors : bool
         Attack the initial error and a reset (the proposed strategy); False for a
         baseline without a low level, where S_e plays no part.
+    box : (lower, upper), optional
+        A further box on the initial states (a region of interest).
     """
 
-    def __init__(self, design: Design, feasible, *, resets: int, errors: bool = True) -> None:
+    def __init__(self, design: Design, feasible, *, resets: int, errors: bool = True,
+                 box: tuple | None = None) -> None:
         self.design, self.n = design, design.n
         self._feasible = feasible
         self._h_e, self._h_x = h_e_function(design), h_x_function(design)
@@ -109,6 +112,9 @@ class AttackSpace:
                         hi[i] = min(hi[i], b / a[i])
                     else:
                         lo[i] = max(lo[i], b / a[i])
+        if box is not None:
+            lo = np.maximum(lo, np.asarray(box[0], dtype=float).reshape(self.n))
+            hi = np.minimum(hi, np.asarray(box[1], dtype=float).reshape(self.n))
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo <= hi)):
             raise UnsupportedDesign("verification.domain", "a bounded box meeting X_d to draw "
                                     "initial states from")

@@ -110,7 +110,7 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
                  seed: int = 0, workers: int = 1, duration: float | None = None,
                  batch: int = 16, random_fraction: float = 0.5, optimiser: str = "auto",
                  attacked: tuple[str, ...] | None = None, tol: float = DEFAULT_TOL,
-                 stop_on_violation: bool = False,
+                 stop_on_violation: bool = False, errors: bool | None = None,
                  progress: Callable[[CampaignReport], None] | None = None) -> CampaignReport:
     """Run a falsification campaign of ``trials`` trials on the design file ``design_path``.
 
@@ -139,6 +139,8 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
         Monitor tolerance (a margin below ``-tol`` is a violation).
     stop_on_violation : bool
         Stop after the batch in which the first violation is found.
+    errors : bool, optional
+        Attack the initial error and a reset point too (default: for ``"proposed"`` only).
     progress : callable, optional
         Called with the report after every round of batches.
     """
@@ -156,11 +158,11 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
     design = load_design(design_path)
     duration = float(design.duration if duration is None else duration)
     setup = Setup(str(design_path), controller, duration, batch, float(tol),
-                  tuple(attacked) if attacked else default_attacked(controller))
+                  tuple(attacked) if attacked else default_attacked(controller), errors)
     report = CampaignReport(setup, int(seed), int(trials), optimiser)
     runner = _Runner(setup, workers)
     try:
-        dim = AttackSpace.dimension(design.n, errors=controller == "proposed")
+        dim = AttackSpace.dimension(design.n, errors=setup.attacks_errors)
         n_random = trials if optimiser == "none" else max(1, math.ceil(random_fraction * trials))
         round_size = batch * max(1, workers)
         for s in range(0, n_random, round_size):

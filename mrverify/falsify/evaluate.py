@@ -48,6 +48,14 @@ class Setup:
     lanes: int
     tol: float
     attacked: tuple[str, ...]
+    #: attack e0 and a reset as well (default: for the proposed strategy only)
+    errors: bool | None = None
+    #: ``(lower, upper)``: a box initial states are further restricted to
+    box: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+
+    @property
+    def attacks_errors(self) -> bool:
+        return self.controller == "proposed" if self.errors is None else bool(self.errors)
 
 
 @dataclass(frozen=True)
@@ -85,12 +93,19 @@ class Evaluator:
         self.planners = [b[0] for b in built]
         self.low_level = built[0][1]
         self.label = built[0][2]
-        m = int(round(design.planner_period / design.low_level_period))
-        total = int(round(setup.duration / design.low_level_period))
-        probe = self.planners[0]
-        self.space = AttackSpace(design, lambda x: probe.solve(x).ok,
-                                 resets=(total + m - 1) // m,
-                                 errors=setup.controller == "proposed")
+        self._space: AttackSpace | None = None
+
+    @property
+    def space(self) -> AttackSpace:
+        """The attack space (built on first use: a replay needs none)."""
+        if self._space is None:
+            design, probe = self.design, self.planners[0]
+            m = int(round(design.planner_period / design.low_level_period))
+            total = int(round(self.setup.duration / design.low_level_period))
+            self._space = AttackSpace(design, lambda x: probe.solve(x).ok,
+                                      resets=(total + m - 1) // m,
+                                      errors=self.setup.attacks_errors, box=self.setup.box)
+        return self._space
 
     def simulate(self, inputs: list[TrialInput]) -> list[Trajectory]:
         """The trajectories of ``inputs`` (at most ``lanes`` of them), one batch."""
