@@ -134,16 +134,17 @@ def nonfinite_on_box(exprs: Sequence[sympy.Expr], symbols: Sequence[sympy.Symbol
                      lower: np.ndarray, upper: np.ndarray) -> tuple[int, np.ndarray] | None:
     """``(index, point)`` of the first expression with a NaN/infinite value on the sample, or None."""
     pts = sample_box(lower, upper)
-    for i, e in enumerate(exprs):
-        if not e.free_symbols:
-            continue
-        fn = sympy.lambdify([list(symbols)], e, modules="numpy")
-        with np.errstate(all="ignore"):
-            try:
-                vals = np.asarray(fn(pts.T), dtype=complex)
-            except (TypeError, ValueError, ArithmeticError):
-                return i, pts[0]
-        vals = np.broadcast_to(vals, (pts.shape[0],))
+    exprs = list(exprs)
+    if not any(e.free_symbols for e in exprs):
+        return None
+    fn = sympy.lambdify([list(symbols)], exprs, modules="numpy")
+    with np.errstate(all="ignore"):
+        try:
+            raw = fn(pts.T)
+        except (TypeError, ValueError, ArithmeticError):
+            return 0, pts[0]
+    for i, v in enumerate(raw):
+        vals = np.broadcast_to(np.asarray(v, dtype=complex), (pts.shape[0],))
         bad = ~(np.isfinite(vals.real) & (vals.imag == 0))
         if bad.any():
             return i, pts[int(np.argmax(bad))]
