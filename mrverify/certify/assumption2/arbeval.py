@@ -131,6 +131,11 @@ class Enclosure:
         """Enclosures at a rational point."""
         return self._f(*[point(q) for q in z])
 
+    def gradient_at(self, z: Sequence[Fraction], k: int) -> list:
+        """Enclosure of the gradient of expression ``k`` at a rational point."""
+        G = self._g(*[point(q) for q in z])
+        return G[k * self.n:(k + 1) * self.n]
+
     def over(self, lo: Sequence[Fraction], hi: Sequence[Fraction]) -> BoxValues:
         """Natural, centre and gradient enclosures over the box ``[lo, hi]``."""
         X = [ball(a, b) for a, b in zip(lo, hi, strict=True)]

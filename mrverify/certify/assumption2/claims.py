@@ -12,8 +12,11 @@ from __future__ import annotations
 import logging
 import time
 
-from mrverify.certify.assumption2.bnb import Budget, SearchResult, branch_and_bound
+from mrverify.certify.assumption2.arbeval import Enclosure
+from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
 from mrverify.certify.assumption2.condition import Condition, derive_condition
+from mrverify.certify.assumption2.propose import propose_witness
+from mrverify.certify.assumption2.witness import Witness
 from mrverify.errors import UnsupportedDesign
 
 __all__ = ["claims", "assumption_2_claim", "sampled_data_claim"]
@@ -55,8 +58,7 @@ def _condition_json(cond: Condition) -> dict:
     }
 
 
-def _witness_json(res: SearchResult) -> dict | None:
-    w = res.witness
+def _witness_json(w: Witness | None) -> dict | None:
     if w is None:
         return None
     if w.kind == "point":
@@ -77,16 +79,28 @@ def assumption_2_claim(design, *, budget: Budget | None = None) -> dict:
     method = "interval branch and bound (python-flint arb, natural extension meet mean-value form)"
     try:
         cond = derive_condition(design)
-        res = branch_and_bound(cond, budget or Budget())
+        if len(cond.u_lower) != 1:
+            raise UnsupportedDesign("system.inputs", "one input (the methods of issue 10 handle d = 1)")
+        proposals = propose_witness(cond, Enclosure(cond.symbols, layout(cond)))
     except UnsupportedDesign as exc:
         return _inconclusive(f"Assumption 2 was not attempted: {exc}", time.perf_counter() - start, method)
+    search = {p.row: p.value for p in proposals}
+    found = next((p.witness for p in proposals if p.witness is not None), None)
+    if found is not None:
+        method = ("local search (SLSQP, floats) for the least margin, the counterexample proved with "
+                  f"python-flint arb ({found.kind} witness)")
+        evidence = {"condition": _condition_json(cond), "witness": _witness_json(found),
+                    "float_minimum": search}
+        return {"id": "assumption_2", "statement": _STATEMENT, "status": "failed", "method": method,
+                "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
+                "evidence": evidence, "remaining": None}
+    res = branch_and_bound(cond, budget or Budget())
     evidence = {"condition": _condition_json(cond), "tree": list(res.nodes), "counts": dict(res.counts),
-                "witness": _witness_json(res),
+                "witness": _witness_json(res.witness), "float_minimum": search,
                 "open_region": [[[_q(a), _q(b)] for a, b in box] for box in res.open_boxes[:200]]}
     if res.witness is not None:
         status, remaining = "failed", None
-        kind = res.witness.kind
-        method += f"; refuted by a {kind} witness"
+        method += f"; refuted by a {res.witness.kind} witness"
     elif res.counts["open"] == 0:
         status, remaining = "proved", None
     else:

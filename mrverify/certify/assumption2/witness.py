@@ -22,7 +22,7 @@ from fractions import Fraction
 from mrverify.certify.assumption2.arbeval import BoxValues, Enclosure, ball
 from mrverify.certify.assumption2.condition import Condition
 
-__all__ = ["Witness", "certify_point", "certify_segment", "find_witness"]
+__all__ = ["Witness", "certify_point", "certify_segment", "find_witness", "rational_point"]
 
 _PIECES = (1, 2, 4, 8, 16, 32, 64)
 
@@ -97,10 +97,11 @@ def certify_segment(cond: Condition, enc: Enclosure, z0: tuple[Fraction, ...],
     return 0
 
 
-def _rational(z: list[float], lo, hi) -> tuple[Fraction, ...]:
+def rational_point(z, lo, hi) -> tuple[Fraction, ...]:
+    """A rational point near the float point ``z``, clipped to the box."""
     out = []
     for x, a, b in zip(z, lo, hi, strict=True):
-        q = Fraction(x).limit_denominator(10**9)
+        q = Fraction(float(x)).limit_denominator(10**9)
         out.append(min(max(q, a), b))
     return tuple(out)
 
@@ -129,15 +130,15 @@ def find_witness(cond: Condition, enc: Enclosure, lo, hi, bv: BoxValues) -> Witn
         star = [ci - a_c * gi / g2 for ci, gi in zip(c, grad, strict=True)]
         if any(s < float(a) or s > float(b) for s, a, b in zip(star, lo, hi, strict=True)):
             continue
-        vals = enc.at_point(_rational(star, lo, hi))
+        vals = enc.at_point(rational_point(star, lo, hi))
         if float(vals[ka + 1].mid()) >= 0 or float(vals[0].mid()) <= 0:
             continue
         norm = g2 ** 0.5
         width = min(float(b - a) for a, b in zip(lo, hi, strict=True))
         for frac in (0.25, 0.05, 0.01):
             step = [frac * width * gi / norm for gi in grad]
-            z0 = _rational([s - t for s, t in zip(star, step, strict=True)], lo, hi)
-            z1 = _rational([s + t for s, t in zip(star, step, strict=True)], lo, hi)
+            z0 = rational_point([s - t for s, t in zip(star, step, strict=True)], lo, hi)
+            z1 = rational_point([s + t for s, t in zip(star, step, strict=True)], lo, hi)
             pieces = certify_segment(cond, enc, z0, z1, k)
             if pieces:
                 return Witness("segment", z0, z1, row=r.name, pieces=pieces)
