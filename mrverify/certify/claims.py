@@ -207,6 +207,7 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
     t1 = time.perf_counter()
     add(claim_mpc_initial_feasibility(ctx, tube, supports), time.perf_counter() - t1)
     _own_status_property_4(by_id)
+    _demote_unsupported(by_id)
     for cid in ("property_3", "theorem_1", "theorem_1_sampled_data"):
         add(_derived(cid, by_id), 0.0)
     from mrverify import __version__
@@ -221,6 +222,20 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
         "data": ctx.data,
         "claims": [by_id[c] for c in CLAIM_IDS],
     }
+
+
+def _demote_unsupported(by_id: dict) -> None:
+    """A claim whose own evidence holds but which rests on a claim that is not proved is
+    written ``inconclusive`` (its evidence kept), as the checker requires."""
+    for cid in CLAIM_IDS:
+        c = by_id.get(cid)
+        if c is None or c["status"] != "proved" or cid in DERIVED:
+            continue
+        waiting = [d for d in c["depends_on"] if by_id[d]["status"] != "proved"]
+        if waiting:
+            c["status"] = "inconclusive"
+            c["remaining"] = ("its own evidence verifies, but it rests on claims that are not "
+                              "proved: " + ", ".join(waiting))
 
 
 def _own_status_property_4(by_id: dict) -> None:

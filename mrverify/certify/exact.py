@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from fractions import Fraction
 from typing import Any
 
@@ -55,7 +56,7 @@ def _decimal(x: float) -> Fraction:
 def design_number(design: Any, key: str, value: float) -> Fraction:
     """The number the design file wrote at ``key`` (``value`` is the loaded float)."""
     exact = getattr(design, "exact", None)
-    if isinstance(exact, dict) and key in exact:
+    if isinstance(exact, Mapping) and key in exact:
         got = exact[key]
         if isinstance(got, Fraction | int):
             return Fraction(got)
@@ -70,7 +71,7 @@ def design_array(design: Any, key: str, values: Any) -> list:
     """
     arr = np.asarray(values, dtype=float)
     exact = getattr(design, "exact", None)
-    whole = exact.get(key) if isinstance(exact, dict) else None
+    whole = exact.get(key) if isinstance(exact, Mapping) else None
 
     def pick(idx: tuple, x: float) -> Fraction:
         node = whole

@@ -31,6 +31,7 @@ WORDS = ("Assumption 1: the reset map is affine, and f and g are Lipschitz on th
 SYMBOLS = ("Δ(x) = T x + p;  ∂f_i/∂x_j(x), ∂g_ij/∂x_l(x) ∈ stated intervals for x ∈ D;  "
            "|f(x) - f(y)|_∞ <= L_f |x - y|_∞")
 MAX_SPLITS = 8
+MARGIN = Fraction(1, 10**6)
 
 
 class _Unsupported(ValueError):
@@ -94,7 +95,11 @@ def _interval_bounds(xs: list) -> tuple[Fraction, Fraction]:
     """Rational [lo, hi] containing every arb ball in ``xs`` (outward, 12 digits)."""
     lo = min(_frac(x.mid()) - _frac(x.rad()) for x in xs)
     hi = max(_frac(x.mid()) + _frac(x.rad()) for x in xs)
-    return -up(-lo), up(hi)
+    # a margin of 1e-6 (relative) so that another correct enclosure (other precision,
+    # another evaluation order) still lies inside the stated interval
+    lo -= MARGIN * (1 + abs(lo))
+    hi += MARGIN * (1 + abs(hi))
+    return -up(-lo, 8), up(hi, 8)
 
 
 def _frac(a: Any) -> Fraction:
