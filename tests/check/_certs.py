@@ -50,15 +50,15 @@ def tube_evidence() -> dict:
     lam_minus = [["0", "1"], ["0", "1/2"]]
     dirs = []
     for name in ("X", "X_F"):
-        dirs.append({"source": {"set": name, "row": 0}, "c": ["1"], "support": s,
-                     "multipliers": lam_plus})
-        dirs.append({"source": {"set": name, "row": 1}, "c": ["-1"], "support": s,
-                     "multipliers": lam_minus})
+        dirs.append({"source": {"set": name, "row": 0}, "c": ["1"], "support": list(s),
+                     "multipliers": copy.deepcopy(lam_plus)})
+        dirs.append({"source": {"set": name, "row": 1}, "c": ["-1"], "support": list(s),
+                     "multipliers": copy.deepcopy(lam_minus)})
     # rows of V mapped by K = -1: V row 0 (w <= 2) is the state direction -1
-    dirs.append({"source": {"set": "V", "row": 0}, "c": ["-1"], "support": s,
-                 "multipliers": lam_minus})
-    dirs.append({"source": {"set": "V", "row": 1}, "c": ["1"], "support": s,
-                 "multipliers": lam_plus})
+    dirs.append({"source": {"set": "V", "row": 0}, "c": ["-1"], "support": list(s),
+                 "multipliers": copy.deepcopy(lam_minus)})
+    dirs.append({"source": {"set": "V", "row": 1}, "c": ["1"], "support": list(s),
+                 "multipliers": copy.deepcopy(lam_plus)})
     return {"S_e_outer_box": box1("1/10", "1/10"), "directions": dirs}
 
 
@@ -127,3 +127,36 @@ def variant(cert: dict, **changes) -> dict:
         c = find(out, cid)
         c["status"], c["evidence"], c["remaining"] = status, evidence, remaining
     return out
+
+
+def mode_refutation() -> dict:
+    """K = 0: A_K = 1, the mode l = 1 is bounded by C = [-1, 1] and W moves it by 1/5."""
+    return {"kind": "mode", "l": ["1"], "lambda": "1",
+            "C_box": {"upper": [bound("1", ["1", "0", "0", "0"])],
+                      "lower": [bound("1", ["0", "1", "0", "0"])]},
+            "w_plus": ["1/10"], "w_minus": ["-1/10"]}
+
+
+def no_feedback(design: Path) -> dict:
+    """The certificate of integrator.toml with gain 0: no terminal set exists (refuted)."""
+    cert = integrator(design)
+    cert["data"]["K"] = [["0"]]
+    cert["data"]["X_F"] = None
+    cert["data"]["A_K"]["center"] = [["1"]]
+    s_x = ["0", "1/10", "1/5"]
+    dirs = [{"source": {"set": "X", "row": 0}, "c": ["1"], "support": s_x,
+             "multipliers": [["1", "0"], ["1", "0"]]},
+            {"source": {"set": "X", "row": 1}, "c": ["-1"], "support": s_x,
+             "multipliers": [["0", "1"], ["0", "1"]]}]
+    dirs += [{"source": {"set": "V", "row": i}, "c": ["0"], "support": ["0", "0", "0"],
+              "multipliers": [["0", "0"], ["0", "0"]]} for i in range(2)]
+    find(cert, "tube")["evidence"] = {"S_e_outer_box": box1("1/10", "1/10"), "directions": dirs}
+    return variant(
+        cert,
+        terminal_set_rpi=("failed", {"refutation": mode_refutation()}, None),
+        assumption_3=("failed", {"refutation": mode_refutation()}, None),
+        mpc_initial_feasibility=("inconclusive", {}, "there is no terminal set"),
+        property_3=("failed", {}, None),
+        theorem_1=("failed", {}, None),
+        theorem_1_sampled_data=("failed", {}, None),
+    )
