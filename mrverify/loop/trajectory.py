@@ -18,9 +18,12 @@ from typing import IO
 import numpy as np
 
 from mrverify.design.schema import Design
+from mrverify.errors import BadInput
 from mrverify.io import atomic_open
+from mrverify.loop._csv import write_table
 
-__all__ = ["Event", "Trajectory", "csv_columns"]
+__all__ = ["TRAJECTORY_FORMATS", "Event", "Trajectory", "csv_columns", "read_table",
+           "trajectory_format"]
 
 
 @dataclass(frozen=True)
@@ -129,13 +132,12 @@ class Trajectory:
         """The events of one kind."""
         return tuple(e for e in self.events if e.kind == kind)
 
-    def to_csv(self, path: str | os.PathLike, design: Design) -> Path:
-        """Write the INTERFACE.md trajectory CSV atomically; returns the path.
+    def table(self, design: Design) -> tuple[list[str], np.ndarray]:
+        """The INTERFACE.md trajectory columns of ``design`` and their ``(M, C)`` values.
 
         Columns: ``t``; the state names; ``xbar_<state>``; ``u, v, w`` (or
         ``u_1..u_d, v_1..v_d, w_1..w_d`` when d > 1); ``h_e``; ``h_x`` when the
-        design has one. The file is written to a temporary file in the same
-        directory and moved into place, so a failure never leaves a partial file.
+        design has one.
         """
         if tuple(design.states) != self.states or tuple(design.inputs) != self.inputs:
             raise ValueError(f"design {design.name!r} has states {design.states} and inputs "
@@ -146,12 +148,83 @@ class Trajectory:
         cols = [self.t[:, None], self.x, self.xbar, self.u, self.v, self.w, self.h_e[:, None]]
         if has_hx:
             cols.append(self.h_x[:, None])
-        table = np.hstack(cols)
-        header = ",".join(csv_columns(design))
+        return csv_columns(design), np.hstack(cols).astype(float, copy=False)
+
+    def save(self, path: str | os.PathLike, design: Design) -> Path:
+        """Write the trajectory atomically in the format of ``path``'s extension; returns the path.
+
+        ``.csv``: :meth:`to_csv`; ``.npz``: :meth:`to_npz` (binary, cheaper for long runs).
+        Any other extension is a :class:`~mrverify.errors.BadInput` (see
+        :func:`trajectory_format`), raised before anything is written.
+        """
+        writer = {".csv": self.to_csv, ".npz": self.to_npz}[trajectory_format(path)]
+        return writer(path, design)
+
+    def to_csv(self, path: str | os.PathLike, design: Design) -> Path:
+        """Write the INTERFACE.md trajectory CSV atomically; returns the path.
+
+        One row per low-level sample, the columns of :meth:`table`. Numbers are
+        written with 17 significant digits in a fixed width
+        (``+2.8100000000000003e-001``; reading them back gives the same floats),
+        the whole table formatted by array operations (:func:`mrverify.loop._csv.write_table`). The file is
+        written to a temporary file in the same directory and moved into
+        place, so a failure never leaves a partial file.
+        """
+        columns, table = self.table(design)
         path = Path(path)
-        with atomic_open(path, "w", newline="") as fh:
-            _write_rows(fh, header, table)
+        with atomic_open(path, "wb") as fh:
+            _write_rows(fh, ",".join(columns), table)
         return path
+
+    def to_npz(self, path: str | os.PathLike, design: Design) -> Path:
+        """Write the trajectory columns as an uncompressed numpy ``.npz``, atomically.
+
+        One float64 array per column of :meth:`table`, under the column's name,
+        and ``columns``, the names in order: ``np.load(path)["theta"]``. The
+        values are the floats themselves (no decimal conversion).
+        """
+        columns, table = self.table(design)
+        path = Path(path)
+        arrays = {name: np.ascontiguousarray(table[:, j]) for j, name in enumerate(columns)}
+        with atomic_open(path, "wb") as fh:
+            np.savez(fh, columns=np.array(columns), **arrays)
+        return path
+
+
+#: Trajectory file formats by extension (:meth:`Trajectory.save`).
+TRAJECTORY_FORMATS = (".csv", ".npz")
+
+
+def trajectory_format(path: str | os.PathLike) -> str:
+    """The format (``".csv"`` or ``".npz"``) that ``path``'s extension asks for.
+
+    Examples
+    --------
+    >>> trajectory_format("run.NPZ")
+    '.npz'
+    >>> trajectory_format("run.txt")
+    Traceback (most recent call last):
+    ...
+    mrverify.errors.BadInput: trajectory file 'run.txt': expected the extension .csv or .npz, got '.txt'
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in TRAJECTORY_FORMATS:
+        raise BadInput(f"trajectory file {str(path)!r}: expected the extension "
+                       f"{' or '.join(TRAJECTORY_FORMATS)}, got {suffix or 'none'!r}")
+    return suffix
+
+
+def read_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
+    """The columns and ``(M, C)`` values of a trajectory file written by :meth:`Trajectory.save`."""
+    path = Path(path)
+    if trajectory_format(path) == ".npz":
+        with np.load(path, allow_pickle=False) as data:
+            columns = [str(c) for c in data["columns"]]
+            return columns, np.column_stack([data[c] for c in columns])
+    with open(path, newline="") as fh:
+        columns = fh.readline().strip().split(",")
+        table = np.loadtxt(fh, delimiter=",", ndmin=2)
+    return columns, table.reshape(-1, len(columns))
 
 
 def csv_columns(design: Design) -> list[str]:
@@ -173,5 +246,7 @@ def csv_columns(design: Design) -> list[str]:
     return cols
 
 
-def _write_rows(fh: IO[str], header: str, table: np.ndarray) -> None:
-    np.savetxt(fh, table, delimiter=",", fmt="%.17g", header=header, comments="")
+def _write_rows(fh: IO[bytes], header: str, table: np.ndarray) -> None:
+    """The header line, then every row, all columns formatted at once (:mod:`._csv`)."""
+    fh.write(header.encode("utf-8") + b"\n")
+    write_table(fh, table)

@@ -225,7 +225,7 @@ def test_csv_write_is_atomic(run, tmp_path, monkeypatch):
     target.write_text("previous contents\n")
 
     def failing(fh, header, table):
-        fh.write(header + "\n1,2,3\n")
+        fh.write(header.encode() + b"\n1,2,3\n")
         raise OSError("disk full")
 
     monkeypatch.setattr(trajectory_module, "_write_rows", failing)
