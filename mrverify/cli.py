@@ -110,6 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--integrator", choices=("rk4", "euler10"), default="rk4",
                    help="rk4: classical Runge-Kutta, 2 sub-steps per low-level period (default); "
                         "euler10: forward Euler with 10 sub-steps, as the published code")
+    m.add_argument("--replay", metavar="CEX", help="re-run a counterexample file of "
+                   "`check --falsify` (exit 1 when it still violates); -o and --plot apply")
 
     from mrverify.commands.certify import add_parser as add_certify_parser
 
@@ -128,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--simulate", action="store_true",
                    help="also run the closed loop of the design's scenario with the Property "
                         "1-4 monitors (evidence, not proof; reported separately)")
+    from mrverify.commands.falsify import add_arguments as add_falsify_arguments
+
+    add_falsify_arguments(c, _positive_int)
 
     d = sub.add_parser("demo", help="the main job on the embedded Segway design",
                        description="Run the embedded default design (the paper's Segway, Example 1) "

@@ -52,6 +52,10 @@ def run_check(args) -> int:
         sys.stdout.write("\nclosed-loop run (evidence, not proof):\n" + text + "\n")
         if not sim["passed"] and code == 0:
             code = 1
+    if getattr(args, "falsify", None) and report.design is not None and code != 3:
+        from mrverify.commands.falsify import run_falsify
+
+        out["falsification"], code = run_falsify(args, report.design, code)
     out["exit_code"] = code
     if args.json:
         atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")

@@ -63,6 +63,10 @@ def write_plots(runs: dict, design: Design, directory: str | Path, *, stem: str)
 
 
 def run_simulate(args) -> int:
+    if getattr(args, "replay", None):
+        from mrverify.commands.falsify import run_replay
+
+        return run_replay(args)
     design = load_design(args.design)
     traj, label = run_one(design, args.controller, rate_hz=args.planner_rate, horizon=args.horizon,
                           duration=args.duration, integrator=args.integrator, weights=args.weights)

@@ -14,6 +14,7 @@ number of workers.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import logging
 from dataclasses import dataclass
@@ -125,7 +126,16 @@ class Evaluator:
                               reset_error=reset, duration=self.setup.duration, vector_min=1)
 
     def run(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
-        """Decode and simulate ``(index, source, theta)`` jobs, in batches of ``lanes``."""
+        """Decode and simulate ``(index, source, theta)`` jobs, in batches of ``lanes``.
+
+        The planners' and the loop's per-run warnings (fallbacks, QP events) are
+        held back to errors only meanwhile: every one is an event in the trial's
+        trajectory, and thousands of trials would bury the campaign's own output.
+        """
+        with _quiet("mrverify.control", "mrverify.loop"):
+            return self._run(jobs)
+
+    def _run(self, jobs):
         out: list[TrialResult] = []
         L = len(self.planners)
         for s in range(0, len(jobs), L):
@@ -136,6 +146,19 @@ class Evaluator:
                 out.append(TrialResult(i, src, tuple(theta), inp, rob, trajectory_digest(traj),
                                        bool(traj.stopped)))
         return out
+
+
+@contextlib.contextmanager
+def _quiet(*names: str):
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
 
 
 _CACHE: dict[Setup, Evaluator] = {}
