@@ -18,11 +18,9 @@ from mrverify.control.baselines import LinearMpc, NonlinearMpc
 from mrverify.control.mpc_sets import MpcSets
 from mrverify.control.tube_mpc import TubeMpc
 from mrverify.design import load_design
+from tests.data import published
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "segway"
-REFERENCE = Path(__file__).resolve().parents[2].parent / "shared" / "reference"
-PUBLISHED_U_MPC = (REFERENCE / "published-code" / "storedData"
-                   / "ucl_mpc_dt_mpc_0.5_lowLevelUsed_0.txt")
 X0 = np.array([-1.0, 0.0, 0.0, 0.0])
 
 
@@ -123,13 +121,11 @@ def test_first_input_matches_the_published_code(pub1):
     precision of the code's MPC_A_B.txt, which our model rounds to exactly)
     moves u_0 by up to 6e-5.
     """
-    if not PUBLISHED_U_MPC.is_file():
-        pytest.skip(f"published-code reference data not found at {PUBLISHED_U_MPC}")
     from mrverify.tube import sets_for_design as pipeline
     assert pub1.cost_convention == "published"
     sets = MpcSets.coerce(pipeline.compute_sets(pub1))
     assert sets.terminal_rows is None and sets.terminal_reason
-    u_ref = float(np.loadtxt(PUBLISHED_U_MPC).ravel()[0])
+    u_ref = float(published.stored("ucl_mpc_dt_mpc_0.5_lowLevelUsed_0")[0])
     assert u_ref == pytest.approx(-3.59977, abs=1e-6)
     for backend in ("clarabel", "cvxpy"):
         r = TubeMpc.from_design(pub1, sets, backend=backend).plan(X0, 0.0)

@@ -17,10 +17,10 @@ import pytest
 from mrverify.control.mpc_sets import MpcSets
 from mrverify.control.tube_mpc import TubeMpc
 from mrverify.design import load_design
+from tests.data import published
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples" / "segway"
-PUBLISHED = REPO.parent / "shared" / "reference" / "published-code"
 
 
 def box_half_widths(design) -> np.ndarray:
@@ -60,12 +60,10 @@ def _check_prediction(mpc: TubeMpc, x0, sol, atol=1e-7):
 
 
 def test_fixture_matches_published_tightening():
-    if not PUBLISHED.is_dir():
-        pytest.skip("shared/reference/published-code not present")
     d = load_design(EXAMPLES / "published-code" / "example1.toml")
     s = box_tube_sets(d)
-    u_pub = np.loadtxt(PUBLISHED / "parameter_dt_mpc_0.5" / "u_tightening.txt")
-    x_pub = np.loadtxt(PUBLISHED / "parameter_dt_mpc_0.5" / "x_tightening.txt")
+    u_pub = published.parameter(0.5, "u_tightening")
+    x_pub = published.parameter(0.5, "x_tightening")
     # input row +v: rhs[k] = 25 - h(K E_k, +1); the file stores -h (5 significant digits)
     np.testing.assert_allclose(s.input_rhs[:, 0] - 25.0, u_pub, atol=1e-4)
     # state rows +v, +theta, +omega (the file's position row is computed differently)
