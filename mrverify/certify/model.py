@@ -176,6 +176,13 @@ def exact_model(design: Any) -> ExactModel:
     # A_K = T_r (A_bar + B_bar K): exact ball arithmetic (centre and radius separately)
     inner_c = mat_add(Ac, mat_mul(Bc, K))
     inner_r = mat_add(Ar, mat_mul(Br, mat_abs(K)))
+    # an entry is exact only when no product with a non-zero entry of K enters it: other
+    # enclosures (the checker's) put a radius on arb(p/q) for non-dyadic K, so give those a floor
+    for i in range(n):
+        for j in range(n):
+            mixed = any(K[k][j] != 0 and (Bc[i][k] != 0 or Br[i][k] != 0) for k in range(d))
+            if mixed or Ar[i][j] != 0:
+                inner_r[i][j] = max(inner_r[i][j], _RHO_REL * max(1, abs(inner_c[i][j])))
     A_K = Ball(mat_mul(Tr, inner_c), mat_mul(mat_abs(Tr), inner_r))
     B_K = Ball(mat_mul(Tr, Bc), mat_mul(mat_abs(Tr), Br))
     logger.debug("exact model: arb radius %.3g; A_K centre spectral radius %.6g", float(max(w1, w2)),

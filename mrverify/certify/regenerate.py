@@ -22,7 +22,7 @@ DESIGNS = (
     "examples/scalar/scalar-infeasible-start.toml",
     "examples/scalar/scalar-expression-error-set.toml",
     "examples/double-integrator/double-integrator.toml",
-    "examples/double-integrator/double-integrator-no-feedback.toml",
+    "examples/double-integrator/double-integrator-no-position-feedback.toml",
     "examples/double-integrator/double-integrator-outside-start.toml",
 )
 

@@ -1,0 +1,53 @@
+"""``mrverify certify``: exit codes, default output path, nothing written on bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mrverify.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+SCALAR = ROOT / "examples" / "scalar" / "scalar.toml"
+
+
+def test_certify_proved_exit_0_default_path(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["-q", "certify", str(SCALAR)]) == 0
+    cert = json.loads((tmp_path / "certificates" / "scalar.json").read_text())
+    assert cert["schema"] == "mrverify-certificate/1"
+    assert cert["design"]["path"] == str(SCALAR)
+    out = capsys.readouterr().out
+    assert "theorem_1: proved" in out
+
+
+def test_certify_not_proved_exit_1(tmp_path):
+    out = tmp_path / "c.json"
+    design = ROOT / "examples" / "scalar" / "scalar-infeasible-start.toml"
+    assert main(["-q", "certify", str(design), "-o", str(out)]) == 1
+    assert out.exists()
+
+
+@pytest.mark.parametrize("content, match", [
+    (None, "cannot be read"),
+    ("name = ", "not valid TOML"),
+    ('name = "x"\n', "system"),
+])
+def test_certify_bad_input_exit_2_nothing_written(tmp_path, capsys, content, match):
+    design = tmp_path / "d.toml"
+    if content is not None:
+        design.write_text(content)
+    out = tmp_path / "c.json"
+    assert main(["certify", str(design), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert match in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("argv", [["certify"], ["certify", str(SCALAR), "--workers", "0"]])
+def test_certify_usage_errors(argv):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2

@@ -1,0 +1,139 @@
+"""Every claim kind proved where it holds and failed (or inconclusive, with the reason) where it
+does not, on small designs with answers known by hand; the independent checker agrees."""
+
+from __future__ import annotations
+
+import json
+import math
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+from mrverify.certify import certify
+from mrverify.certify.exact import parse_q
+from mrverify.cli import main
+from mrverify.design import load_design
+from mrverify.format import write_certificate
+
+ROOT = Path(__file__).resolve().parents[2]
+
+P, F, I = "proved", "failed", "inconclusive"
+# claim -> expected status, per design (assumption_2 / sampled_data belong to issue 10)
+EXPECTED = {
+    "scalar/scalar.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P, assumption_1=P,
+                               assumption_3=P, mpc_initial_feasibility=P, property_3=P,
+                               property_4=P),
+    "scalar/scalar-unstable.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=F, assumption_3=F,
+                                        mpc_initial_feasibility=I, property_3=F, theorem_1=F),
+    "scalar/scalar-infeasible-start.toml": dict(terminal_set_rpi=P, mpc_initial_feasibility=F,
+                                                property_3=F, theorem_1=F),
+    "scalar/scalar-expression-error-set.toml": dict(S_e_outer=I, tube=I, property_3=I,
+                                                    theorem_1=I, property_4=P),
+    "double-integrator/double-integrator.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P,
+                                                     assumption_1=P, assumption_3=P,
+                                                     mpc_initial_feasibility=P, property_3=P,
+                                                     property_4=P),
+    "double-integrator/double-integrator-no-position-feedback.toml": dict(terminal_set_rpi=F,
+                                                                 assumption_3=F, theorem_1=F),
+    "double-integrator/double-integrator-outside-start.toml": dict(mpc_initial_feasibility=F,
+                                                                   theorem_1=F),
+}
+
+
+@pytest.fixture(scope="module")
+def certs() -> dict:
+    return {rel: certify(load_design(ROOT / "examples" / rel)) for rel in EXPECTED}
+
+
+def _status(cert: dict) -> dict:
+    return {c["id"]: c["status"] for c in cert["claims"]}
+
+
+@pytest.mark.parametrize("rel", sorted(EXPECTED))
+def test_claim_statuses(certs, rel):
+    got = _status(certs[rel])
+    for cid, want in EXPECTED[rel].items():
+        assert got[cid] == want, (rel, cid, got[cid])
+    for c in certs[rel]["claims"]:
+        assert (c["remaining"] is None) == (c["status"] != "inconclusive"), c["id"]
+
+
+def test_scalar_proves_theorem_1(certs):
+    got = _status(certs["scalar/scalar.toml"])
+    assert got["assumption_2"] == P and got["theorem_1"] == P
+
+
+@pytest.mark.parametrize("rel", sorted(EXPECTED))
+def test_checker_agrees(certs, rel, tmp_path):
+    cert = certs[rel]
+    out = tmp_path / "c.json"
+    write_certificate(out, cert)
+    want = 0 if _status(cert)["theorem_1"] == P else 1
+    assert main(["-q", "check", str(out), "--design", str(ROOT / "examples" / rel)]) == want
+
+
+def test_scalar_tube_supports_known_by_hand(certs):
+    """h(E_k, ±1) = (1/10)(1 - a^k)/(1 - a), a = A_K: the stated supports bound it tightly."""
+    cert = certs["scalar/scalar.toml"]
+    tube = next(c for c in cert["claims"] if c["id"] == "tube")
+    a = math.exp(-0.5) - (1 - math.exp(-0.5)) / 10
+    for d in tube["evidence"]["directions"]:
+        if d["source"]["set"] != "X":
+            continue
+        for k, s in enumerate(d["support"]):
+            true = 0.1 * (1 - a**k) / (1 - a)
+            assert float(parse_q(s)) >= true - 1e-15
+            assert float(parse_q(s)) - true < 1e-9
+
+
+def test_scalar_enclosure_contains_the_true_A_K(certs):
+    data = certs["scalar/scalar.toml"]["data"]
+    c = parse_q(data["A_K"]["center"][0][0])
+    r = parse_q(data["A_K"]["radius"][0][0])
+    e = Fraction("0.606530659712633423603799534991")      # e^{-1/2} to 30 digits
+    true = e - (1 - e) / 10
+    assert c - r <= true <= c + r
+    assert 0 < r < Fraction(1, 10**15)
+
+
+def test_double_integrator_model_is_exact(certs):
+    """A nilpotent: e^{AT} = I + A T exactly; the data are the design's rationals."""
+    data = certs["double-integrator/double-integrator.toml"]["data"]
+    assert data["A"] == [["0", "1"], ["0", "0"]] and data["period"] == "1/2"
+    assert data["K"] == [["-1", "-3/2"]]
+    centre = [[parse_q(v) for v in row] for row in data["A_K"]["center"]]
+    want = [[Fraction(7, 8), Fraction(5, 16)], [Fraction(-1, 2), Fraction(1, 4)]]
+    rad = [[parse_q(v) for v in row] for row in data["A_K"]["radius"]]
+    for i in range(2):
+        for j in range(2):
+            assert abs(centre[i][j] - want[i][j]) <= rad[i][j] < Fraction(1, 10**15)
+
+
+def test_width_refutation_needs_enough_steps(certs):
+    """No position feedback: about 24 steps of E_k are wider than C along l = (1, 39/4)."""
+    rpi = next(c for c in certs["double-integrator/double-integrator-no-position-feedback.toml"]["claims"]
+               if c["id"] == "terminal_set_rpi")
+    ref = rpi["evidence"]["refutation"]
+    assert ref["kind"] == "width"
+    assert 15 <= ref["k"] <= 40 and len(ref["e_plus"]) == ref["k"]
+
+
+def test_infeasible_start_names_the_row(certs):
+    c = next(c for c in certs["scalar/scalar-infeasible-start.toml"]["claims"]
+             if c["id"] == "mpc_initial_feasibility")
+    assert c["evidence"]["refutation"] == {"kind": "initial_state",
+                                          "violates": {"set": "X", "row": 0}}
+
+
+def test_same_certificate_for_any_worker_count():
+    design = load_design(ROOT / "examples" / "scalar" / "scalar.toml")
+
+    def strip(cert):
+        cert = json.loads(json.dumps(cert))
+        cert.pop("created")
+        for c in cert["claims"]:
+            c.pop("seconds")
+        return cert
+
+    assert strip(certify(design, workers=1)) == strip(certify(design, workers=2))
