@@ -18,18 +18,18 @@ from mrverify.format import write_certificate
 
 ROOT = Path(__file__).resolve().parents[2]
 
-P, F, I = "proved", "failed", "inconclusive"
+P, F, INC = "proved", "failed", "inconclusive"
 # claim -> expected status, per design (assumption_2 / sampled_data belong to issue 10)
 EXPECTED = {
     "scalar/scalar.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P, assumption_1=P,
                                assumption_3=P, mpc_initial_feasibility=P, property_3=P,
                                property_4=P),
     "scalar/scalar-unstable.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=F, assumption_3=F,
-                                        mpc_initial_feasibility=I, property_3=F, theorem_1=F),
+                                        mpc_initial_feasibility=INC, property_3=F, theorem_1=F),
     "scalar/scalar-infeasible-start.toml": dict(terminal_set_rpi=P, mpc_initial_feasibility=F,
                                                 property_3=F, theorem_1=F),
-    "scalar/scalar-expression-error-set.toml": dict(S_e_outer=I, tube=I, property_3=I,
-                                                    theorem_1=I, property_4=P),
+    "scalar/scalar-expression-error-set.toml": dict(S_e_outer=INC, tube=INC, property_3=INC,
+                                                    theorem_1=INC, property_4=P),
     "double-integrator/double-integrator.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P,
                                                      assumption_1=P, assumption_3=P,
                                                      mpc_initial_feasibility=P, property_3=P,
