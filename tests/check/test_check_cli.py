@@ -281,3 +281,27 @@ def test_json_report_not_written_on_bad_input(tmp_path, capsys):
     report = tmp_path / "r.json"
     assert run(capsys, path, "--json", report)[0] == 2
     assert not report.exists()
+
+
+def test_simulate_is_reported_separately_as_evidence(case, capsys, tmp_path):
+    _, _, path = case
+    report = tmp_path / "report.json"
+    code, out, _ = run(capsys, path, "--simulate", "--json", report)
+    assert code == 1                      # the simulation does not change the verdict
+    data = json.loads(report.read_text())
+    sim = data["simulation"]
+    assert sim["note"] == "evidence, not proof" and sim["passed"] is True
+    assert set(sim["properties"]) >= {"property_1", "property_2", "property_3", "property_4"}
+    assert all(p["passed"] for p in sim["properties"].values())
+    assert "closed-loop run (evidence, not proof)" in out
+    assert data["claims"][0]["verdict"] == "verified"
+
+
+def test_simulate_skipped_when_rejected(case, capsys, tmp_path):
+    _, cert, path = case
+    bad = copy.deepcopy(cert)
+    lower_a_support(bad)
+    path.write_text(dumps(bad))
+    report = tmp_path / "report.json"
+    code, out, _ = run(capsys, path, "--simulate", "--json", report)
+    assert code == 3 and "simulation" not in json.loads(report.read_text())
