@@ -12,11 +12,15 @@ from mrverify.check.claims.assumption_2 import check
 def test_b_over_c_positive_is_proved_and_verified(di):
     design, claim = di("di-positive")
     assert claim["status"] == "proved" and claim["remaining"] is None
+    assert claim["method"] == ("sum of squares (cvxpy + Clarabel, rounded and verified exactly) and "
+                               "interval branch and bound (every leaf closed)")
     counts = claim["evidence"]["counts"]
     assert counts["open"] == 0 and counts["sign"] + counts["u"] + counts["outside_S_e"] >= 2
     ok, msg = check(claim, design)
     assert ok, msg
-    assert msg.startswith(f"{counts['sign'] + counts['u'] + counts['outside_S_e']} leaves verified")
+    n_leaves = counts["sign"] + counts["u"] + counts["outside_S_e"]
+    assert msg == (f"{n_leaves} leaves verified; they cover the domain; "
+                   "the SOS identity and Gram matrices verified exactly")
 
 
 def test_b_over_c_negative_with_u_unbounded_is_refuted_by_a_segment(di):
@@ -43,17 +47,24 @@ def test_b_over_c_negative_with_bounded_u_is_refuted_by_a_point(di):
     assert check(claim, design) == (True, "point witness verified: the QP is infeasible there")
 
 
-def test_b_zero_is_never_failed(di):
-    """Equality on a set: branch and bound cannot close it and must say so, not 'failed'."""
+def test_b_zero_is_never_failed_by_branch_and_bound_and_proved_by_sos(di):
+    """Equality on a set: branch and bound cannot close it and says so; SOS proves it."""
     design, claim = di("di-zero")
-    assert claim["status"] == "inconclusive"
-    assert claim["evidence"]["witness"] is None and claim["evidence"]["counts"]["open"] > 0
-    assert "open" in claim["remaining"]
-    for box in claim["evidence"]["open_region"]:
+    ev = claim["evidence"]
+    assert ev["witness"] is None and ev["counts"]["open"] > 0        # bnb: open, never 'failed'
+    for box in ev["open_region"]:
         # the open boxes sit at the two tangency points (+-1/2, 0)
         assert abs(abs(Fraction(box[0][0])) - Fraction(1, 2)) < Fraction(1, 100)
+    assert claim["status"] == "proved" and "sum of squares" in claim["method"]
+    assert "branch and bound" not in claim["method"]
+    # u = -(a/c) e_p + k e_v: the coefficient of e_p is exactly -2
+    assert dict((tuple(m), c) for m, c in ev["sos"]["u"])[(1, 0)] == "-2"
     ok, msg = check(claim, design)
-    assert ok and msg.endswith(f"{claim['evidence']['counts']['open']} open")
+    assert ok and msg == "the SOS identity and Gram matrices verified exactly"
+    no_sos = dict(claim, evidence={k: v for k, v in ev.items() if k != "sos"},
+                  status="inconclusive", remaining="the open boxes")
+    ok, msg = check(no_sos, design)
+    assert ok and msg.endswith(f"{ev['counts']['open']} open")
 
 
 @pytest.mark.parametrize("b", ["-1.5", "-0.5", "-0.1", "0.1", "0.5", "1.5"])

@@ -80,6 +80,7 @@ def test_tampered_proof_is_rejected(di, tamper, match):
     design, claim = di("di-positive")
     assert check(claim, design)[0]
     bad = copy.deepcopy(claim)
+    del bad["evidence"]["sos"]               # the tree alone must carry the proof
     tamper(bad)
     ok, msg = check(bad, design)
     assert not ok
@@ -118,14 +119,15 @@ def test_moved_witness_is_rejected(di, name, tamper, match):
 
 def test_status_must_match_the_evidence(di):
     design, claim = di("di-zero")
-    bad = dict(claim, status="proved", remaining=None)
-    assert check(bad, design) == (False, "proved needs a complete tree with no open leaf and no witness")
+    bad = dict(claim, evidence={k: v for k, v in claim["evidence"].items() if k != "sos"})
+    assert check(bad, design) == (False, "proved needs a complete tree with no open leaf or an SOS "
+                                  "certificate, and no witness")
     design, claim = di("di-negative")
     bad = copy.deepcopy(claim)
     bad["evidence"]["witness"] = None
     assert check(bad, design) == (False, "failed needs a witness")
     bad = dict(copy.deepcopy(claim), status="inconclusive", remaining="x")
-    assert check(bad, design) == (False, "a inconclusive claim carries a witness")
+    assert check(bad, design) == (False, "an inconclusive claim carries a witness or an SOS proof")
 
 
 class _Ctx:
@@ -160,3 +162,44 @@ def test_evidence_matches_the_schema(di):
     bad["evidence"]["tree"][0]["at"] = 0.5                       # a float where a rational must be
     with pytest.raises(jsonschema.ValidationError):
         validator.validate(bad)
+
+
+def _indefinite_gram(c):
+    g = c["evidence"]["sos"]["rows"][0]["sigma0"]["gram"]
+    g[0][0] = "-1/1000"
+
+
+def _asymmetric_gram(c):
+    g = c["evidence"]["sos"]["rows"][0]["sigma0"]["gram"]
+    g[0][1] = "1/7"
+
+
+def _coefficient_changed(c):
+    u = c["evidence"]["sos"]["u"]
+    u[0][1] = u[0][1] + "1"
+
+
+def _multiplier_renamed(c):
+    c["evidence"]["sos"]["rows"][0]["multipliers"][0]["g"] = "box:x_p"
+
+
+def _multiplier_indefinite(c):
+    c["evidence"]["sos"]["rows"][0]["multipliers"][0]["gram"][0][0] = "-1"
+
+
+SOS_TAMPERS = [
+    (_indefinite_gram, "sigma0 is not positive semidefinite|identity fails"),
+    (_asymmetric_gram, "sigma0 is not positive semidefinite"),
+    (_coefficient_changed, "the identity fails at monomial"),
+    (_multiplier_renamed, "unknown constraint"),
+    (_multiplier_indefinite, "multiplier 0 \\(h_e\\) is not positive semidefinite"),
+]
+
+
+@pytest.mark.parametrize(("tamper", "match"), SOS_TAMPERS, ids=[t.__name__ for t, _ in SOS_TAMPERS])
+def test_tampered_sos_is_rejected(di, tamper, match):
+    design, claim = di("di-zero")
+    bad = copy.deepcopy(claim)
+    tamper(bad)
+    ok, msg = check(bad, design)
+    assert not ok and msg.startswith("sos: ") and re.search(match, msg), msg

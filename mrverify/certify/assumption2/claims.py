@@ -16,6 +16,7 @@ from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
 from mrverify.certify.assumption2.condition import Condition, derive_condition
 from mrverify.certify.assumption2.propose import propose_witness
+from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.witness import Witness
 from mrverify.errors import UnsupportedDesign
 
@@ -94,20 +95,32 @@ def assumption_2_claim(design, *, budget: Budget | None = None) -> dict:
         return {"id": "assumption_2", "statement": _STATEMENT, "status": "failed", "method": method,
                 "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
                 "evidence": evidence, "remaining": None}
-    res = branch_and_bound(cond, budget or Budget())
+    sos, sos_msg = sos_certificate(cond)
+    log.info("assumption_2: %s", sos_msg)
+    bud = budget or Budget()
+    if sos is not None:       # SOS proves it; branch and bound still runs (briefly), for comparison
+        bud = Budget(boxes=min(bud.boxes, 20_000), seconds=min(bud.seconds, 10.0))
+    res = branch_and_bound(cond, bud)
     evidence = {"condition": _condition_json(cond), "tree": list(res.nodes), "counts": dict(res.counts),
                 "witness": _witness_json(res.witness), "float_minimum": search,
                 "open_region": [[[_q(a), _q(b)] for a, b in box] for box in res.open_boxes[:200]]}
+    if sos is not None:
+        evidence["sos"] = sos
+    bnb_done = res.counts["open"] == 0 and res.witness is None
     if res.witness is not None:
         status, remaining = "failed", None
         method += f"; refuted by a {res.witness.kind} witness"
-    elif res.counts["open"] == 0:
+    elif sos is not None or bnb_done:
         status, remaining = "proved", None
+        parts = (["sum of squares (cvxpy + Clarabel, rounded and verified exactly)"] if sos is not None else [])
+        parts += (["interval branch and bound (every leaf closed)"] if bnb_done else [])
+        method = " and ".join(parts)
     else:
         status = "inconclusive"
         remaining = (f"{res.counts['open']} boxes of the bisection tree are open (budget or the width "
                      f"limit reached; the first {min(200, len(res.open_boxes))} are listed in "
-                     "evidence.open_region): on them Assumption 2 is neither proved nor refuted")
+                     f"evidence.open_region) and SOS gave no certificate ({sos_msg}): on them "
+                     "Assumption 2 is neither proved nor refuted")
     return {"id": "assumption_2", "statement": _STATEMENT, "status": status, "method": method,
             "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
             "evidence": evidence, "remaining": remaining}

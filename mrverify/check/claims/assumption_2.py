@@ -6,7 +6,8 @@
 2. The bisection tree is walked in preorder: every split point lies inside its
    box, every leaf's box is the one its place implies, and the tree covers the
    root exactly. Every closed leaf is re-evaluated with the checker's own arb code.
-3. ``proved`` needs no open leaf; ``failed`` needs a witness (point or segment)
+3. An SOS certificate, when present, is verified exactly (:mod:`mrverify.check.assumption2_sos`).
+4. ``proved`` needs a tree with no open leaf or a verified SOS certificate; ``failed`` needs a witness (point or segment)
    that the checker proves; ``inconclusive`` needs a ``remaining`` text and no
    witness.
 """
@@ -20,6 +21,7 @@ import sympy
 
 from mrverify.check.assumption2_derive import derive
 from mrverify.check.assumption2_leaves import Evaluator, check_point, check_segment, walk_tree
+from mrverify.check.assumption2_sos import check_sos
 from mrverify.check.verdict import Verdict
 
 __all__ = ["check", "verify"]
@@ -75,12 +77,21 @@ def check(claim: dict, design) -> tuple[bool, str]:
         why, leaves, opened = walk_tree(evaluator, ev["tree"], root)
         if why:
             return False, why
+    sos_ok = False
+    if "sos" in ev:
+        why = check_sos(der, ev["sos"])
+        if why:
+            return False, f"sos: {why}"
+        sos_ok = True
     witness = ev.get("witness")
     domain = list(zip(der.lower, der.upper, strict=True))
     if status == "proved":
-        if "tree" not in ev or opened or witness:
-            return False, "proved needs a complete tree with no open leaf and no witness"
-        return True, f"{leaves} leaves verified; they cover the domain"
+        tree_ok = "tree" in ev and not opened
+        if witness or not (tree_ok or sos_ok):
+            return False, "proved needs a complete tree with no open leaf or an SOS certificate, and no witness"
+        said = ([f"{leaves} leaves verified; they cover the domain"] if tree_ok else [])
+        said += (["the SOS identity and Gram matrices verified exactly"] if sos_ok else [])
+        return True, "; ".join(said)
     if status == "failed":
         if not witness:
             return False, "failed needs a witness"
@@ -93,8 +104,8 @@ def check(claim: dict, design) -> tuple[bool, str]:
         if why:
             return False, f"witness ({witness['kind']}): {why}"
         return True, f"{witness['kind']} witness verified: the QP is infeasible there"
-    if witness:
-        return False, f"a {status} claim carries a witness"
+    if witness or sos_ok:
+        return False, f"an {status} claim carries a witness or an SOS proof"
     if not claim.get("remaining"):
         return False, "inconclusive needs a remaining text"
     return True, f"{leaves} leaves verified, {opened} open"

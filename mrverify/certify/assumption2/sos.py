@@ -1,0 +1,306 @@
+"""Method (b): a sum-of-squares certificate of Assumption 2 (U = R, polynomial after s/c substitution).
+
+Each ``sin(x_i)``, ``cos(x_i)`` becomes a variable ``s_i``, ``c_i`` (with ``s_i^2 + c_i^2 = 1`` and
+``|s_i|, |c_i| <= 1``). When every row is then polynomial, the S-procedure asks for one polynomial
+``u(z)`` and, per row r,
+
+    psi_r + a_r u = sigma_0 + sigma_he h_e + sum_j sigma_j g_j + sum_i lambda_i (s_i^2 + c_i^2 - 1)
+
+with SOS ``sigma`` (Gram matrices on monomial bases), ``g_j = (z_j - lo_j)(hi_j - z_j)`` the box of
+the variables that are not errors, and free polynomials ``lambda_i``. The SDP (cvxpy, Clarabel)
+proposes; then, following Peyrl and Parrilo, u and every multiplier but sigma_0 are rounded to
+rationals, sigma_0's Gram matrix is projected exactly onto the identity's affine space, and
+every Gram matrix is proved positive semidefinite by an exact rational LDL'. Monomials whose
+Gram diagonal the solver leaves at zero are dropped (facial reduction) so that the projected
+matrix can be PSD where the condition holds with equality on a set.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from fractions import Fraction
+
+import cvxpy as cp
+import numpy as np
+import sympy
+
+from mrverify.certify.assumption2.condition import Condition
+
+__all__ = ["sos_certificate", "ldl_psd", "polynomial_rows"]
+
+log = logging.getLogger(__name__)
+
+Mono = tuple[int, ...]
+
+
+def polynomial_rows(cond: Condition):
+    """Variables, substitutions and the rows as polynomials; None when a row is not polynomial."""
+    subs, extra, trig = {}, [], []
+    for s in cond.symbols:
+        if not s.name.startswith("x_"):
+            continue
+        base = s.name[2:]
+        sn, cn = sympy.Symbol(f"s_{base}", real=True), sympy.Symbol(f"c_{base}", real=True)
+        exprs = [cond.h_e] + [r.psi for r in cond.rows] + [r.a[0] for r in cond.rows]
+        if any(ex.has(sympy.sin(s)) or ex.has(sympy.cos(s)) for ex in exprs):
+            subs[sympy.sin(s)] = sn
+            subs[sympy.cos(s)] = cn
+            extra += [sn, cn]
+            trig.append((sn, cn))
+    rows = []
+    for r in cond.rows:
+        psi, a = sympy.expand(r.psi.xreplace(subs)), sympy.expand(r.a[0].xreplace(subs))
+        rows.append((r.name, psi, a))
+    h_e = cond.h_e
+    names = list(cond.symbols) + extra
+    used = set(h_e.free_symbols)
+    for _, psi, a in rows:
+        used |= psi.free_symbols | a.free_symbols
+    gens = [s for s in names if s in used]
+    try:
+        for _, psi, a in rows:
+            sympy.Poly(psi, *gens)
+            sympy.Poly(a, *gens)
+    except sympy.PolynomialError:
+        return None
+    if any(not sympy.Poly(p, *gens).domain.is_QQ and not sympy.Poly(p, *gens).domain.is_ZZ
+           for _, psi, a in rows for p in (psi, a)):
+        return None
+    trig = [(s, c) for s, c in trig if s in used or c in used]
+    return gens, subs, rows, trig
+
+
+def _monos(n: int, deg: int) -> list[Mono]:
+    out = []
+    for d in range(deg + 1):
+        for combo in itertools.combinations_with_replacement(range(n), d):
+            m = [0] * n
+            for i in combo:
+                m[i] += 1
+            out.append(tuple(m))
+    return out
+
+
+def _add(a: Mono, b: Mono) -> Mono:
+    return tuple(x + y for x, y in zip(a, b, strict=True))
+
+
+def _poly(expr, gens) -> dict[Mono, Fraction]:
+    p = sympy.Poly(expr, *gens)
+    return {m: Fraction(int(c.p), int(c.q)) for m, c in zip(p.monoms(), p.coeffs(), strict=True)}
+
+
+def ldl_psd(M: list[list[Fraction]]) -> bool:
+    """Exact PSD test of a symmetric rational matrix by LDL' (a zero pivot needs a zero column)."""
+    n = len(M)
+    A = [row[:] for row in M]
+    for k in range(n):
+        piv = A[k][k]
+        if piv < 0:
+            return False
+        if piv == 0:
+            if any(A[i][k] != 0 for i in range(k + 1, n)):
+                return False
+            continue
+        for i in range(k + 1, n):
+            f = A[i][k] / piv
+            if f:
+                for j in range(k + 1, n):
+                    A[i][j] -= f * A[k][j]
+    return True
+
+
+def _gram_terms(basis: list[Mono], g: dict[Mono, Fraction]):
+    """(i, j, monomial, coefficient) of m_i m_j g for i <= j (off-diagonal doubled)."""
+    for i, j in itertools.combinations_with_replacement(range(len(basis)), 2):
+        mm = _add(basis[i], basis[j])
+        for gm, gc in g.items():
+            yield i, j, _add(mm, gm), gc * (1 if i == j else 2)
+
+
+def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) -> tuple[dict | None, str]:
+    """``(evidence, message)``: the exact SOS certificate, or None and why there is none."""
+    if not cond.u_unbounded:
+        return None, "SOS is implemented for U = R only"
+    got = polynomial_rows(cond)
+    if got is None:
+        return None, "a row is not polynomial after the sin/cos substitution (a denominator remains)"
+    gens, _, rows, trig = got
+    n = len(gens)
+    idx = {s: i for i, s in enumerate(gens)}
+    box = {s: (lo, hi) for s, lo, hi in zip(cond.symbols, cond.lower, cond.upper, strict=True)}
+    cons_g: list[tuple[str, dict]] = [("h_e", _poly(cond.h_e, gens))]
+    if cond.h_x is not None:
+        cons_g.append(("h_x", _poly(cond.h_x, gens)))
+    for s in gens:
+        if s.name.startswith("e_"):
+            continue
+        lo, hi = box.get(s, (Fraction(-1), Fraction(1)))
+        z = s
+        cons_g.append((f"box:{s.name}", _poly(sympy.expand((z - sympy.Rational(lo.numerator, lo.denominator))
+                                                            * (sympy.Rational(hi.numerator, hi.denominator) - z)), gens)))
+    target_deg = max(max(sympy.Poly(psi, *gens).total_degree(), sympy.Poly(a, *gens).total_degree() + u_degree)
+                     for _, psi, a in rows)
+    D = target_deg + (target_deg % 2)
+    if D > max_degree:
+        return None, f"degree {D} exceeds the limit {max_degree}"
+    u_basis = _monos(n, u_degree)
+    drop: set = set()
+    for attempt in range(3):
+        sol = _solve(gens, rows, cons_g, trig, idx, u_basis, D, drop)
+        if sol is None:
+            return None, "the SDP solver found no SOS certificate at this degree"
+        ev, small = _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol)
+        if ev is not None:
+            ev["variables"] = [s.name for s in gens]
+            return ev, f"SOS certificate of degree {D} verified exactly (attempt {attempt + 1})"
+        if not small - drop:
+            break
+        drop |= small
+    return None, "rounding did not give an exactly PSD certificate"
+
+
+def _setup(gens, rows, cons_g, trig, idx, u_basis, D, drop):
+    n = len(gens)
+    uc = cp.Variable(len(u_basis))
+    t = cp.Variable()
+    constraints, grams = [], []
+    for r, (name, psi, a) in enumerate(rows):
+        eq: dict[Mono, object] = {}
+
+        def put(m, expr, eq=eq):
+            eq[m] = eq.get(m, 0) + expr
+
+        for m, c in _poly(psi, gens).items():
+            put(m, float(c))
+        for m, c in _poly(a, gens).items():
+            for k, um in enumerate(u_basis):
+                put(_add(m, um), float(c) * uc[k])
+        row_grams = []
+        sets = [("sigma0", {tuple([0] * n): Fraction(1)})] + cons_g
+        for gname, g in sets:
+            gdeg = max(sum(m) for m in g)
+            bdeg = (D - gdeg) // 2
+            if bdeg < 0:
+                continue
+            basis = [m for m in _monos(n, bdeg) if (r, gname, m) not in drop]
+            if not basis:
+                continue
+            Q = cp.Variable((len(basis), len(basis)), symmetric=True)
+            constraints.append(Q - t * np.eye(len(basis)) >> 0)
+            for i, j, m, c in _gram_terms(basis, g):
+                put(m, -float(c) * Q[i, j])
+            row_grams.append((gname, basis, Q))
+        lams = []
+        for s, c in trig:
+            lb = _monos(n, D - 2)
+            lv = cp.Variable(len(lb))
+            for k, m in enumerate(lb):
+                mm = list(m)
+                for sym, e in ((s, 2), (c, 2)):
+                    m2 = list(mm)
+                    m2[idx[sym]] += e
+                    put(tuple(m2), -lv[k])
+                put(tuple(mm), lv[k])
+            lams.append((s, c, lb, lv))
+        constraints += [expr == 0 for expr in eq.values() if not isinstance(expr, (int, float)) or expr != 0]
+        grams.append((name, row_grams, lams))
+    constraints.append(t <= 1)
+    return cp.Problem(cp.Maximize(t), constraints), uc, t, grams
+
+
+def _solve(gens, rows, cons_g, trig, idx, u_basis, D, drop):
+    prob, uc, t, grams = _setup(gens, rows, cons_g, trig, idx, u_basis, D, drop)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.SolverError:
+        return None
+    if prob.status != cp.OPTIMAL or t.value is None or t.value < -1e-6:
+        log.info("SOS SDP: status %s, t = %s", prob.status, t.value)
+        return None
+    return uc.value, grams, drop
+
+
+def _q(x: float) -> Fraction:
+    return Fraction(float(x)).limit_denominator(10**8)
+
+
+def _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol):
+    u_val, grams, _ = sol
+    n = len(gens)
+    u = {m: _q(c) for m, c in zip(u_basis, u_val, strict=True) if _q(c) != 0}
+    out_rows, small = [], set()
+    for r, (name, psi, a) in enumerate(rows):
+        _, row_grams, lams = grams[r]
+        resid = dict(_poly(psi, gens))
+        for m, c in _poly(a, gens).items():
+            for um, uc in u.items():
+                mm = _add(m, um)
+                resid[mm] = resid.get(mm, 0) + c * uc
+        mults, sigma0 = [], None
+        for gname, basis, Q in row_grams:
+            Qv = (Q.value + Q.value.T) / 2
+            for i, m in enumerate(basis):
+                if Qv[i, i] < 1e-7 * max(1.0, float(np.max(np.diag(Qv)))):
+                    small.add((r, gname, m))
+            if gname == "sigma0":
+                sigma0 = (basis, Qv)
+                continue
+            Qr = [[_q(Qv[i, j]) for j in range(len(basis))] for i in range(len(basis))]
+            g = dict(cons_g)[gname]
+            for i, j, m, c in _gram_terms(basis, g):
+                resid[m] = resid.get(m, 0) - c * Qr[i][j]
+            mults.append({"g": gname, "basis": [list(m) for m in basis], "gram": Qr})
+        lam_json = []
+        for s, c, lb, lv in lams:
+            coeffs = {m: _q(v) for m, v in zip(lb, lv.value, strict=True) if _q(v) != 0}
+            for m, q in coeffs.items():
+                for sym in (s, c):
+                    m2 = list(m)
+                    m2[idx[sym]] += 2
+                    resid[tuple(m2)] = resid.get(tuple(m2), 0) - q
+                resid[m] = resid.get(m, 0) + q
+            lam_json.append({"s": s.name, "c": c.name, "poly": [[list(m), _s(q)] for m, q in coeffs.items()]})
+        if sigma0 is None:
+            if any(v != 0 for v in resid.values()):
+                return None, small
+            basis0, Q0 = [], []
+        else:
+            basis0, Qv = sigma0
+            Q0 = _project(basis0, [[_q(Qv[i, j]) for j in range(len(basis0))] for i in range(len(basis0))], resid)
+            if Q0 is None:
+                return None, small
+        for mlt in mults:
+            if not ldl_psd(mlt["gram"]):
+                return None, small
+        if not ldl_psd(Q0):
+            return None, small
+        out_rows.append({"row": name,
+                         "sigma0": {"basis": [list(m) for m in basis0], "gram": [[_s(x) for x in r_] for r_ in Q0]},
+                         "multipliers": [{"g": m["g"], "basis": m["basis"],
+                                          "gram": [[_s(x) for x in r_] for r_ in m["gram"]]} for m in mults],
+                         "lambda": lam_json})
+    assert n == len(gens)
+    return {"u": [[list(m), _s(c)] for m, c in u.items()], "rows": out_rows}, small
+
+
+def _s(x: Fraction) -> str:
+    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+
+
+def _project(basis, Q, resid):
+    """Q adjusted exactly so that m' Q m equals ``resid`` (orthogonal projection per monomial)."""
+    groups: dict[Mono, list[tuple[int, int]]] = {}
+    for i in range(len(basis)):
+        for j in range(len(basis)):
+            groups.setdefault(_add(basis[i], basis[j]), []).append((i, j))
+    if any(v != 0 and m not in groups for m, v in resid.items()):
+        return None
+    Q = [row[:] for row in Q]
+    for m, cells in groups.items():
+        cur = sum((Q[i][j] for i, j in cells), Fraction(0))
+        delta = (resid.get(m, Fraction(0)) - cur) / len(cells)
+        for i, j in cells:
+            Q[i][j] += delta
+    return Q
