@@ -44,8 +44,15 @@ def recompute(claim: dict, ctx, own: list[str] | None = None) -> Verdict:
     if stated != "inconclusive" and claim.get("remaining") is not None:
         return Verdict(False, expected, f"'remaining' must be null for a {stated} claim",
                        time.perf_counter() - start)
-    text = (f"follows from {len(deps)} claims" if expected == "proved"
-            else f"{expected}: not proved: {', '.join(waiting)}")
+    refuted = [c for c in deps if ctx.claims[c]["status"] == "failed"]
+    if expected == "proved":
+        text = f"follows from {len(deps)} proved claim{'s' if len(deps) != 1 else ''}"
+    elif expected == "failed":
+        text = f"failed: refuted hypotheses: {', '.join(refuted)}"
+        if set(waiting) - set(refuted):
+            text += f"; also not proved: {', '.join(c for c in waiting if c not in refuted)}"
+    else:
+        text = f"inconclusive: not proved: {', '.join(waiting)}"
     return Verdict(True, expected, text, time.perf_counter() - start)
 
 
