@@ -91,10 +91,9 @@ def direction_supports(ctx: Any, c: list) -> tuple[list, list] | None:
 
 def claim_tube(ctx: Any) -> tuple[dict, dict]:
     """The claim and the stated supports ``{(set, row): [s_0..s_N]}`` the MPC claim uses."""
-    base = {"words": WORDS, "symbols": SYMBOLS, "depends_on": ["S_e_outer"],
-            "trusted": _trusted(ctx)}
+    base = {"words": WORDS, "symbols": SYMBOLS, "depends_on": ["S_e_outer"]}
     if any(b is None for b in ctx.S_box):
-        return claim("tube", status="inconclusive", method="none", **base,
+        return claim("tube", status="inconclusive", method="none", trusted=[], **base,
                      remaining="S_e_bar is unbounded, so the tube is unbounded"), {}
     directions, supports = [], {}
     for source, c in tube_rows(ctx):
@@ -109,13 +108,32 @@ def claim_tube(ctx: Any) -> tuple[dict, dict]:
                            "support": [qs(v) for v in s],
                            "multipliers": [[qs(v) for v in lam] for lam in lams]})
     ev = {"S_e_outer_box": box_json(ctx.S_box_ev, ctx.S_bar.m), "directions": directions}
-    return claim("tube", status="proved", evidence=ev, **base,
+    return claim("tube", status="proved", evidence=ev, trusted=_trusted(ctx, supports), **base,
                  method="exact ball arithmetic on the stated enclosure of A_K; LP duals "
                         "(HiGHS) rounded to dyadic rationals, residuals charged to the box of "
                         "S_e_bar; sums rounded up"), supports
 
 
-def _trusted(ctx: Any) -> list:
-    return ["the planner enforces the stated tightened constraints a'x_k <= b - s_k(a); "
-            "mrverify's planner uses its own floating-point tube supports, which agree with the "
-            "stated ones to about 1e-12 relative"]
+def _trusted(ctx: Any, supports: dict) -> list:
+    """The side condition that the planner enforces the stated constraints, with the measured
+    gap between the stated supports and the tube floor's floating-point ones."""
+    gap = _floor_gap(ctx, supports)
+    measured = ("" if gap is None else
+                f"; the tube floor's floating-point supports the planner uses differ from the "
+                f"stated ones by at most {gap:.1e} (absolute)")
+    return ["the planner enforces the stated tightened constraints a'x_k <= b - s_k(a) and "
+            "a'(v_k + K x_k) <= b - s_k(K'a)" + measured]
+
+
+def _floor_gap(ctx: Any, supports: dict) -> float | None:
+    if ctx.sets is None or not supports:
+        return None
+    hx = np.asarray(ctx.sets.state_support, float)
+    hv = np.asarray(ctx.sets.input_support, float)
+    if hx.shape != (ctx.N + 1, ctx.X.m) or hv.shape != (ctx.N + 1, ctx.V.m):
+        return None
+    gaps = [abs(float(supports[("X", i)][k]) - hx[k, i]) for i in range(ctx.X.m)
+            for k in range(ctx.N + 1)]
+    gaps += [abs(float(supports[("V", i)][k]) - hv[k, i]) for i in range(ctx.V.m)
+             for k in range(ctx.N + 1)]
+    return max(gaps, default=0.0)
