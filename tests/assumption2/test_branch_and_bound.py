@@ -82,3 +82,37 @@ def test_sign_of_b_decides(tmp_path, b):
     claim = claims(design, budget=Budget(boxes=20_000, seconds=20))[0]
     assert claim["status"] == ("proved" if float(b) > 0 else "failed")
     assert check(claim, design)[0]
+
+
+def test_trigonometric_pendulum_is_proved_by_both_methods(di):
+    design, claim = di("pendulum")
+    ev = claim["evidence"]
+    assert claim["status"] == "proved"
+    assert ev["counts"]["open"] == 0 and ev["witness"] is None          # branch and bound closed
+    assert "s_theta" in ev["sos"]["variables"]                          # SOS on sin(theta) -> s
+    assert ev["condition"]["dropped"] == ["x_omega", "v_w"]
+    ok, msg = check(claim, design)
+    assert ok and "leaves verified; they cover the domain; the SOS identity" in msg
+
+
+EXAMPLES = ["di-positive", "di-negative", "di-negative-bounded", "di-zero", "pendulum"]
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_the_two_methods_agree(di, name):
+    """Both prove, or branch and bound (with its witness search) refutes and SOS does not prove."""
+    from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
+    from mrverify.certify.assumption2.condition import derive_condition
+    from mrverify.certify.assumption2.sos import sos_certificate
+
+    design, claim = di(name)
+    cond = derive_condition(design)
+    sos, _ = sos_certificate(cond)
+    bnb = branch_and_bound(cond, Budget(boxes=20_000, seconds=20))
+    bnb_proved = bnb.counts["open"] == 0 and bnb.witness is None
+    if claim["status"] == "failed":
+        assert sos is None and not bnb_proved
+    else:
+        assert claim["status"] == "proved" and sos is not None
+        assert bnb_proved or name == "di-zero"            # equality on a set: bnb stays open
+        assert bnb.witness is None

@@ -67,7 +67,7 @@ def polynomial_rows(cond: Condition):
     if any(not sympy.Poly(p, *gens).domain.is_QQ and not sympy.Poly(p, *gens).domain.is_ZZ
            for _, psi, a in rows for p in (psi, a)):
         return None
-    trig = [(s, c) for s, c in trig if s in used or c in used]
+    trig = [(s, c) for s, c in trig if s in used and c in used]   # the circle ties a used pair
     return gens, subs, rows, trig
 
 
