@@ -4,7 +4,9 @@
 ``inputs_figure`` shows the high-level input v (piecewise constant), the
 low-level input u and their sum (Figure 4), ``constraint_figure`` one state
 against its bound (Figure 5: theta and |theta| <= 0.78), and
-``error_figure`` h_e(x - x_bar) (Property 2) over time.
+``error_figure`` h_e(x - x_bar) (Property 2) over time. ``design_figures`` is the
+set the commands write for a design: states, inputs, h_e, and a constraint zoom
+where a run comes within 10 % of a bound of X_d.
 """
 
 from __future__ import annotations
@@ -109,3 +111,25 @@ def error_figure(tr, path: str | Path, *, title: str = "") -> Path:
     if title:
         ax.set_title(title)
     return _save(fig, path)
+
+
+def design_figures(runs: Mapping[str, object], design, directory: str | Path, *,
+                   stem: str) -> list[Path]:
+    """States, inputs (first run), error and, when X_d bounds a state, the constraint figure."""
+    directory = Path(directory)
+    first = next(iter(runs.values()))
+    out = [states_figure(runs, directory / f"{stem}_states.png", title=design.name),
+           inputs_figure(first, directory / f"{stem}_inputs.png", title=design.name)]
+    if np.any(np.isfinite(first.h_e)) and not np.all(np.isnan(first.gamma)):
+        out.append(error_figure(first, directory / f"{stem}_h_e.png", title=design.name))
+    for i, name in enumerate(design.states):
+        only_i = [r for r in range(len(design.X_d.b))
+                  if design.X_d.A[r, i] != 0 and np.count_nonzero(design.X_d.A[r]) == 1]
+        if not only_i:
+            continue
+        bound = float(np.min(design.X_d.b[only_i] / np.abs(design.X_d.A[only_i, i])))
+        closest = max(float(np.max(np.abs(tr.x[:, i]))) for tr in runs.values())
+        if closest >= 0.9 * bound:  # a zoom on the constraint only where a run comes close
+            out.append(constraint_figure(runs, name, bound, directory / f"{stem}_{name}.png",
+                                         title=design.name))
+    return out

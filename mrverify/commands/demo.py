@@ -15,7 +15,8 @@ logger = logging.getLogger(__name__)
 
 def run_demo(args) -> int:
     from mrverify.commands.sets import sets_json, sets_table
-    from mrverify.commands.simulate import summarise, write_plots
+    from mrverify.commands.simulate import summarise
+    from mrverify.plots import design_figures
     from mrverify.studies import run_one
     from mrverify.tube.sets_for_design import compute_sets
 
@@ -35,7 +36,7 @@ def run_demo(args) -> int:
         traj.to_csv(out / f"trajectory_{controller}.csv", design)
         runs[label] = traj
     sys.stdout.write("\n".join(texts) + "\n")
-    figures = write_plots(runs, design, out, stem=design.name)
+    figures = design_figures(runs, design, out, stem=design.name)
     files = [out / "sets.json", *(out / f"trajectory_{c}.csv" for c in ("proposed", "linear-mpc")),
              *figures]
     sys.stdout.write("\nfiles written:\n" + "".join(f"  {p}\n" for p in files))

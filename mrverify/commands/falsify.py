@@ -88,8 +88,8 @@ def summary(data: dict) -> str:
 
 def run_replay(args) -> int:
     """``mrverify simulate DESIGN --replay CEX``: exit 1 when the property is still violated."""
-    from mrverify.commands.simulate import write_plots
     from mrverify.falsify.replay import replay
+    from mrverify.plots import design_figures as write_plots
 
     res = replay(args.replay, design_path=args.design)
     sys.stdout.write(res.summary() + "\n")

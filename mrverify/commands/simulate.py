@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -39,29 +38,6 @@ def summarise(traj, design: Design, label: str) -> tuple[str, bool]:
     return "\n".join(lines), ok
 
 
-def write_plots(runs: dict, design: Design, directory: str | Path, *, stem: str) -> list[Path]:
-    """States, inputs (first run), error and, when X_d bounds a state, the constraint figure."""
-    from mrverify import plots
-
-    directory = Path(directory)
-    first = next(iter(runs.values()))
-    out = [plots.states_figure(runs, directory / f"{stem}_states.png", title=design.name),
-           plots.inputs_figure(first, directory / f"{stem}_inputs.png", title=design.name)]
-    if np.any(np.isfinite(first.h_e)) and not np.all(np.isnan(first.gamma)):
-        out.append(plots.error_figure(first, directory / f"{stem}_h_e.png", title=design.name))
-    for i, name in enumerate(design.states):
-        only_i = [r for r in range(len(design.X_d.b))
-                  if design.X_d.A[r, i] != 0 and np.count_nonzero(design.X_d.A[r]) == 1]
-        if not only_i:
-            continue
-        bound = float(np.min(design.X_d.b[only_i] / np.abs(design.X_d.A[only_i, i])))
-        closest = max(float(np.max(np.abs(tr.x[:, i]))) for tr in runs.values())
-        if closest >= 0.9 * bound:  # a zoom on the constraint only where a run comes close
-            out.append(plots.constraint_figure(runs, name, bound, directory / f"{stem}_{name}.png",
-                                               title=design.name))
-    return out
-
-
 def run_simulate(args) -> int:
     if getattr(args, "replay", None):
         from mrverify.commands.falsify import run_replay
@@ -76,6 +52,9 @@ def run_simulate(args) -> int:
         traj.to_csv(args.output, design)
         logger.info("wrote %s", args.output)
     if args.plot:
-        for p in write_plots({label: traj}, design, args.plot, stem=f"{design.name}_{args.controller}"):
+        from mrverify.plots import design_figures
+
+        for p in design_figures({label: traj}, design, args.plot,
+                                stem=f"{design.name}_{args.controller}"):
             logger.info("wrote %s", p)
     return 0 if ok else 1

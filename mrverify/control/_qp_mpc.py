@@ -60,6 +60,7 @@ import numpy as np
 from scipy import sparse
 
 from mrverify.control.mpc_sets import MpcSets
+from mrverify.errors import SolverError, SolverStatus
 
 __all__ = ["CONVENTIONS", "ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpSolution",
            "build_cvxpy_problem", "check_convention", "make_qp", "project_onto_polytope"]
@@ -230,7 +231,7 @@ class ClarabelMpcQp:
         # measured here: Clarabel's own solve_time also counts work outside this call
         elapsed = time.perf_counter() - start
         status = str(sol.status)
-        if status != "Solved":
+        if not SolverStatus.parse(status).ok:
             return QpSolution(status, False, None, None, float("nan"), elapsed)
         z = np.asarray(sol.x)
         x = z[: N1 * n].reshape(N1, n)
@@ -299,7 +300,7 @@ def solve_cvxpy(problem: cp.Problem, x: cp.Variable, v: cp.Variable) -> QpSoluti
         return QpSolution(f"solver_error: {exc}", False, None, None, float("nan"), float("nan"))
     stats = problem.solver_stats
     t = float(stats.solve_time) if stats is not None and stats.solve_time is not None else float("nan")
-    if problem.status != cp.OPTIMAL:
+    if not SolverStatus.parse(problem.status).ok:
         return QpSolution(str(problem.status), False, None, None, float("nan"), t)
     return QpSolution(str(problem.status), True, np.array(x.value), np.array(v.value),
                       float(problem.value), t)
@@ -323,8 +324,8 @@ def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.nda
 
     Raises
     ------
-    RuntimeError
-        When the set is empty or the solve fails.
+    SolverError
+        When the set is empty or the solve fails (a RuntimeError).
 
     Examples
     --------
@@ -339,6 +340,6 @@ def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.nda
                                     sparse.csc_matrix(G), np.asarray(h, dtype=float),
                                     [clarabel.NonnegativeConeT(G.shape[0])], settings)
     sol = solver.solve()
-    if str(sol.status) != "Solved":
-        raise RuntimeError(f"projection onto the input set failed: {sol.status}")
+    if not SolverStatus.parse(sol.status).ok:
+        raise SolverError("the projection onto the input set", "Clarabel", str(sol.status))
     return np.asarray(sol.x)

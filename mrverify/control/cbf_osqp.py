@@ -20,6 +20,9 @@ import osqp
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from mrverify.errors import SolverError, SolverStatus
+from mrverify.sets.core.outcomes import LINPROG_OPTIMAL
+
 __all__ = ["OsqpCbf"]
 
 _SETTINGS = dict(verbose=False, eps_abs=1e-10, eps_rel=1e-10, eps_prim_inf=1e-9,
@@ -82,7 +85,7 @@ class OsqpCbf:
         self._solver.update(Ax=self._A.flatten(order="F"), u=self._ub)
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
-        if status != "solved":
+        if not SolverStatus.parse(status).ok:
             self._solver.warm_start(x=np.zeros(d + 1), y=np.zeros(self._rows))
             return np.zeros(d), float("nan"), status
         return np.array(res.x[:d]), float(res.x[d]), status
@@ -96,14 +99,15 @@ class OsqpCbf:
         if self._hard_ok(u0, A_h, b_h, 0.0):
             return u0, max(0.0, float(a_V @ u0) - b_V), "optimal"
         u, gamma, status = self._osqp(a_V, b_V, A_h, b_h)
-        if status == "solved":
+        outcome = SolverStatus.parse(status)
+        if outcome.ok:
             return u, max(gamma, float(a_V @ u) - b_V, 0.0), "optimal"
-        if "infeasible" not in status:
+        if outcome is not SolverStatus.INFEASIBLE:
             return u, gamma, f"solver_error:{status}"
         t, u_lv = self.least_violation(A_h, b_h)
         relax = t + 1e-9 * (1.0 + abs(t))
         u, gamma, status = self._osqp(a_V, b_V, A_h, b_h + relax)
-        if status != "solved":
+        if not SolverStatus.parse(status).ok:
             u = u_lv
         return u, max(0.0, float(a_V @ u) - b_V), "infeasible"
 
@@ -113,7 +117,7 @@ class OsqpCbf:
             return True
         res = linprog(np.zeros(self.d), A_ub=self.A_U, b_ub=self.b_U,
                       bounds=[(None, None)] * self.d, method="highs")
-        return res.status == 0
+        return res.status == LINPROG_OPTIMAL
 
     def least_violation(self, A_h: np.ndarray, b_h: np.ndarray) -> tuple[float, np.ndarray]:
         """``t* = min_{u in U} max_i (A_h u - b_h)_i`` and a minimiser (LP, HiGHS)."""
@@ -124,6 +128,6 @@ class OsqpCbf:
                           np.hstack([self.A_U, np.zeros((self.A_U.shape[0], 1))])])
         b_ub = np.concatenate([b_h, self.b_U])
         res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=[(None, None)] * (d + 1), method="highs")
-        if res.status != 0:
-            raise RuntimeError(f"least-violation LP failed: {res.message}")
+        if res.status != LINPROG_OPTIMAL:
+            raise SolverError("the least-violation LP of the CLF-CBF QP", "HiGHS", str(res.message))
         return float(res.x[d]), np.array(res.x[:d])

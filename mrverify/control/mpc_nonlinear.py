@@ -51,8 +51,12 @@ from mrverify.control.mpc_sets import (
     rate_period,
     stage_weights,
 )
+from mrverify.errors import SolverStatus
 
 __all__ = ["NonlinearMpc", "casadi_installed"]
+
+#: IPOPT's "solved to acceptable level": a solution only with ``accept_acceptable=True``.
+IPOPT_ACCEPTABLE = "Solved_To_Acceptable_Level"
 
 logger = logging.getLogger(__name__)
 
@@ -212,8 +216,8 @@ class NonlinearMpc:
         res = self._solver(x0=guess, lbx=lbx, ubx=ubx, lbg=self._lbg, ubg=self._ubg)
         solve_time = time.perf_counter() - t_solve  # the whole IPOPT call
         status = str(self._solver.stats().get("return_status", "unknown"))
-        ok = status == "Solve_Succeeded" or (self.accept_acceptable
-                                              and status == "Solved_To_Acceptable_Level")
+        ok = SolverStatus.parse(status).ok or (self.accept_acceptable
+                                               and status == IPOPT_ACCEPTABLE)
         if ok:
             z = np.asarray(res["x"]).ravel()
             X = z[: n * (N + 1)].reshape((n, N + 1), order="F")

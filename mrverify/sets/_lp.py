@@ -8,12 +8,12 @@ import numpy as np
 from scipy.optimize import linprog
 
 from ._validate import SetError
+from .core.outcomes import LINPROG_INFEASIBLE, LINPROG_OPTIMAL, LINPROG_UNBOUNDED
 
 logger = logging.getLogger(__name__)
 
 __all__ = ["lp_max", "argmax", "argmax_batch", "recession_directions", "hull_weights", "hull_weights_batch", "hull_combination", "separating_normal", "feasible_point", "chebyshev"]
 
-_OPTIMAL, _ITER, _INFEASIBLE, _UNBOUNDED = 0, 1, 2, 3
 _OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 
 
@@ -22,7 +22,7 @@ def _linprog(c, **kw):
     res = linprog(c, method="highs", options=_OPTIONS, **kw)
     for method, opts in (("highs", {}), ("highs-ds", {"presolve": False}),
                          ("highs-ipm", {"presolve": False})):
-        if res.status in (_OPTIMAL, _INFEASIBLE, _UNBOUNDED):
+        if res.status in (LINPROG_OPTIMAL, LINPROG_INFEASIBLE, LINPROG_UNBOUNDED):
             break
         logger.debug("HiGHS status %d; retrying with %s %s", res.status, method, opts)
         res = linprog(c, method=method, options=opts, **kw)
@@ -36,7 +36,7 @@ def _solve(c: np.ndarray, A: np.ndarray, b: np.ndarray, bounds, what: str):
         b_ub=b if A.shape[0] else None,
         bounds=bounds,
     )
-    if res.status not in (_OPTIMAL, _INFEASIBLE, _UNBOUNDED):
+    if res.status not in (LINPROG_OPTIMAL, LINPROG_INFEASIBLE, LINPROG_UNBOUNDED):
         raise SetError(f"LP for {what} ended with status {res.status} ({res.message})")
     return res
 
@@ -50,9 +50,9 @@ def lp_max(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
     if A.shape[0] == 0:
         return np.inf
     res = _solve(-c, A, b, [(None, None)] * n, f"the support function in direction {c}")
-    if res.status == _INFEASIBLE:
+    if res.status == LINPROG_INFEASIBLE:
         return -np.inf
-    if res.status == _UNBOUNDED:
+    if res.status == LINPROG_UNBOUNDED:
         return np.inf
     return float(-res.fun)
 
@@ -61,7 +61,7 @@ def argmax(A: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray | None:
     """A maximiser of ``c.x`` over ``{A x <= b}``; ``None`` if infeasible or unbounded."""
     n = A.shape[1]
     res = _solve(-c, A, b, [(None, None)] * n, f"a vertex check in direction {c}")
-    return np.asarray(res.x, dtype=float) if res.status == _OPTIMAL else None
+    return np.asarray(res.x, dtype=float) if res.status == LINPROG_OPTIMAL else None
 
 
 def argmax_batch(A: np.ndarray, b: np.ndarray, G: np.ndarray) -> np.ndarray | None:
@@ -77,7 +77,7 @@ def argmax_batch(A: np.ndarray, b: np.ndarray, G: np.ndarray) -> np.ndarray | No
         return np.zeros((0, n))
     Aub = sparse.block_diag([sparse.csr_matrix(A)] * N, format="csr")
     res = _linprog(-G.ravel(), A_ub=Aub, b_ub=np.tile(b, N), bounds=[(None, None)] * (N * n))
-    if res.status != _OPTIMAL:
+    if res.status != LINPROG_OPTIMAL:
         return None
     return np.asarray(res.x, dtype=float).reshape(N, n)
 
@@ -93,7 +93,7 @@ def recession_directions(A: np.ndarray) -> bool:
     Aub = sparse.block_diag([sparse.csr_matrix(A)] * (2 * n), format="csr")
     res = _linprog(-G.ravel(), A_ub=Aub, b_ub=np.zeros(2 * n * A.shape[0]),
                    bounds=[(-1.0, 1.0)] * (2 * n * n))
-    if res.status != _OPTIMAL:
+    if res.status != LINPROG_OPTIMAL:
         return True  # undecided: say "unbounded" so that callers add bounding rows
     return bool(-res.fun > 1e-9)
 
@@ -108,7 +108,7 @@ def hull_weights(V: np.ndarray, w: np.ndarray) -> np.ndarray:
     c[-1] = 1.0
     res = _linprog(c, A_ub=Aub, b_ub=bub, A_eq=np.append(np.ones(k), 0.0)[None, :], b_eq=[1.0],
                    bounds=[(0.0, None)] * (k + 1))
-    if res.status != _OPTIMAL:
+    if res.status != LINPROG_OPTIMAL:
         raise SetError(f"LP for a hull projection ended with status {res.status} ({res.message})")
     return np.asarray(res.x[:k], dtype=float)
 
@@ -133,7 +133,7 @@ def hull_weights_batch(V: np.ndarray, W: np.ndarray) -> np.ndarray | None:
     c = np.tile(np.append(np.zeros(k), 1.0), N)
     res = _linprog(c, A_ub=Aub, b_ub=bub, A_eq=Aeq, b_eq=np.ones(N),
                    bounds=[(0.0, None)] * (N * (k + 1)))
-    if res.status != _OPTIMAL:
+    if res.status != LINPROG_OPTIMAL:
         return None
     return np.asarray(res.x, dtype=float).reshape(N, k + 1)[:, :k]
 
@@ -143,7 +143,7 @@ def hull_combination(V: np.ndarray, q: np.ndarray) -> np.ndarray | None:
     k, n = V.shape
     Aeq = np.vstack([V.T, np.ones((1, k))])
     res = _linprog(np.zeros(k), A_eq=Aeq, b_eq=np.append(q, 1.0), bounds=[(0.0, None)] * k)
-    if res.status != _OPTIMAL:  # infeasible or undecided: no certificate (callers fall back)
+    if res.status != LINPROG_OPTIMAL:  # infeasible or undecided: no certificate (callers fall back)
         return None
     return np.asarray(res.x, dtype=float)
 
@@ -155,7 +155,7 @@ def separating_normal(V: np.ndarray, w: np.ndarray, *, rel: float = 1e-12) -> np
     Aub = np.hstack([V, -np.ones((k, 1))])
     c = np.append(-w, 1.0)
     res = _linprog(c, A_ub=Aub, b_ub=np.zeros(k), bounds=[(-1.0, 1.0)] * n + [(None, None)])
-    if res.status != _OPTIMAL:
+    if res.status != LINPROG_OPTIMAL:
         raise SetError(f"LP for a facet separation ended with status {res.status} ({res.message})")
     scale = 1.0 + float(np.abs(V).max()) + float(np.abs(w).max())
     return np.asarray(res.x[:n], dtype=float) if -res.fun > rel * scale else None
@@ -167,7 +167,7 @@ def feasible_point(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
     if A.shape[0] == 0:
         return np.zeros(n)
     res = _solve(np.zeros(n), A, b, [(None, None)] * n, "the emptiness test")
-    if res.status == _INFEASIBLE:
+    if res.status == LINPROG_INFEASIBLE:
         return None
     return np.asarray(res.x, dtype=float)
 
@@ -186,9 +186,9 @@ def chebyshev(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float] | None:
     c = np.zeros(n + 1)
     c[-1] = -1.0
     res = _solve(c, Aub, b, [(None, None)] * n + [(0.0, None)], "the Chebyshev centre")
-    if res.status == _INFEASIBLE:
+    if res.status == LINPROG_INFEASIBLE:
         return None
-    if res.status == _UNBOUNDED:
+    if res.status == LINPROG_UNBOUNDED:
         x = feasible_point(A, b)
         return (np.zeros(n) if x is None else x), np.inf
     return np.asarray(res.x[:n], dtype=float), float(res.x[-1])

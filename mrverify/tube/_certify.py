@@ -8,8 +8,8 @@
   charges float residuals with their a-priori error bounds.
 * :class:`SupportOracle`: the disturbance set ``W`` (Polytope: vertices for the
   fast path, :class:`HPolyCert` for the certified one, points checked to lie in
-  ``W`` exactly for lower bounds; Ellipsoid: the exactly verified bounds of
-  :mod:`mrverify.sets` or the closed form with a relative margin of 1e-10).
+  ``W`` exactly for lower bounds; Ellipsoid: the bounds of
+  :meth:`mrverify.sets.Ellipsoid.support_bounds`, proved in exact arithmetic).
 * :func:`nonneg_null`: exact nonnegative null vectors (Farkas certificates).
 """
 
@@ -21,7 +21,10 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog, nnls
 
-from mrverify.sets.core import U, float_up, gamma, solve_exact
+from mrverify.errors import SetError
+from mrverify.sets import Ellipsoid, Polytope
+from mrverify.sets.core import float_up, gamma, solve_exact
+from mrverify.sets.core.outcomes import LINPROG_OPTIMAL
 from mrverify.tube._arrays import inner_hrep
 
 
@@ -51,7 +54,7 @@ class HPolyCert:
                     return y
         res = linprog(-d, A_ub=self.H, b_ub=self.k, bounds=[(None, None)] * self.n,
                       method="highs")
-        if res.status != 0:
+        if res.status != LINPROG_OPTIMAL:
             return None
         return np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
 
@@ -150,34 +153,31 @@ class HPolyCert:
         return out
 
 
-_ELLIPSOID_MARGIN = 1e-10   # relative margin for ellipsoid supports (shape matrix is a float inverse)
-
-
-def _is_polytope(W: Any) -> bool:
-    return hasattr(W, "A") and hasattr(W, "b") and hasattr(W, "vertices")
-
-
 class SupportOracle:
     """Support of one set ``W`` along many directions.
 
     Parameters
     ----------
-    W : Polytope, Ellipsoid or object with ``support``
+    W : Polytope or Ellipsoid
+        Only these two: every bound the oracle certifies comes from their own
+        certified methods (exact LP duals for a polytope,
+        :meth:`~mrverify.sets.Ellipsoid.support_bounds` for an ellipsoid).
     dim : int
         Expected dimension of ``W``.
     """
 
     def __init__(self, W: Any, dim: int):
-        if getattr(W, "dim", dim) != dim:
-            raise ValueError(f"W must have dimension {dim}, got {getattr(W, 'dim', None)}")
-        if not hasattr(W, "support"):
-            raise TypeError(f"W must be a Polytope, an Ellipsoid or have .support(), "
-                            f"got {type(W).__name__}")
+        if not isinstance(W, Polytope | Ellipsoid):
+            raise TypeError(f"W must be a Polytope or an Ellipsoid, got {type(W).__name__}")
+        if W.dim != dim:
+            raise ValueError(f"W must have dimension {dim}, got {W.dim}")
         self.W = W
         self.dim = dim
-        self.polytope = _is_polytope(W)
+        self.polytope = isinstance(W, Polytope)
         self._V: np.ndarray | None = None
+        self._Vin: np.ndarray | None = None
         self._cert: HPolyCert | None = None
+        self._radius: np.ndarray | None = None
         if self.polytope:
             if not W.is_bounded():
                 raise ValueError("W must be bounded (a tube of an unbounded disturbance set is "
@@ -191,6 +191,14 @@ class SupportOracle:
             return np.max(self._V @ D.T, axis=0)
         return np.asarray(self.W.support(D), dtype=float).reshape(D.shape[0])
 
+    def _ellipsoid_radius(self) -> np.ndarray:
+        """Certified ``R_i >= max |x_i|`` over the ellipsoid (its support along ±e_i)."""
+        if self._radius is None:
+            eye = np.eye(self.dim)
+            hi = self.W.support_bounds(np.vstack([eye, -eye]))[1]
+            self._radius = np.maximum(hi[: self.dim], hi[self.dim:])
+        return self._radius
+
     def upper(self, D: np.ndarray, E: np.ndarray | None = None) -> np.ndarray:
         """Certified upper bound of ``h(W, d)`` for exact directions within ``E`` of ``D``."""
         D = np.atleast_2d(D)
@@ -199,20 +207,14 @@ class SupportOracle:
                 self._cert = HPolyCert(np.asarray(self.W.A, float), np.asarray(self.W.b, float),
                                        hint=self._V)
             return self._cert.uppers(D, E)
-        shape = getattr(self.W, "shape_matrix", None)
-        if shape is None:
-            raise TypeError(f"certified supports need a Polytope or an Ellipsoid, got "
-                            f"{type(self.W).__name__}")
-        bounds = getattr(self.W, "_support_bounds", None)
-        if bounds is not None and (E is None or not np.any(E)):
-            return np.asarray(bounds(D)[1], dtype=float)      # verified in exact arithmetic
-        h = self.value(D)
-        slack = np.abs(h) * _ELLIPSOID_MARGIN + 8 * U
-        if E is not None and np.any(E):
-            c = np.asarray(getattr(self.W, "center", np.zeros(self.dim)), float)
-            rad = np.sqrt(np.clip(np.diag(np.asarray(shape, float)), 0, None)) * (1 + _ELLIPSOID_MARGIN)
-            slack = slack + np.atleast_2d(E) @ (np.abs(c) + rad)
-        return np.nextafter(h + slack, np.inf)
+        hi = np.asarray(self.W.support_bounds(D)[1], dtype=float)   # proved in exact arithmetic
+        if E is None or not np.any(E):
+            return hi
+        # h(W, d + e) <= h(W, d) + |e|' R with R_i >= max |x_i| over W
+        extra = np.atleast_2d(E) @ self._ellipsoid_radius()       # >= 0
+        val = hi + extra
+        g = 2.0 * gamma(self.dim + 2)         # rounding of the product and of the sum
+        return np.nextafter(val + (np.abs(val) + extra) * g, np.inf)
 
     def upper_exact(self, D: np.ndarray) -> np.ndarray:
         """Like :meth:`upper` (exact directions), one exact rational certificate per row.
@@ -229,26 +231,28 @@ class SupportOracle:
         return np.array([self._cert.upper(d) for d in D])
 
     def lower(self, D: np.ndarray) -> np.ndarray:
-        """Certified lower bound of ``h(W, d)`` (vertices checked to lie in ``W`` exactly)."""
+        """Certified lower bound of ``h(W, d)`` (points checked to lie in ``W`` exactly)."""
         D = np.atleast_2d(D)
-        if self._V is not None:
-            V = self._inside_vertices()
-            if V.shape[0] == 0:
-                return np.full(D.shape[0], -np.inf)
-            g = 2.0 * gamma(self.dim + 2)
-            val = np.max(V @ D.T - g * (np.abs(V) @ np.abs(D).T), axis=0)
-            return np.nextafter(val - np.abs(val) * g, -np.inf)
-        h = self.value(D)
-        return np.nextafter(h - np.abs(h) * _ELLIPSOID_MARGIN - 8 * U, -np.inf)
+        if not self.polytope:
+            return np.asarray(self.W.support_bounds(D)[0], dtype=float)  # proved exactly
+        V = self.inside_vertices()
+        if V.shape[0] == 0:
+            return np.full(D.shape[0], -np.inf)
+        g = 2.0 * gamma(self.dim + 2)
+        val = np.max(V @ D.T - g * (np.abs(V) @ np.abs(D).T), axis=0)
+        return np.nextafter(val - np.abs(val) * g, -np.inf)
 
-    def _inside_vertices(self) -> np.ndarray:
-        """Points of ``W`` near its stored vertices, checked to lie in ``W`` exactly.
+    def inside_vertices(self) -> np.ndarray:
+        """Points of the polytope ``W`` near its stored vertices, checked to lie in ``W`` exactly.
 
         A vertex enumerated in floating point may violate a row by an ulp; it is
         then pulled toward the Chebyshev centre (by 1e-9, 1e-6, 1e-3) until it
-        satisfies the inner H-representation exactly.
+        satisfies the inner H-representation exactly. Empty for an ellipsoid.
         """
-        if hasattr(self, "_Vin"):
+        if self._Vin is not None:
+            return self._Vin
+        if not self.polytope:
+            self._Vin = np.zeros((0, self.dim))
             return self._Vin
         A_in, b_in = inner_hrep(self.W)
         if not np.all(np.isfinite(b_in)):            # inner side not certified
@@ -262,7 +266,7 @@ class SupportOracle:
                            Fraction(0)) <= bi for row, bi in zip(Aq, bq, strict=True))
         try:
             c = np.asarray(self.W.chebyshev_center()[0], dtype=float)
-        except Exception:  # noqa: BLE001 - no centre: keep only exact vertices
+        except SetError:  # no centre (empty inner description): keep only exact vertices
             c = None
         pts = []
         for v in self._V:

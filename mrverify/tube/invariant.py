@@ -26,10 +26,13 @@ Cases when ``A_K`` is not Schur (eigenvalues ``|λ| >= 1``):
 With ``A_K`` Schur (on the observable part), ``"empty"`` is returned only with a
 Farkas certificate re-checked in rationals (rows ``F_i A^j`` recomputed exactly,
 disturbance supports bounded from below by points of ``W``); a floating-point
-emptiness that cannot be certified is ``"unverified"``.  ``"not-finitely-determined"``
-means: no convergence within ``max_iter`` while the margins of ``X ⊖ F_t``
-shrink to ``tol`` (the minimal RPI set touches the boundary of ``X``);
-``"iteration-limit"`` otherwise.  ``X`` is used through its inner
+emptiness that cannot be certified is ``"unverified"``.
+``"suspected-not-finitely-determined"`` means: no convergence within
+``max_iter`` while the floating-point margins of ``X ⊖ F_t`` shrink to
+``10 tol``; that suggests, but does not prove, that the minimal RPI set touches
+the boundary of ``X`` (a float margin decides nothing a user reads as proved);
+``"iteration-limit"`` otherwise. Statuses are the values of
+:class:`mrverify.errors.SetResult` (:attr:`RPIResult.result`).  ``X`` is used through its inner
 H-representation (equal to ``X`` for a polytope given by inequalities).
 """
 
@@ -43,16 +46,20 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
+from mrverify.errors import SetResult
 from mrverify.sets import Polytope
 from mrverify.sets.core import U, sub_down
+from mrverify.sets.core.outcomes import LINPROG_INFEASIBLE, LINPROG_OPTIMAL, LINPROG_UNBOUNDED
 from mrverify.tube._arrays import as_square, inner_hrep, product_error
 from mrverify.tube._certify import HPolyCert, SupportOracle, nonneg_null
 
 __all__ = ["RPIResult", "maximal_rpi"]
 
 logger = logging.getLogger(__name__)
-STATUSES = ("converged", "empty", "unbounded-mode", "not-finitely-determined",
-            "iteration-limit", "unverified")
+#: The statuses :func:`maximal_rpi` returns (values of :class:`~mrverify.errors.SetResult`).
+STATUSES = tuple(r.value for r in (
+    SetResult.CONVERGED, SetResult.EMPTY, SetResult.UNBOUNDED_MODE,
+    SetResult.SUSPECTED_NOT_FINITELY_DETERMINED, SetResult.ITERATION_LIMIT, SetResult.UNVERIFIED))
 
 
 @dataclass(frozen=True)
@@ -62,8 +69,8 @@ class RPIResult:
     Attributes
     ----------
     status : str
-        One of ``"converged"``, ``"empty"``, ``"unbounded-mode"``,
-        ``"not-finitely-determined"``, ``"iteration-limit"``, ``"unverified"``.
+        One of :data:`STATUSES`: ``"converged"``, ``"empty"``, ``"unbounded-mode"``,
+        ``"suspected-not-finitely-determined"``, ``"iteration-limit"``, ``"unverified"``.
     set : Polytope or None
         The verified RPI set (only when ``status == "converged"``).
     iterations : int
@@ -82,6 +89,16 @@ class RPIResult:
     reason: str
     modes: tuple = field(default=())
     rows: tuple = field(default=())
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"RPIResult status must be one of {', '.join(STATUSES)}; "
+                             f"got {self.status!r}")
+
+    @property
+    def result(self) -> SetResult:
+        """The status as a :class:`~mrverify.errors.SetResult`."""
+        return SetResult(self.status)
 
 
 def _modes(A: np.ndarray) -> list[dict]:
@@ -118,8 +135,8 @@ def _names(v: np.ndarray, names: list[str]) -> str:
 
 def _lp_rows(H: np.ndarray, k: np.ndarray, c: np.ndarray) -> tuple[float, tuple]:
     res = linprog(-c, A_ub=H, b_ub=k, bounds=[(None, None)] * H.shape[1], method="highs")
-    if res.status != 0:
-        return (np.inf if res.status == 3 else -np.inf), ()
+    if res.status != LINPROG_OPTIMAL:
+        return (np.inf if res.status == LINPROG_UNBOUNDED else -np.inf), ()
     y = -np.asarray(res.ineqlin.marginals)
     return -res.fun, tuple(int(i) for i in np.flatnonzero(y > 1e-9 * max(1.0, y.max())))
 
@@ -166,12 +183,12 @@ def maximal_rpi(A_K: Any, W: Any, X: Polytope, *, max_iter: int = 200, tol: floa
     F, g = inner_hrep(X)             # {F x <= g} ⊆ X (equal for an H-polytope)
     modes = _modes(A)
     if np.any(np.isneginf(g)):
-        return RPIResult("unverified", None, 0, False, "the inner H-representation of X is not "
+        return RPIResult(SetResult.UNVERIFIED.value, None, 0, False, "the inner H-representation of X is not "
                          "certified (right-hand side -inf); no set computed", tuple(modes))
     keep = np.isfinite(g)                # +inf rows constrain nothing
     F, g = F[keep], g[keep]
     if F.shape[0] == 0:
-        return RPIResult("converged", Polytope.universe(n), 0, False,
+        return RPIResult(SetResult.CONVERGED.value, Polytope.universe(n), 0, False,
                          "X = R^n is itself robust positive invariant", tuple(modes))
     J = _unobservable_coords(A, F)
     o = np.setdiff1d(np.arange(n), J)
@@ -227,7 +244,7 @@ def _diagnose(A, oracle, F, g, modes, names, all_modes) -> RPIResult:
                       f"{oracle.value(l_[None])[0]:.6g} (h(W,l) + h(W,-l) >= {excite:.6g} > 0), "
                       f"so l'x_k can be driven arbitrarily far (by about k·h(W,l)) and leaves X "
                       f"(the residual of the float eigenvector is accounted for: {2 * eta:.2g})")
-            return RPIResult("empty", None, 0, False, reason, tuple(all_modes), rows)
+            return RPIResult(SetResult.EMPTY.value, None, 0, False, reason, tuple(all_modes), rows)
     desc = "; ".join(f"λ = {m['eigenvalue']:.6g} along {_names(m['right'], names)}" for m in modes)
     # float Kalman decomposition: which of these modes the rows F see at all
     Ob = np.vstack([F @ np.linalg.matrix_power(A, j) for j in range(A.shape[0])])
@@ -239,7 +256,7 @@ def _diagnose(A, oracle, F, g, modes, names, all_modes) -> RPIResult:
              f"λ = {', '.join(hidden)}, but not along coordinate axes exactly, so an unbounded "
              f"cylinder could be proved invariant only in exact arithmetic" if hidden else
              f"; observability rank {rank} of {A.shape[0]}")
-    return RPIResult("unbounded-mode", None, 0, False,
+    return RPIResult(SetResult.UNBOUNDED_MODE.value, None, 0, False,
                      f"inconclusive: A_K has observable eigenvalue(s) with |λ| >= 1 ({desc}) that "
                      f"are not both bounded by X and excited by W in a way that proves emptiness"
                      f"{extra}; no invariant set was computed", tuple(all_modes))
@@ -267,21 +284,23 @@ def _iterate(Ao, P, oracle, Fo, g, max_iter, tol, note, modes, names) -> RPIResu
             return _finish(Ao, P, oracle, H, k, t, note, modes)
         if all(v <= rhs[i] + 1e2 * tol * (1 + abs(rhs[i])) for i, v in new_vals.items()):
             done = _finish(Ao, P, oracle, H, k, t, note, modes)   # exact RPI, tight rows
-            if done.status == "converged":
+            if done.result is SetResult.CONVERGED:
                 return done
         H, k = np.vstack([H, rows[new]]), np.r_[k, rhs[new]]
         origin += [(i, t) for i in new]
         if linprog(np.zeros(no), A_ub=H, b_ub=k, bounds=[(None, None)] * no,
-                   method="highs").status == 2:
+                   method="highs").status == LINPROG_INFEASIBLE:
             return _empty_at(t, Ao, P, oracle, Fo, g, H, k, origin, modes, names)
     margin = np.min(rhs / (1.0 + np.abs(g)))
     if margin <= 10 * tol:
-        return RPIResult("not-finitely-determined", None, int(max_iter), False,
-                         f"no convergence in {max_iter} iterations and the constraint margins "
-                         f"of X ⊖ F_t shrink to {margin:.3g} (relative): the minimal RPI set "
-                         f"touches the boundary of X, so 0 is not in the interior of "
-                         f"X ⊖ F_∞ and O_∞ need not be finitely determined", modes)
-    return RPIResult("iteration-limit", None, int(max_iter), False,
+        return RPIResult(SetResult.SUSPECTED_NOT_FINITELY_DETERMINED.value, None, int(max_iter),
+                         False,
+                         f"no convergence in {max_iter} iterations, and the floating-point "
+                         f"constraint margins of X ⊖ F_t shrank to {margin:.3g} (relative). "
+                         f"This suggests, without proving it, that the minimal RPI set touches "
+                         f"the boundary of X, in which case O_∞ need not be finitely determined; "
+                         f"no set returned", modes)
+    return RPIResult(SetResult.ITERATION_LIMIT.value, None, int(max_iter), False,
                      f"the new constraint rows were still not redundant after {max_iter} "
                      f"iterations ({H.shape[0]} rows); no set returned", modes)
 
@@ -313,8 +332,8 @@ def _empty_at(t, Ao, P, oracle, Fo, g, H, k, origin, modes, names) -> RPIResult:
     m, no = H.shape
     res = linprog(k, A_eq=np.vstack([H.T, np.ones((1, m))]), b_eq=np.r_[np.zeros(no), 1.0],
                   bounds=[(0, None)] * m, method="highs")
-    Vin = oracle._inside_vertices() if oracle.polytope else np.zeros((0, P.shape[1]))
-    if res.status == 0 and res.fun < 0 and len(Vin):
+    Vin = oracle.inside_vertices()
+    if res.status == LINPROG_OPTIMAL and res.fun < 0 and len(Vin):
         S = [int(s) for s in np.flatnonzero(res.x > 1e-9)]
         Ao_q = [[Fraction(v) for v in row] for row in Ao]
         exact = [_exact_row(Fo, Ao_q, P, Vin, *origin[s]) for s in S]
@@ -324,13 +343,13 @@ def _empty_at(t, Ao, P, oracle, Fo, g, H, k, origin, modes, names) -> RPIResult:
         if y is not None and sum((a * b for a, b in zip(y, rhs, strict=True)), Fraction(0)) < 0:
             used = sorted({origin[s][0] for s in S})
             steps = sorted({origin[s][1] for s in S})
-            return RPIResult("empty", None, t, False,
+            return RPIResult(SetResult.EMPTY.value, None, t, False,
                              f"no robust positive invariant set exists inside X: the rows "
                              f"{used} of X, pushed through A_K^j (j in {steps}) and tightened by "
                              f"the worst-case disturbance, are inconsistent (e.g. the minimal "
                              f"RPI set is wider than X along them); certified by a Farkas "
                              f"multiplier checked in exact arithmetic", modes, tuple(used))
-    return RPIResult("unverified", None, t, False,
+    return RPIResult(SetResult.UNVERIFIED.value, None, t, False,
                      f"O_{t} became empty in floating point, but emptiness could not be certified "
                      f"in exact arithmetic; no set returned", modes)
 
@@ -347,10 +366,10 @@ def _finish(Ao, P, oracle, H, k, t, note, modes) -> RPIResult:
     bounded = bool(np.all(np.isfinite(cert.radius()))) and P.shape[0] == P.shape[1]
     if not np.all(ok):
         bad = np.flatnonzero(~ok).tolist()
-        return RPIResult("unverified", None, t, bounded,
+        return RPIResult(SetResult.UNVERIFIED.value, None, t, bounded,
                          f"converged after {t} iterations but invariance could not be proved "
                          f"for rows {bad[:10]} (certified bound exceeds the right-hand side)",
                          modes, tuple(bad))
-    return RPIResult("converged", full, t, bounded,
+    return RPIResult(SetResult.CONVERGED.value, full, t, bounded,
                      f"converged after {t} iterations ({H.shape[0]} rows); robust invariance "
                      f"proved with exact LP certificates." + note, modes)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from mrverify.errors import SetResult
 from mrverify.sets import Polytope
 from mrverify.sets.core import U
 from mrverify.tube._arrays import as_square, convex_hull, inner_hrep, power_rows
@@ -34,6 +35,7 @@ class MRPIResult:
     Attributes
     ----------
     status : {"converged", "unbounded-mode", "iteration-limit"}
+        Values of :class:`mrverify.errors.SetResult`.
     set : Polytope or None
         ``(1 - α)^{-1} F_s ⊇ F_∞``, right-hand sides certified upper bounds.
     s : int
@@ -79,7 +81,7 @@ def mrpi_outer(A_K: Any, W: Polytope, *, eps: float, max_s: int = 200) -> MRPIRe
         raise ValueError("mrpi_outer needs W = {f_i'w <= g_i} with g_i > 0 (0 in the interior)")
     rho = float(np.max(np.abs(np.linalg.eigvals(A))))
     if rho >= 1:
-        return MRPIResult("unbounded-mode", None, 0, np.nan, np.nan,
+        return MRPIResult(SetResult.UNBOUNDED_MODE.value, None, 0, np.nan, np.nan,
                           f"A_K is not Schur (spectral radius {rho:.6g}): F_∞ is unbounded "
                           f"or not defined")
     axes = np.vstack([np.eye(n), -np.eye(n)])
@@ -92,7 +94,7 @@ def mrpi_outer(A_K: Any, W: Polytope, *, eps: float, max_s: int = 200) -> MRPIRe
         Ms = float(np.max(M))
         if alpha <= eps / (eps + Ms):
             return _mrpi_set(A, W, oracle, f, gw, s, Ms)
-    return MRPIResult("iteration-limit", None, int(max_s), alpha, Ms,
+    return MRPIResult(SetResult.ITERATION_LIMIT.value, None, int(max_s), alpha, Ms,
                       f"α(s) <= ε/(ε + M(s)) not reached for s <= {max_s}")
 
 
@@ -102,7 +104,7 @@ def _mrpi_set(A, W, oracle, f, gw, s, Ms) -> MRPIResult:
     a_up = float(np.max(np.nextafter(oracle.upper(D, E) / gw, np.inf)))
     a_up = float(np.nextafter(a_up, np.inf))
     if a_up >= 1:
-        return MRPIResult("iteration-limit", None, s, a_up, Ms, "certified α(s) >= 1")
+        return MRPIResult(SetResult.ITERATION_LIMIT.value, None, s, a_up, Ms, "certified α(s) >= 1")
     V, VW, Aj = np.zeros((1, n)), np.asarray(W.vertices, float), np.eye(n)
     for _ in range(s):                  # vertices of F_{i+1} = F_i ⊕ A^i W, pruned by a hull
         V, normals = convex_hull((V[:, None, :] + (VW @ Aj.T)[None, :, :]).reshape(-1, n))
@@ -112,7 +114,7 @@ def _mrpi_set(A, W, oracle, f, gw, s, Ms) -> MRPIResult:
     scale = np.nextafter(1.0 / np.nextafter(1.0 - a_up, -np.inf), np.inf)
     b = np.nextafter(np.nextafter(h * scale, np.inf) + 4 * U * np.abs(h * scale), np.inf)
     P = Polytope(normals, b).remove_redundancy()
-    return MRPIResult("converged", P, s, a_up, Ms,
+    return MRPIResult(SetResult.CONVERGED.value, P, s, a_up, Ms,
                       f"s = {s}: α(s) <= {a_up:.3g} <= ε/(ε + M(s)) with M(s) = {Ms:.6g}")
 
 

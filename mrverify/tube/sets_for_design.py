@@ -19,7 +19,7 @@ import numpy as np
 
 from mrverify.design import Design
 from mrverify.design.schema import HalfSpaces
-from mrverify.errors import UnsupportedDesign, excerpt
+from mrverify.errors import SetResult, UnsupportedDesign, excerpt
 from mrverify.sets import Ellipsoid, Polytope
 from mrverify.tube.discretise import DiscreteModel, discretise, lqr_gain, spectral_radius
 from mrverify.tube.invariant import RPIResult, maximal_rpi
@@ -186,10 +186,10 @@ def compute_sets(design: Design, *, period: float | None = None,
     logger.info("%s: T = %g s, N = %d, spectral radius of A_K %.4g; computing the terminal set",
                 design.name, period, N, spectral_radius(model.A_K))
     rpi = maximal_rpi(model.A_K, model.W, C, max_iter=max_iter, state_names=list(design.states))
-    log = logger.info if rpi.status == "converged" else logger.warning
-    log("terminal set X_F: %s%s", rpi.status,
-        "" if rpi.status == "converged" else f" ({rpi.reason})")
-    terminal = rpi.set if rpi.status == "converged" else None
+    converged = rpi.result is SetResult.CONVERGED
+    log = logger.info if converged else logger.warning
+    log("terminal set X_F: %s%s", rpi.status, "" if converged else f" ({rpi.reason})")
+    terminal = rpi.set if converged else None
     tc = tightened_constraints(X, V, model.K, model.A_K, model.W, N, terminal=terminal)
     return DesignSets(
         design=design, period=period, horizon=N, S_e_outer=S_bar,

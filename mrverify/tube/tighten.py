@@ -22,6 +22,7 @@ from scipy.optimize import linprog
 
 from mrverify.sets import Polytope
 from mrverify.sets.core import sub_down
+from mrverify.sets.core.outcomes import LINPROG_OPTIMAL
 from mrverify.tube._arrays import (
     as_matrix,
     as_square,
@@ -215,7 +216,7 @@ def _emptiness(kind: str, k: int, A: np.ndarray, b: np.ndarray) -> Emptiness | N
     norms = np.linalg.norm(A, axis=1)
     res = linprog(np.r_[np.zeros(n), -1.0], A_ub=np.c_[A, norms], b_ub=b,
                   bounds=[(None, None)] * n + [(None, 1.0)], method="highs")
-    if res.status == 0 and -res.fun < -1e-9 * (1 + np.abs(b).max()):
+    if res.status == LINPROG_OPTIMAL and -res.fun < -1e-9 * (1 + np.abs(b).max()):
         y = -np.asarray(res.ineqlin.marginals)
         rows = tuple(int(i) for i in np.flatnonzero(y > 1e-9 * max(1.0, y.max())))
         return Emptiness(kind, k, rows, f"rows {list(rows)} are jointly inconsistent "
