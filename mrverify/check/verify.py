@@ -176,7 +176,7 @@ def _verify_one(claim: dict, ctx: CheckContext) -> Verdict:
                            f"which is {ctx.claims[dep]['status']}")
     try:
         return verifier(claim["id"])(claim, ctx)
-    except (KeyError, TypeError, IndexError, ValueError, ZeroDivisionError) as exc:
+    except (CheckFailure, KeyError, TypeError, IndexError, ValueError, ArithmeticError) as exc:
         logger.debug("claim %s: malformed evidence", claim["id"], exc_info=True)
         return Verdict(False, "inconclusive", f"malformed evidence ({type(exc).__name__}: "
                        f"{str(exc)[:80]})")

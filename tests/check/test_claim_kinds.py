@@ -134,13 +134,24 @@ def test_mode_refutation_needs_the_mode(tmp_path):
     """With K = -1 (A_K = 1/2) the 'mode' l = 1, lambda = 1 does not refute anything."""
     design = _certs.copy_design(tmp_path)
     ref = _certs.mode_refutation()
+    none = {"X_F": None}
     code, v, _ = check(tmp_path, skeleton(
-        design, {"terminal_set_rpi": ("failed", {"refutation": ref})}))
+        design, {"terminal_set_rpi": ("failed", {"refutation": ref})}, none))
     assert code == 3 and "is not above" in v["terminal_set_rpi"].message
     ref["lambda"] = "1/2"
     code, v, _ = check(tmp_path, skeleton(
-        design, {"terminal_set_rpi": ("failed", {"refutation": ref})}))
+        design, {"terminal_set_rpi": ("failed", {"refutation": ref})}, none))
     assert code == 3 and "lambda = 1/2 < 1" in v["terminal_set_rpi"].message
+
+
+def test_existence_refutation_needs_no_stated_terminal_set(tmp_path):
+    """A refutation of existence cannot stand next to a stated X_F (it may lie outside C)."""
+    design = _certs.copy_design(tmp_path, edit=lambda t: t.replace("gain = [[1.0]]",
+                                                                   "gain = [[0.0]]"))
+    cert = _certs.no_feedback(design)
+    cert["data"]["X_F"] = {"A": [["1"], ["-1"]], "b": ["1/2", "1/2"]}
+    code, v, _ = check(tmp_path, cert)
+    assert code == 3 and "data.X_F must be null" in v["terminal_set_rpi"].message
 
 
 def test_point_refutation_of_assumption_3(tmp_path):

@@ -21,8 +21,9 @@ from mrverify.check.verdict import Verdict
 
 __all__ = ["verify", "MAX_CELLS"]
 
-#: Largest grid the evidence may ask the checker to evaluate.
+#: Largest grid the evidence may ask the checker to evaluate, and most ball evaluations.
 MAX_CELLS = 20_000
+MAX_EVALUATIONS = 400_000
 
 
 def _intervals(raw, n: int, what: str) -> list[list[tuple[Fraction, Fraction]]]:
@@ -42,6 +43,17 @@ def _intervals(raw, n: int, what: str) -> list[list[tuple[Fraction, Fraction]]]:
 
 def _lipschitz(iv) -> Fraction:
     return max(sum(max(abs(lo), abs(hi)) for lo, hi in row) for row in iv)
+
+
+def _inside(entry, env: dict, where: str) -> None:
+    name, fn, (lo, hi) = entry
+    value = fn(env)
+    if not value.is_finite():
+        raise CheckFailure(f"{name}: no finite enclosure on {where}")
+    if lower(value) < lo or upper(value) > hi:
+        raise CheckFailure(f"{name}: on {where} the enclosure [{float(lower(value)):.6g}, "
+                           f"{float(upper(value)):.6g}] is not inside the stated "
+                           f"[{fmt(lo)}, {fmt(hi)}]")
 
 
 def _proved(evidence: dict, ctx) -> str:
@@ -79,19 +91,20 @@ def _proved(evidence: dict, ctx) -> str:
     for name, J, iv in targets:
         for i in range(n):
             for j in range(n):
-                compiled.append((f"{name}[{i}][{j}]", compile_arb(J[i, j], xs), iv[i][j]))
+                entry = (f"{name}[{i}][{j}]", compile_arb(J[i, j], xs), iv[i][j])
+                if J[i, j].free_symbols:
+                    compiled.append(entry)
+                else:   # a constant: one evaluation for the whole domain
+                    _inside(entry, {}, "the domain")
+    if cells * len(compiled) > MAX_EVALUATIONS:
+        raise CheckFailure(f"evidence.splits: {cells} cells x {len(compiled)} entries exceed "
+                           f"{MAX_EVALUATIONS} evaluations")
     edges = [[d.dom_lo[i] + (d.dom_hi[i] - d.dom_lo[i]) * Fraction(k, splits[i])
               for k in range(splits[i] + 1)] for i in range(n)]
     for idx in itertools.product(*(range(s) for s in splits)):
         env = {xs[i]: ball(edges[i][idx[i]], edges[i][idx[i] + 1]) for i in range(n)}
-        for name, fn, (lo, hi) in compiled:
-            value = fn(env)
-            if not value.is_finite():
-                raise CheckFailure(f"{name}: no finite enclosure on cell {list(idx)}")
-            if lower(value) < lo or upper(value) > hi:
-                raise CheckFailure(f"{name}: on cell {list(idx)} the enclosure "
-                                   f"[{float(lower(value)):.6g}, {float(upper(value)):.6g}] is not "
-                                   f"inside the stated [{fmt(lo)}, {fmt(hi)}]")
+        for entry in compiled:
+            _inside(entry, env, f"cell {list(idx)}")
     return (f"Jacobians bounded on {cells} cells; L_f <= {float(L_f):.4g}, "
             f"L_g <= {', '.join(f'{float(v):.4g}' for v in L_g)} (∞-norm)")
 

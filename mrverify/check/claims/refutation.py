@@ -111,6 +111,9 @@ def verify_refutation(evidence: dict, ctx, *, allow_point: bool) -> str:
     if not isinstance(ref, dict):
         raise CheckFailure("a 'failed' claim needs evidence.refutation")
     kind = ref.get("kind")
+    if kind in ("mode", "width") and ctx.data.XF_A is not None:
+        raise CheckFailure(f"a '{kind}' refutation shows that no nonempty RPI set lies in C; it "
+                           "refutes the existence of a terminal set, so data.X_F must be null")
     if kind == "mode":
         return _mode(ref, ctx)
     if kind == "width":
