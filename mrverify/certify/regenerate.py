@@ -31,6 +31,64 @@ def certificate_path(root: Path, name: str) -> Path:
     return root / "certificates" / f"{name}.json"
 
 
+NOTES = {
+    "segway-example1": "Every claim of the tube floor is proved: S_e ⊆ S_e_bar, the tube, a "
+        "terminal set X_F (a cylinder, unbounded along p_x) that is robust positive invariant "
+        "for every A_K in the enclosure, and a plan from x(0). Theorem 1 is nevertheless "
+        "**not** proved: Assumption 2 is refuted (the CLF-CBF QP is infeasible at a point of I "
+        "with v in V; the Assumption 2 methods of issue 10 carry the counterexample).",
+    "segway-example2": "With the paper's X_d = {|theta| <= 0.78} and the box S_e_bar, **no** "
+        "terminal set exists: the tube along theta grows wider than the 1.56 the constraint "
+        "allows (width refutation after about 30 steps), so Assumption 3 fails for every "
+        "choice of X_F inside C. Assumption 2 is refuted as well.",
+    "segway-published-example1": "The published code's terminal sets are provably empty: "
+        "A_K keeps the eigenvalue 1 of the position integrator and |p| <= 10 bounds it, while "
+        "every step the error box moves l'x (l its left eigenvector) by a fixed amount; after "
+        "about 40 steps the tube is wider than C. Assumption 2 is refuted too.",
+    "segway-published-example2": "As published-code Example 1: no robust positive invariant "
+        "set exists inside C (width refutation), and Assumption 2 is refuted.",
+    "scalar": "x_dot = -x + w: every claim, Theorem 1 included, is proved; only the "
+        "sampled-data extension is inconclusive (its margin is not computed yet).",
+    "scalar-unstable": "A_K ≈ 1.58: the width refutation shows that no terminal set exists.",
+    "scalar-infeasible-start": "x(0) = 1.5 violates x <= 1: the MPC is infeasible at t = 0.",
+    "scalar-expression-error-set": "S_e given by an expression: S_e_outer is inconclusive "
+        "(its methods belong to issue 10), so everything resting on it is inconclusive.",
+    "double-integrator": "Every claim of the tube floor is proved (A_K is known exactly up to "
+        "the enclosure: A is nilpotent, e^{AT} = I + A T).",
+    "double-integrator-no-position-feedback": "Without position feedback no terminal set "
+        "exists (width refutation along the left eigenvector of the eigenvalue 1).",
+    "double-integrator-outside-start": "p(0) = 6 violates p <= 5: the MPC is infeasible at t = 0.",
+}
+
+HEADER = """# certificates/
+
+Certificates (`mrverify-certificate/1`, `mrverify/format/SPEC.md`) of every example design,
+and `schema.json`, a copy of the certificate schema. Regenerate them all, from the repository
+root, with
+
+    python -m mrverify.certify.regenerate
+
+(it also rewrites this file). `tests/certify/test_emitted.py` fails when a design file changed
+after its certificate was written (the SHA-256 no longer matches), and runs `mrverify check`
+on each. Check one by hand with `mrverify check certificates/<name>.json`.
+
+A claim is `proved` only with exact evidence that the independent checker re-verifies;
+`failed` carries a refutation it re-verifies too; `inconclusive` says what is left.
+`theorem_1` is proved only when every claim it rests on is.
+"""
+
+
+def render_readme(rows: list[tuple[str, str, dict]]) -> str:
+    """certificates/README.md: per design, the claims and their status."""
+    out = [HEADER]
+    for name, rel, status in rows:
+        out.append(f"## {name}\n\nDesign `{rel}`. {NOTES.get(name, '')}\n")
+        out.append("| claim | status |\n|---|---|")
+        out += [f"| `{cid}` | {st} |" for cid, st in status.items()]
+        out.append("")
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     from mrverify.certify import certify
     from mrverify.design import load_design
@@ -43,13 +101,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("designs", nargs="*", help="a subset of the example designs (paths)")
     args = p.parse_args(argv)
     root = Path(args.root)
+    rows = []
     for rel in args.designs or DESIGNS:
         design = load_design(root / rel)
         cert = certify(design, workers=args.workers, design_path=rel)
         out = certificate_path(root, design.name)
         write_certificate(out, cert)
         status = {c["id"]: c["status"] for c in cert["claims"]}
+        rows.append((design.name, rel, status))
         sys.stdout.write(f"{out}: theorem_1 {status['theorem_1']}\n")
+    if not args.designs:
+        from mrverify.io import atomic_write_text
+
+        atomic_write_text(root / "certificates" / "README.md", render_readme(rows))
     return 0
 
 

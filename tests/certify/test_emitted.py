@@ -34,3 +34,38 @@ def test_certificate_passes_check(path):
     proved = next(c for c in cert["claims"] if c["id"] == "theorem_1")["status"] == "proved"
     assert main(["-q", "check", str(path), "--design", str(ROOT / cert["design"]["path"])]) == (
         0 if proved else 1)
+
+
+def _statuses(name: str) -> dict:
+    cert = json.loads((ROOT / "certificates" / f"{name}.json").read_text())
+    return {c["id"]: c for c in cert["claims"]}
+
+
+def test_readme_table_matches_the_certificates():
+    """The README's table of claims per design is the certificates' statuses."""
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Certificates"):]
+    section = section[: section.index("\n## ", 3)]
+    header = next(line for line in section.splitlines() if line.startswith("| design |"))
+    short = {"X_F RPI": "terminal_set_rpi", "A1": "assumption_1", "A2": "assumption_2",
+             "A3": "assumption_3", "MPC at x(0)": "mpc_initial_feasibility", "P3": "property_3",
+             "P4": "property_4"}
+    cols = [short.get(c.strip(), c.strip()) for c in header.strip("|").split("|")[1:]]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
+    assert len(rows) >= 6
+    for line in rows:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        got = _statuses(cells[0].strip("`"))
+        assert {cid: got[cid]["status"] for cid in cols} == dict(zip(cols, cells[1:], strict=True))
+
+
+def test_findings_on_the_paper_examples():
+    """What the README says: Example 1's tube floor is proved and Assumption 2 refuted; the
+    other Segway designs have no terminal set, by a width refutation the checker accepted."""
+    ex1 = _statuses("segway-example1")
+    assert ex1["terminal_set_rpi"]["status"] == "proved"
+    assert ex1["assumption_2"]["status"] == "failed"
+    for name in ("segway-example2", "segway-published-example1", "segway-published-example2"):
+        rpi = _statuses(name)["terminal_set_rpi"]
+        assert rpi["status"] == "failed"
+        assert rpi["evidence"]["refutation"]["kind"] == "width"
