@@ -279,3 +279,49 @@ def test_never_accepted_statuses(tmp_path, status):
 def test_writer_accepts_the_variants(tmp_path):
     design = _certs.copy_design(tmp_path)
     write_certificate(tmp_path / "ok.json", skeleton(design, {}))
+
+
+# ------------------------------------------------------------------------------ irrational A_K
+def stable(tmp_path):
+    """f = -x, K = 0: A_K = e^{-1/2} = 0.6065306597..., enclosed by 60653/100000 ± 1/100000."""
+    design = _certs.copy_design(tmp_path, edit=lambda t: t.replace('f = ["0"]', 'f = ["-x"]')
+                                .replace("gain = [[1.0]]", "gain = [[0.0]]"))
+    zero = {"source": None, "c": ["0"], "support": ["0", "0", "0"],
+            "multipliers": [["0", "0"], ["0", "0"]]}
+    s = ["0", "1/10", "161/1000"]   # >= 1/10 + 3/50 + |e^{-1/2} - 3/5| / 10
+    dirs = []
+    for name in ("X", "X_F"):
+        dirs.append({"source": {"set": name, "row": 0}, "c": ["1"], "support": list(s),
+                     "multipliers": [["1", "0"], ["3/5", "0"]]})
+        dirs.append({"source": {"set": name, "row": 1}, "c": ["-1"], "support": list(s),
+                     "multipliers": [["0", "1"], ["0", "3/5"]]})
+    dirs += [dict(copy.deepcopy(zero), source={"set": "V", "row": i}) for i in range(2)]
+    tube = {"S_e_outer_box": _certs.box1("1/10", "1/10"), "directions": dirs}
+    rpi = {"X_F_box": _certs.box1("1/2", "1/2"),
+           "facets": [{"mu": ["60653/100000", "0"], "nu": ["1", "0"]},
+                      {"mu": ["0", "60653/100000"], "nu": ["0", "1"]}]}
+    data = {"A": [["-1"]], "K": [["0"]],
+            "A_K": {"center": [["60653/100000"]], "radius": [["1/100000"]]}}
+    keep = {"tube": ("proved", tube), "terminal_set_rpi": ("proved", rpi)}
+    return design, keep, data
+
+
+def test_irrational_A_K_enclosed_and_used(tmp_path):
+    design, keep, data = stable(tmp_path)
+    code, v, rejected = check(tmp_path, skeleton(design, keep, data))
+    assert code == 1 and v["tube"].ok and v["terminal_set_rpi"].ok, rejected
+
+
+def test_irrational_A_K_support_below_the_residual_is_rejected(tmp_path):
+    design, keep, data = stable(tmp_path)
+    for d in keep["tube"][1]["directions"][:4]:
+        d["support"][2] = "4/25"                        # 1/10 + 3/50, without the residual
+    code, v, _ = check(tmp_path, skeleton(design, keep, data))
+    assert code == 3 and "k = 2" in v["tube"].message
+
+
+def test_enclosure_too_tight_is_rejected(tmp_path):
+    design, keep, data = stable(tmp_path)
+    data["A_K"]["radius"] = [["1/10000000"]]        # |e^{-1/2} - 0.60653| = 6.6e-7
+    code, _, rejected = check(tmp_path, skeleton(design, keep, data))
+    assert code == 3 and rejected.startswith("data.A_K")
