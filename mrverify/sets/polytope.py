@@ -68,6 +68,7 @@ from typing import Any
 import numpy as np
 
 from . import _hull, _lp
+from ._extreme import count_extreme
 from ._polytope_binary import PolytopeBinary
 from ._polytope_containment import PolytopeContainment
 from ._polytope_unary import PolytopeUnary
@@ -313,8 +314,17 @@ class Polytope(PolytopeUnary, PolytopeBinary, PolytopeContainment):
 
     @property
     def n_vertices(self) -> int:
-        """Number of stored vertices."""
-        return self.vertices.shape[0]
+        """Number of extreme points (what a report calls vertices).
+
+        :attr:`vertices` holds every generator that could not be proved
+        redundant, so it may include near-duplicates of a vertex that rounding
+        cannot separate; this count merges them (Qhull at its precision). For an
+        unbounded or lower-dimensional set it is the number of stored vertices.
+        Informational only: nothing sound depends on it.
+        """
+        if self.rays.shape[0]:
+            return self.vertices.shape[0]
+        return count_extreme(self.vertices)
 
     def __repr__(self) -> str:
         try:

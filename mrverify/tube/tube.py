@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from mrverify.errors import SetError
 from mrverify.sets import Polytope
 from mrverify.sets.core import add_up
 from mrverify.tube._arrays import as_matrix, as_square, convex_hull, power_rows
@@ -184,7 +185,7 @@ def tube_polytopes(A_K: Any, W: Any, N: int, *, max_vertices: int | None = None,
 def _count_vertices(P: Polytope) -> int:
     try:
         return int(P.n_vertices)
-    except Exception:  # noqa: BLE001 - a count for the report only; -1 = not enumerated
+    except SetError:  # a count for the report only; -1 = not enumerated
         logger.info("tube_polytopes: vertex enumeration of a template bound failed")
         return -1
 

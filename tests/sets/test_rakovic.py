@@ -89,3 +89,9 @@ def test_f10_is_contained_in_itself_and_a_bigger_sum(F10: Polytope) -> None:
     bigger = F10 + np.linalg.matrix_power(A_K, 10) @ Polytope.from_box(lower=[-1, -1], upper=[1, 1])
     assert F10 <= bigger
     assert not bigger <= F10
+
+
+def test_reported_vertex_count_is_of_extreme_points(F10: Polytope) -> None:
+    """65 generators are kept (near-duplicates cannot be proved redundant); 40 are extreme."""
+    assert F10.vertices.shape[0] > 40
+    assert F10.n_vertices == 40

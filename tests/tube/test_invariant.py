@@ -197,6 +197,7 @@ def test_rakovic_2005_example():
     r = mrpi_outer(A_K, W, eps=5e-5)
     assert r.status == "converged" and r.s == 10
     assert r.alpha == pytest.approx(1.92e-5, rel=0.01)
+    assert r.set.n_vertices == 40      # extreme points, not the 66 generators kept
     # exact vertices of F_s = ⊕_{i<s} A^i W (4s = 40 of them)
     Aq = [[Fraction(x) for x in row] for row in A_K]
     sq = [(Fraction(a), Fraction(b)) for a in (-1, 1) for b in (-1, 1)]
