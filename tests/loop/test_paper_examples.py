@@ -91,7 +91,31 @@ def test_example2_proposed_keeps_theta_linear_mpc_violates_and_reports(pub2):
     failures = linear.events_of("planner_failure")
     assert failures and failures[0].t == pytest.approx(0.3)
     assert "Infeasible" in failures[0].message
-    assert linear.events_of("reset_outside_X_d")
+    (outside,) = linear.events_of("reset_outside_X_d")
+    assert outside.t == pytest.approx(0.3) and outside.message.endswith(": theta <= 0.78")
+
+
+def test_example2_monitors_report_the_first_crossing_of_linear_mpc(pub2):
+    """Issue 6: the monitors see |theta| = 0.78 crossed at 0.281 s, between the resets at 0.2
+    and 0.3 s; at the reset at 0.3 s Property 3 fails on the same constraint."""
+    design, (proposed, linear) = pub2
+    res = monitor_properties(linear, design)
+    flow = res["X_d_every_sample"]
+    assert not flow.passed and flow.first_where == "theta <= 0.78 (x in X_d)"
+    assert flow.first_t == pytest.approx(0.281, abs=1e-3)
+    i = flow.first_index
+    assert abs(linear.x[i, 2]) > 0.78 and np.all(np.abs(linear.x[:i, 2]) <= 0.78)
+    p3 = res["property_3"]
+    assert not p3.passed and p3.first_t == pytest.approx(0.3) and p3.first_index == 3
+    assert p3.first_where == "theta <= 0.78 (x^+ in X_d at reset)"
+    assert p3.worst_margin == pytest.approx(0.78 - linear.x_plus[3, 2], abs=1e-12)
+    assert p3.summary().startswith("Property 3 (high-level safety): VIOLATED, first at "
+                                   "t = 0.300 s: theta <= 0.78 (x^+ in X_d at reset)")
+    # the proposed strategy stays inside at every sample: closest approach 0.777 at 0.449 s
+    ok = monitor_properties(proposed, design)["X_d_every_sample"]
+    assert ok.passed and ok.first_t is None
+    assert ok.worst_margin == pytest.approx(0.78 - 0.7766, abs=1e-4)
+    assert ok.t == pytest.approx(0.449, abs=1e-3)
 
 
 def test_example2_paper_parameters_stay_far_from_the_bound(paper2):
@@ -100,11 +124,28 @@ def test_example2_paper_parameters_stay_far_from_the_bound(paper2):
     assert np.max(np.abs(proposed.x[:, design.states.index("theta")])) < 0.3
 
 
+# worst margins of Property 3 along the proposed strategy (x^+ in X_d and v in V at resets)
+PROPERTY_3 = {"pub1": (3.199, "v_x <= 5 (x^+ in X_d at reset)"),
+              "paper1": (18.075, "w <= 20 (v in V at reset)"),
+              "pub2": (0.0, "w >= -25 (v in V at reset)"),       # v on the bound at t = 0
+              "paper2": (0.7014, "theta <= 0.78 (x^+ in X_d at reset)")}
+
+
 @pytest.mark.parametrize("which", ["pub1", "paper1", "pub2", "paper2"])
-def test_property_2_and_every_solve_accounted_for(which, request):
+def test_properties_1_to_4_and_every_solve_accounted_for(which, request):
     design, runs = request.getfixturevalue(which)
     proposed = runs[0]
     props = monitor_properties(proposed, design, tol=1e-6)
+    # Property 1: X_c = R^n, U = R^d and no h_x in these designs: every point is finite, and
+    # that is all there is to check
+    p1 = props["property_1"]
+    assert p1.passed and p1.worst_margin == np.inf and p1.where == "nothing to check"
+    assert p1.checked == 2 * len(proposed.t) + len(proposed.plan_t)
+    p3 = props["property_3"]
+    margin, where = PROPERTY_3[which]
+    assert p3.passed and p3.where == where and p3.first_t is None
+    assert p3.worst_margin == pytest.approx(margin, abs=1e-3)
+    assert p3.checked == 2 * len(proposed.plan_t)
     assert props["property_2"].passed, props["property_2"]
     assert props["property_4"].passed
     n_samples = int(round(design.duration / design.low_level_period))
