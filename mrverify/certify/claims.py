@@ -42,14 +42,17 @@ DERIVED = {
 DEPENDS: dict = {}   # filled from the claims themselves; kept for callers that list the graph
 
 _CTX: CertContext | None = None       # the context of the current run (inherited by workers)
+_A2 = True                            # use the Assumption 2 methods of this run
 
 
-def _placeholder_a2(design: Any, sets: Any) -> list[dict]:
+def _placeholder_a2(design: Any, sets: Any, use_methods: bool = True) -> list[dict]:
     """``assumption_2`` and ``sampled_data``, from the Assumption 2 issue's module when present."""
-    try:
-        from mrverify.certify.assumption2 import claims as a2_claims
-    except ImportError:
-        a2_claims = None
+    a2_claims = None
+    if use_methods:
+        try:
+            from mrverify.certify.assumption2 import claims as a2_claims
+        except ImportError:
+            a2_claims = None
     if a2_claims is not None:
         return list(a2_claims(design, sets, budget=None))
     return [
@@ -83,7 +86,7 @@ def _run(name: str) -> Any:
     elif name == "property_4":
         out = claim_property_4(ctx)
     elif name == "assumption_2":
-        out = _placeholder_a2(ctx.design, ctx.sets)
+        out = _placeholder_a2(ctx.design, ctx.sets, _A2)
     else:
         raise ValueError(f"unknown independent claim {name!r}")
     return out, time.perf_counter() - t0
@@ -153,7 +156,7 @@ def _solvers() -> list:
 
 
 def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] | None = None,
-            design_path: str | None = None) -> dict:
+            design_path: str | None = None, assumption2: bool = True) -> dict:
     """The certificate (a dict in the ``mrverify-certificate/1`` format) of ``design``.
 
     Parameters
@@ -165,12 +168,15 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
         Called with each claim as soon as it is known.
     design_path : str, optional
         The path recorded in the certificate (default: ``design.path``).
+    assumption2 : bool
+        Use the Assumption 2 methods (issue 10) when installed; ``False`` writes the
+        ``inconclusive`` placeholders (benchmarks of the rest).
     """
-    global _CTX
+    global _CTX, _A2
     t0 = time.perf_counter()
     ctx = build_context(design)
     logger.info("%s: sets and enclosure in %.2f s", design.name, time.perf_counter() - t0)
-    _CTX = ctx
+    _CTX, _A2 = ctx, bool(assumption2)
     results: dict = {}
     try:
         if workers > 1:
@@ -183,7 +189,7 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
             for name in INDEPENDENT:
                 results[name] = _run(name)
     finally:
-        _CTX = None
+        _CTX, _A2 = None, True
     by_id: dict = {}
 
     def add(c: dict, seconds: float) -> None:
