@@ -119,7 +119,7 @@ def assert_properties(design, trial: TrialInput | tuple | None = None, *,
         trial = TrialInput(tuple(float(v) for v in ev.design.initial_state), (0.0,) * n, None, None)
     elif not isinstance(trial, TrialInput):
         trial = TrialInput(tuple(float(v) for v in trial), (0.0,) * n, None, None)
-    (traj,) = ev.simulate([trial])
+    (traj,) = ev.simulate([trial], vector_min=4)     # one trial: the scalar loop, faster
     rob = robustness(traj, ev.design, tol=tol, attacked=ev.setup.attacked)
     first = rob.first_violation()
     if first is not None:

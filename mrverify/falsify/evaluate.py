@@ -90,10 +90,9 @@ class Evaluator:
     def __init__(self, setup: Setup) -> None:
         self.setup = setup
         self.design = design = load_design(setup.design_path)
-        built = [build_controller(design, setup.controller) for _ in range(max(1, setup.lanes))]
-        self.planners = [b[0] for b in built]
-        self.low_level = built[0][1]
-        self.label = built[0][2]
+        planner, self.low_level, self.label = build_controller(design, setup.controller)
+        self.planners = [planner] + [_clone(planner, design, setup.controller)
+                                     for _ in range(max(1, setup.lanes) - 1)]
         self._space: AttackSpace | None = None
 
     @property
@@ -108,8 +107,12 @@ class Evaluator:
                                       errors=self.setup.attacks_errors, box=self.setup.box)
         return self._space
 
-    def simulate(self, inputs: list[TrialInput]) -> list[Trajectory]:
-        """The trajectories of ``inputs`` (at most ``lanes`` of them), one batch."""
+    def simulate(self, inputs: list[TrialInput], *, vector_min: int = 1) -> list[Trajectory]:
+        """The trajectories of ``inputs`` (at most ``lanes`` of them), one batch.
+
+        ``vector_min=1`` (campaigns, replays): always the vectorised path, so a
+        trial's numbers do not depend on the batch it ran in.
+        """
         if len(inputs) > len(self.planners):
             raise ValueError(f"at most {len(self.planners)} trials per batch, got {len(inputs)}")
         n = self.design.n
@@ -123,7 +126,8 @@ class Evaluator:
                 if t.reset_k is not None:
                     reset[b, t.reset_k] = t.reset_e
         return simulate_batch(self.design, self.planners, self.low_level, x0, initial_error=e0,
-                              reset_error=reset, duration=self.setup.duration, vector_min=1)
+                              reset_error=reset, duration=self.setup.duration,
+                              vector_min=vector_min)
 
     def run(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
         """Decode and simulate ``(index, source, theta)`` jobs, in batches of ``lanes``.
@@ -146,6 +150,24 @@ class Evaluator:
                 out.append(TrialResult(i, src, tuple(theta), inp, rob, trajectory_digest(traj),
                                        bool(traj.stopped)))
         return out
+
+
+def _clone(planner, design, controller: str):
+    """Another planner like ``planner`` without recomputing its sets (the tube MPC and the
+    linear MPC baseline are rebuilt from their sets and weights; others through the registry)."""
+    from mrverify.control.baselines import LinearMpc
+    from mrverify.control.tube_mpc import TubeMpc
+
+    def tube(p: TubeMpc) -> TubeMpc:
+        w = p.weights
+        return TubeMpc(p.sets, Q=w.Q, R=w.R, Q_F=w.Q_F, goal=w.goal, period=p.period,
+                       backend=p.backend, convention=w.convention, name=p.name)
+
+    if type(planner) is TubeMpc:
+        return tube(planner)
+    if type(planner) is LinearMpc:
+        return LinearMpc(tube(planner._mpc), tightening=planner.tightening)
+    return build_controller(design, controller)[0]
 
 
 @contextlib.contextmanager

@@ -1,0 +1,136 @@
+"""Simulation throughput for falsification (issue 9's performance items), ratios in one run.
+
+1. One trial, Example 1 (paper parameters) proposed strategy: the marginal
+   rate ``(40 s - 10 s) / (wall(40 s) - wall(10 s))`` so start-up cancels,
+   with and without writing the trajectory CSV.
+2. Campaigns on Example 2 (published-code parameters), proposed strategy:
+   simulated seconds per wall second, serial unbatched (``loop.hybrid``, one
+   trial after the other) against batched (``loop.batch``) in one process and
+   a campaign (``falsify.campaign``, random trials) on ``--workers`` processes,
+   with its start-up (imports, sets, planners per worker) and marginal
+   (the difference between 3N and N trials, so start-up cancels).
+3. Cost per trial-second as the planner rate and the horizon grow (batched).
+
+The machine's cores may be shared: every figure is a ratio measured in the
+same run, and absolute rates vary with load.
+
+Run: ``python benchmarks/bench_falsify.py [--trials 64] [--workers 2] [--batch 32]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mrverify.control.registry import build_controller
+from mrverify.design import load_design
+from mrverify.falsify.campaign import run_campaign
+from mrverify.falsify.evaluate import Evaluator, Setup, default_attacked
+from mrverify.loop.batch import simulate_batch
+from mrverify.loop.hybrid import simulate
+
+SEGWAY = Path(__file__).resolve().parents[1] / "examples" / "segway"
+EX1 = SEGWAY / "example1.toml"
+EX2 = SEGWAY / "published-code" / "example2.toml"
+
+
+def _wall(fn) -> float:
+    tic = time.perf_counter()
+    fn()
+    return time.perf_counter() - tic
+
+
+def one_trial() -> None:
+    design = load_design(EX1)
+    planner, low, _ = build_controller(design, "proposed")
+
+    def single(T, write):
+        planner.reset()
+        tic = time.perf_counter()
+        traj = simulate(design, planner, low, duration=T)
+        if write:
+            traj.to_csv(Path(tempfile.mkdtemp()) / "traj.csv", design)
+        return time.perf_counter() - tic
+
+    single(1.0, False)
+    print("1. one trial, Example 1 proposed, loop.hybrid (marginal rate, 40 s - 10 s)")
+    for write in (False, True):
+        t10 = min(single(10.0, write) for _ in range(2))
+        t40 = min(single(40.0, write) for _ in range(2))
+        print(f"   {'with' if write else 'without'} writing the CSV: 10 s: {t10:.3f} s, "
+              f"40 s: {t40:.3f} s, marginal {30.0 / (t40 - t10):.0f}x real time")
+
+
+def _starts(design, count, seed=0):
+    rng = np.random.default_rng(seed)
+    x0 = np.tile(design.initial_state, (count, 1))
+    x0[:, 0] = rng.uniform(-3.0, 3.0, count)
+    return x0
+
+
+def campaigns(trials: int, workers: int, batch: int) -> None:
+    design = load_design(EX2)
+    T = design.duration
+    x0 = _starts(design, trials)
+    planner, low, _ = build_controller(design, "proposed")
+    lanes = Evaluator(Setup(str(EX2), "proposed", T, batch, 1e-6, default_attacked("proposed")))
+    serial = _wall(lambda: [(planner.reset(), simulate(design, planner, low, duration=T, x0=x))
+                            for x in x0])
+    one = _wall(lambda: [simulate_batch(design, lanes.planners, low, x0[s:s + batch], duration=T,
+                                        vector_min=1) for s in range(0, trials, batch)])
+
+    def campaign(count):
+        return _wall(lambda: run_campaign(str(EX2), controller="proposed", trials=count, seed=0,
+                                          workers=workers, batch=batch, optimiser="none",
+                                          duration=T))
+
+    small, large = campaign(trials), campaign(3 * trials)
+    print(f"2. Example 2 proposed, trials of {T:g} s")
+    base = trials * T / serial
+    for name, sims, wall in (
+            (f"serial unbatched (loop.hybrid), {trials} trials", trials, serial),
+            (f"batched, 1 process, batch {batch}, {trials} trials", trials, one),
+            (f"campaign, {workers} workers, {trials} trials, with start-up", trials, small),
+            (f"campaign, {workers} workers, marginal ({3 * trials} - {trials})", 2 * trials,
+             large - small)):
+        rate = sims * T / wall
+        print(f"   {name:52s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x")
+    traj = simulate(design, planner, low, duration=T, x0=x0[0])
+    print(f"   one trial's planner calls: {traj.plan_call_time.sum():.3f} s of {traj.wall_time:.3f} s "
+          f"({len(traj.plan_t)} Clarabel solves per {T:g} s)")
+
+
+def scaling(batch: int) -> None:
+    design = load_design(EX2)
+    T = 1.0
+    x0 = _starts(design, batch, seed=1)
+    print(f"3. cost per trial-second, batched ({batch} trials of {T:g} s)")
+    for rate in (10.0, 20.0):
+        for N in (10, 20, 40):
+            built = [build_controller(design, "proposed", rate_hz=rate, horizon=N)
+                     for _ in range(batch)]
+            wall = _wall(lambda b=built: simulate_batch(design, [p for p, _, _ in b], b[0][1], x0,
+                                                        duration=T, vector_min=1))
+            print(f"   planner {rate:4.0f} Hz, N = {N:3d}: {1e3 * wall / (batch * T):6.2f} ms "
+                  f"per trial-second")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--trials", type=int, default=64)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--batch", type=int, default=32)
+    args = p.parse_args()
+    logging.getLogger("mrverify").setLevel(logging.ERROR)
+    one_trial()
+    campaigns(args.trials, args.workers, args.batch)
+    scaling(args.batch // 2)
+
+
+if __name__ == "__main__":
+    main()
