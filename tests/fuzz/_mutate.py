@@ -18,7 +18,7 @@ from pathlib import Path
 from hypothesis import strategies as st
 
 ROOT = Path(__file__).resolve().parents[2]
-EXAMPLES = sorted((ROOT / "examples" / "segway").rglob("*.toml"))
+EXAMPLES = sorted((ROOT / "examples").rglob("*.toml"))
 TREES = [tomllib.loads(p.read_text()) for p in EXAMPLES]
 
 EXTREME_NUMBERS = [0, -0.0, 1, -1, 2, 0.5, 1e-3, 1e308, -1e308, 5e-324, -5e-324, 2.2250738585072014e-308,

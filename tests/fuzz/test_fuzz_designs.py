@@ -7,6 +7,7 @@ the slow run (``python -m pytest -m slow tests/fuzz -s`` prints the count).
 from __future__ import annotations
 
 import os
+import time
 import tomllib
 
 import pytest
@@ -18,19 +19,26 @@ from mrverify.errors import MrverifyError
 from ._mutate import TREES, mutated_design, to_toml
 
 DEADLINE_MS = 5000  # per example, on a loaded 2-core machine; one load takes ~0.1 s
-COUNTS = {"examples": 0, "loaded": 0, "refused": 0}
+COUNTS = {"examples": 0, "loaded": 0, "refused": 0, "foreign": 0, "overruns": 0}
 
 
 def _load_once(raw: bytes) -> None:
     COUNTS["examples"] += 1
+    start = time.perf_counter()
     try:
         load_design_bytes(raw, "fuzz.toml")
     except MrverifyError as exc:
         assert str(exc), "an error without a message"
         assert len(str(exc)) < 2000, "a message that repeats the input"
         COUNTS["refused"] += 1
+    except BaseException:
+        COUNTS["foreign"] += 1
+        raise
     else:
         COUNTS["loaded"] += 1
+    finally:
+        if time.perf_counter() - start > DEADLINE_MS / 1000:
+            COUNTS["overruns"] += 1
 
 
 def test_writer_round_trips_the_examples():
@@ -58,6 +66,9 @@ def test_fuzz_loader_slow(raw):
 def test_fuzz_slow_count_is_printed(capsys):
     """Runs after the slow fuzz (same module, file order) and prints how many examples it saw."""
     with capsys.disabled():
-        print(f"\nfuzz: {COUNTS['examples']} mutated designs, {COUNTS['loaded']} loaded, "
-              f"{COUNTS['refused']} refused with a package error, 0 foreign exceptions, 0 overruns")
+        line = (f"\nfuzz: {COUNTS['examples']} mutated designs, {COUNTS['loaded']} loaded, "
+                f"{COUNTS['refused']} refused with a package error, {COUNTS['foreign']} foreign "
+                f"exceptions, {COUNTS['overruns']} deadline overruns")
+        print(line)  # noqa: T201 - the count is what the slow run reports
     assert COUNTS["examples"] >= 2000
+    assert COUNTS["foreign"] == 0 and COUNTS["overruns"] == 0
