@@ -71,3 +71,43 @@ def test_same_seed_same_report_serial_or_two_workers():
     assert json.dumps(serial, sort_keys=True) == json.dumps(parallel, sort_keys=True)
     other = report_json(run_campaign(EX2, workers=1, **{**kw, "seed": 12}))
     assert other["trials"] != serial["trials"]
+
+
+DI = str(Path(__file__).resolve().parents[2] / "examples" / "double-integrator"
+         / "double-integrator.toml")
+
+
+def test_no_safety_violation_on_a_design_whose_certificate_proves_theorem_1():
+    """certificates/double-integrator.json proves theorem_1 (constraints: Properties 1 and 3);
+    its sampled-data claim is inconclusive, and the campaign shows why: from errors on the
+    boundary of S_e the 1 kHz zero-order hold lets h_e dip slightly below 0 (Property 2)."""
+    report = run_campaign(DI, controller="proposed", trials=16, seed=0, batch=8, duration=2.0)
+    assert len(report.trials) == 16
+    for p in ("property_1", "property_3"):
+        assert report.worst_violation(p) is None, p
+        assert report.worst(p).robustness.properties[p].margin >= -1e-6
+    assert report.worst("property_2").robustness.properties["property_2"].margin > -1e-3
+
+
+def test_interrupt_keeps_the_trials_done_and_says_so(tmp_path):
+    def interrupt(report):
+        raise KeyboardInterrupt
+
+    report = run_campaign(EX2, controller="linear-mpc", trials=20, seed=0, batch=4,
+                          duration=0.3, progress=interrupt)
+    assert report.interrupted and len(report.trials) == 4
+    data = report_json(report)
+    assert data["interrupted"] and data["trials_run"] == 4
+    write_junit(tmp_path / "j.xml", data)
+    camp = ET.parse(tmp_path / "j.xml").getroot().find("testsuite/testcase[@name='campaign']")
+    assert camp.find("error") is not None
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(trials=0), "positive"),
+    (dict(random_fraction=0.0), "random_fraction"),
+    (dict(optimiser="bfgs"), "optimiser"),
+])
+def test_campaign_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        run_campaign(EX2, **kwargs)
