@@ -166,7 +166,7 @@ def read_error_sets(st: Table, states: tuple[str, ...]) -> tuple[ErrorSetSpec, O
         e_vec = sympy.Matrix(e_syms)
         P_rat = sympy.Matrix(n, n, lambda i, j: sympy.Rational(P[i][j].numerator, P[i][j].denominator))
         h_e = sympy.expand(sympy.Integer(1) - (e_vec.T * P_rat * e_vec)[0, 0])
-        S_e = ErrorSetSpec("ellipsoid", h_e, Q_e)
+        S_e = ErrorSetSpec("ellipsoid", h_e, Q_e, tuple(tuple(row) for row in P))
         center, rho = [Fraction(0)] * n, Fraction(1)
     else:
         try:

@@ -81,12 +81,15 @@ class ErrorSetSpec:
 
     ``kind`` is ``"ellipsoid"`` (then ``Q_e`` is set and h_e = 1 - e' Q_e e)
     or ``"expression"`` (then ``h_e`` is a sympy expression in the error
-    symbols ``e_<state>``).
+    symbols ``e_<state>``). ``Q_e_exact`` is Q_e in rationals from the file's
+    decimals (``diag(1 / a_i^2)`` for semi-axes ``a``), for an ellipsoid;
+    ``h_e`` has exactly these coefficients.
     """
 
     kind: str
     h_e: sympy.Expr
     Q_e: np.ndarray | None = None
+    Q_e_exact: tuple[tuple[Fraction, ...], ...] | None = field(default=None, compare=False)
 
 
 @dataclass(frozen=True)

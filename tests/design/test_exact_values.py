@@ -43,6 +43,13 @@ def test_exact_is_read_only_and_outside_equality():
     assert fields["exact"].compare is False and fields["h_x_affine"].compare is False
 
 
+def test_exact_Q_e_from_semi_axes():
+    d = load_design(PUB1)
+    diag = (F(25), F(100), F(10000), F(100))  # semi-axes 0.2, 0.1, 0.01, 0.1
+    assert d.S_e.Q_e_exact == tuple(tuple(diag[i] if i == j else F(0) for j in range(4)) for i in range(4))
+    assert F(1 / 0.1**2) != 100  # the float Q_e is not the decimal one
+
+
 def test_infinite_bounds_stay_floats():
     text = EX1.read_text().replace('X_d = "unbounded"', "X_d = { bounds = { theta = [-inf, 0.78] } }")
     d = load_design_bytes(text.encode(), "t.toml")
