@@ -142,8 +142,9 @@ def parse_q(s: str) -> Fraction:
     """Inverse of :func:`qs` (strict: integers or ``p/q``, no decimals or exponents)."""
     if not isinstance(s, str):
         raise TypeError(f"expected a rational string such as \"-7399/1000\", got {s!r}")
-    num, _, den = s.partition("/")
-    for part in (num, den) if den else (num,):
-        if not part.lstrip("-").isdigit():
-            raise ValueError(f"expected a rational string such as \"-7399/1000\", got {s!r}")
-    return Fraction(int(num), int(den)) if den else Fraction(int(num))
+    num, slash, den = s.partition("/")
+    digits = num[1:] if num.startswith("-") else num
+    if not (digits.isascii() and digits.isdigit()) or (
+            slash and not (den.isascii() and den.isdigit() and int(den) > 0)):
+        raise ValueError(f"expected a rational string such as \"-7399/1000\", got {s!r}")
+    return Fraction(int(num), int(den)) if slash else Fraction(int(num))

@@ -137,3 +137,30 @@ def test_same_certificate_for_any_worker_count():
         return cert
 
     assert strip(certify(design, workers=1)) == strip(certify(design, workers=2))
+
+
+DI = (ROOT / "examples" / "double-integrator" / "double-integrator.toml").read_text()
+VARIANTS = {   # features of the design format the certificate must carry exactly
+    "lqr-gain": DI.replace('gain = [[-1.0, -1.5]]\nconvention = "plus"',
+                           'lqr = { Q = [1.0, 1.0], R = [1.0] }'),
+    "affine-reset": DI.replace("[sets]", "[reset]\nT = [[0.9, 0.0], [0.0, 0.9]]\n"
+                                         "p = [0.01, 0.0]\n\n[sets]"),
+    "affine-h_x": DI.replace("V = { lower", 'h_x = "4 - p - v"\nV = { lower'),
+    "minus-gain": DI.replace('gain = [[-1.0, -1.5]]\nconvention = "plus"',
+                             'gain = [[1.0, 1.5]]\nconvention = "minus"'),
+}
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+def test_design_features_proved_and_checked(name, tmp_path):
+    design_file = tmp_path / f"{name}.toml"
+    design_file.write_text(VARIANTS[name])
+    cert = certify(load_design(design_file), assumption2=False)
+    got = _status(cert)
+    for cid in ("S_e_outer", "tube", "terminal_set_rpi", "assumption_1", "assumption_3",
+                "mpc_initial_feasibility", "property_3", "property_4"):
+        assert got[cid] == P, (name, cid, got[cid])
+    assert got["assumption_2"] == INC and got["theorem_1"] == INC
+    out = tmp_path / "c.json"
+    write_certificate(out, cert)
+    assert main(["-q", "check", str(out), "--design", str(design_file)]) == 1
