@@ -62,9 +62,11 @@ def test_example1_paper_parameters_do_not_reach_goal_in_10_s(paper1):
     no overshoot, but p_x is still about 3 cm from the goal after 10 s (README)."""
     design, (proposed, linear) = paper1
     mp = metrics(proposed, design)
-    assert mp.overshoot == 0.0
-    assert 0.01 < mp.final_error < 0.1
-    assert metrics(linear, design).overshoot == 0.0
+    ml = metrics(linear, design)
+    assert mp.overshoot == 0.0 and ml.overshoot == 0.0
+    assert mp.final_error == pytest.approx(0.0301, abs=5e-4)      # README: 3 cm from the goal
+    assert ml.final_error == pytest.approx(0.0301, abs=5e-4)      # as is 2 Hz linear MPC
+    assert mp.settling_time == np.inf
 
 
 def test_example1_inputs_piecewise_constant_and_1khz(pub1):
@@ -121,7 +123,7 @@ def test_example2_monitors_report_the_first_crossing_of_linear_mpc(pub2):
 def test_example2_paper_parameters_stay_far_from_the_bound(paper2):
     """The paper's weights make the 10 Hz planner so gentle that theta stays far below 0.78."""
     design, (proposed,) = paper2
-    assert np.max(np.abs(proposed.x[:, design.states.index("theta")])) < 0.3
+    assert np.max(np.abs(proposed.x[:, design.states.index("theta")])) < 0.08   # README
 
 
 # worst margins of Property 3 along the proposed strategy (x^+ in X_d and v in V at resets)

@@ -161,3 +161,23 @@ def test_published_tube_position_row_at_k10():
     row = int(np.flatnonzero(np.all(ds.state_rows == np.eye(4)[0], axis=1))[0])
     assert ds.state_support[10, row] == pytest.approx(3.37, abs=5e-3)
     assert abs(load(0.5, "x_tightening")[0, 10]) == pytest.approx(2.78, abs=5e-3)
+
+
+@pytest.mark.parametrize("name, period, ab, x, u", [
+    ("example1.toml", 0.5, 4.19e-5, 1.205e-5, 5.35e-5),
+    ("example2.toml", 0.1, 2.55e-5, 8.13e-5, 3.81e-4),
+])
+def test_published_model_and_tube_match_the_published_code(name, period, ab, x, u):
+    """Finding 2: A_bar, B_bar against MPC_A_B.txt (largest relative error) and the supports of
+    E_k along v, theta, omega and along K against x_tightening.txt, u_tightening.txt (largest
+    absolute error; the files keep 5 significant digits)."""
+    ds = compute_sets(load_design(SEGWAY / "published-code" / name))
+    ref = load(period, "MPC_A_B")
+    err = np.abs(np.hstack([ds.A_bar, ds.B_bar]) - ref)[ref != 0] / np.abs(ref[ref != 0])
+    assert err.max() == pytest.approx(ab, rel=0.01)
+    rows = [int(np.flatnonzero(np.all(ds.state_rows == np.eye(4)[i], axis=1))[0]) for i in (1, 2, 3)]
+    x_err = np.abs(ds.state_support[:, rows].T + load(period, "x_tightening")[1:]).max()
+    assert x_err == pytest.approx(x, rel=0.01)
+    r = int(np.flatnonzero(ds.input_rows[:, 0] > 0)[0])
+    u_err = np.abs(ds.input_support[:, r] + load(period, "u_tightening")).max()
+    assert u_err == pytest.approx(u, rel=0.01)
