@@ -8,8 +8,7 @@ integrated with numpy arrays (RK4, 2 sub-steps, like the fast loop). The
 straightforward loop runs ``--slow-seconds`` (default 1 s) and is extrapolated
 linearly to the full duration; its inputs are checked against the fast loop's.
 
-The planner is ``TubeMpc.from_design`` when it can be built, otherwise a test
-double (discrete LQR at the planner period, x_bar = x); the table says which.
+The planner is ``TubeMpc.from_design`` (the tube MPC on ``compute_sets``).
 
 Run: ``python benchmarks/bench_closed_loop.py [--repeats 5] [--slow-seconds 1]``.
 """
@@ -23,12 +22,11 @@ from pathlib import Path
 
 import cvxpy as cp
 import numpy as np
-import scipy.linalg as sla
 import sympy
 
-from mrverify.control.base import PlanResult
 from mrverify.control.cbf_qp import CbfQp
 from mrverify.control.lie import derive_rows
+from mrverify.control.tube_mpc import TubeMpc
 from mrverify.design import load_design
 from mrverify.design.symbolic import make_symbols
 from mrverify.loop.hybrid import simulate
@@ -37,36 +35,11 @@ from mrverify.loop.integrate import PlanningFlow
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "segway" / "example1.toml"
 
 
-class LqrDouble:
-    """Stand-in planner: v = K x with the discrete LQR gain at the planner period, x_bar = x."""
-
-    name = "test double (discrete LQR, x_bar = x)"
-
-    def __init__(self, design):
-        flow = PlanningFlow(design.A, design.B, design.planner_period, 1)
-        A, B = flow.A_d, flow.B_d
-        P = sla.solve_discrete_are(A, B, np.eye(design.n), np.eye(design.d))
-        self.K = -np.linalg.solve(np.eye(design.d) + B.T @ P @ B, B.T @ P @ A)
-        self.period = design.planner_period
-
-    def plan(self, x, t):
-        start = time.perf_counter()
-        v = np.clip(self.K @ x, -20.0, 20.0)
-        return PlanResult(v, np.array(x), "optimal", True, 0.0, time.perf_counter() - start)
-
-    def reset(self):
-        pass
-
-
 def make_planner(design):
-    try:
-        from mrverify.control.tube_mpc import TubeMpc
-        planner = TubeMpc.from_design(design)
-        planner.name = "TubeMpc.from_design (real planner)"
-        return planner
-    except ImportError as exc:
-        print(f"TubeMpc not available ({exc}); using a test double")
-        return LqrDouble(design)
+    """The proposed strategy's planner: the tube MPC on the design's sets."""
+    planner = TubeMpc.from_design(design)
+    planner.name = "TubeMpc.from_design"
+    return planner
 
 
 def straightforward(design, planner, seconds):
