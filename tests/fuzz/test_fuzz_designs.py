@@ -72,3 +72,22 @@ def test_fuzz_slow_count_is_printed(capsys):
         print(line)  # noqa: T201 - the count is what the slow run reports
     assert COUNTS["examples"] >= 2000
     assert COUNTS["foreign"] == 0 and COUNTS["overruns"] == 0
+
+
+@pytest.mark.slow
+@settings(max_examples=int(os.environ.get("MRVERIFY_FUZZ_CLI_EXAMPLES", "400")), deadline=60_000,
+          database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(mutated_design())
+def test_fuzz_cli_sets_never_internal_error(raw):
+    """Through ``mrverify sets``: bad input is exit 2, a valid design computes; never exit 4 or 1."""
+    import tempfile
+    from pathlib import Path
+
+    from mrverify.cli import main
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "fuzz.toml"
+        path.write_bytes(raw)
+        code = main(["-q", "sets", str(path), "--format", "json", "-o", str(Path(tmp) / "out.json")])
+        assert code in (0, 2), f"exit {code}"
+        assert (Path(tmp) / "out.json").exists() == (code == 0)
