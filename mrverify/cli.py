@@ -87,8 +87,11 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Compute the polytopic outer bound of S_e, the tube E_k, the "
                                    "tightened constraints and the terminal set X_F of a design.")
     s.add_argument("design", help="design file (TOML)")
-    s.add_argument("--format", choices=("table", "json"), default="table")
-    s.add_argument("-o", "--output", help="write to this file (atomically) instead of stdout")
+    s.add_argument("--format", choices=("table", "json"), default=None,
+                   help="table (default) or json (INTERFACE.md keys); with -o FILE.json, json")
+    s.add_argument("-o", "--output", metavar="FILE",
+                   help="write to this file (atomically) instead of stdout; checked before the "
+                        "sets are computed")
 
     m = sub.add_parser("simulate", help="closed-loop run of a design",
                        description="Closed-loop run: the proposed strategy (tube MPC + CLF-CBF QP) "

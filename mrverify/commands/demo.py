@@ -7,6 +7,7 @@ import logging
 import sys
 from pathlib import Path
 
+from mrverify.commands._outputs import check_output_dir
 from mrverify.design import load_embedded
 from mrverify.io import atomic_write_text
 
@@ -21,11 +22,14 @@ def run_demo(args) -> int:
     from mrverify.tube.sets_for_design import compute_sets
 
     out = Path(args.out)
+    check_output_dir(out, "--out")
     design = load_embedded()
     logger.info("demo: embedded design %s (%s)", design.name, design.description)
     ds = compute_sets(design)
     atomic_write_text(out / "sets.json", json.dumps(sets_json(ds), indent=1) + "\n")
     sys.stdout.write(sets_table(ds) + "\n")
+    cert_files, cert_text = _certify_and_check(design, out)
+    sys.stdout.write(cert_text)
 
     runs, texts, all_ok = {}, [], True
     for controller in ("proposed", "linear-mpc"):
@@ -37,9 +41,36 @@ def run_demo(args) -> int:
         runs[label] = traj
     sys.stdout.write("\n".join(texts) + "\n")
     figures = design_figures(runs, design, out, stem=design.name)
-    files = [out / "sets.json", *(out / f"trajectory_{c}.csv" for c in ("proposed", "linear-mpc")),
-             *figures]
+    files = [out / "sets.json", *cert_files,
+             *(out / f"trajectory_{c}.csv" for c in ("proposed", "linear-mpc")), *figures]
     sys.stdout.write("\nfiles written:\n" + "".join(f"  {p}\n" for p in files))
-    sys.stdout.write("note: 'certify' and 'check' (certificates of Theorem 1) are not part of this "
-                     "release; nothing here is a proof of Theorem 1.\n")
+    sys.stdout.write("note: the closed-loop runs are evidence, not a proof; what is proved is what "
+                     "the certificate says and `mrverify check` verified (above).\n")
     return 0 if all_ok else 1
+
+
+def _certify_and_check(design, out: Path) -> tuple[list, str]:
+    """Certify the embedded design, check the certificate, and say what was and was not proved."""
+    from importlib import resources
+
+    from mrverify.certify import certify
+    from mrverify.check.verify import check_certificate
+    from mrverify.design import EMBEDDED_DEFAULT
+    from mrverify.format import write_certificate
+
+    design_file = out / f"{design.name}.toml"
+    raw = resources.files("mrverify.data").joinpath(f"{EMBEDDED_DEFAULT}.toml").read_bytes()
+    atomic_write_text(design_file, raw.decode("utf-8"))
+    cert_file = out / "certificate.json"
+    cert = certify(design, design_path=str(design_file))
+    write_certificate(cert_file, cert)
+    report = check_certificate(cert_file, design_file)
+    proved = [c["id"] for c in cert["claims"] if c["status"] == "proved"]
+    lines = [f"\ncertificate {cert_file}: mrverify check exit {report.exit_code}"
+             + (f" (REJECTED: {report.rejected})" if report.rejected else " (every claim verified)"),
+             "proved: " + ", ".join(proved)]
+    for c in cert["claims"]:
+        if c["status"] != "proved":
+            why = c["remaining"] if c["status"] == "inconclusive" else c["method"]
+            lines.append(f"not proved: {c['id']} ({c['status']}): {why}")
+    return [design_file, cert_file], "\n".join(lines) + "\n"

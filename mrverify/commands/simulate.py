@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 
+from mrverify.commands._outputs import check_output_dir, check_output_file
 from mrverify.design import Design, load_design
 from mrverify.studies import run_one
 
@@ -39,6 +40,9 @@ def summarise(traj, design: Design, label: str) -> tuple[str, bool]:
 
 
 def run_simulate(args) -> int:
+    # before any work: an output that cannot be written is bad input (exit 2), not a late traceback
+    check_output_file(args.output, "-o")
+    check_output_dir(args.plot, "--plot")
     if getattr(args, "replay", None):
         from mrverify.commands.falsify import run_replay
 

@@ -84,6 +84,9 @@ def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
         from mrverify.tube.sets_for_design import compute_sets
 
         sets = compute_sets(design, period=period, horizon=N)
+        if sets.terminal_rows is None:
+            logger.warning("proposed planner without a terminal constraint: X_F is %s (%s)",
+                           sets.terminal_status, sets.terminal.reason)
         return TubeMpc.from_design(design, sets), CbfQp.from_design(design), f"proposed ({rate})"
     if name == "linear-mpc":
         from mrverify.control.baselines import LinearMpc

@@ -12,6 +12,7 @@ certificate floor decides what they establish.
 from __future__ import annotations
 
 import logging
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
 
@@ -155,9 +156,19 @@ def resolve_gain(design: Design, A_bar: np.ndarray, B_bar: np.ndarray) -> np.nda
     return lqr_gain(A_bar, B_bar, g.lqr_Q, g.lqr_R, states=list(g.lqr_states))
 
 
+#: Most recent results, {(id(design), period, N, max_iter): (design, DesignSets)}.
+_RECENT: OrderedDict = OrderedDict()
+_RECENT_SIZE = 8
+
+
 def compute_sets(design: Design, *, period: float | None = None,
                  horizon: int | None = None, max_iter: int = 200) -> DesignSets:
     """Outer bound, discrete model, tube, tightening and terminal set of ``design``.
+
+    The result is immutable, so the last few are kept and returned again for the
+    same design object (``is``, not equality) and arguments: a command that needs
+    the sets for its table, its planner and its baseline computes them (and logs
+    the terminal set's outcome) once.
 
     Parameters
     ----------
@@ -171,6 +182,19 @@ def compute_sets(design: Design, *, period: float | None = None,
     """
     period = design.planner_period if period is None else float(period)
     N = design.horizon if horizon is None else int(horizon)
+    key = (id(design), period, N, int(max_iter))
+    hit = _RECENT.get(key)
+    if hit is not None and hit[0] is design:
+        _RECENT.move_to_end(key)
+        return hit[1]
+    ds = _compute(design, period, N, max_iter)
+    _RECENT[key] = (design, ds)   # the design is held, so its id is not reused meanwhile
+    while len(_RECENT) > _RECENT_SIZE:
+        _RECENT.popitem(last=False)
+    return ds
+
+
+def _compute(design: Design, period: float, N: int, max_iter: int) -> DesignSets:
     S_bar = error_set_outer(design)
     A_bar, B_bar = discretise(design.A, design.B, period)
     K = resolve_gain(design, A_bar, B_bar)
@@ -187,8 +211,8 @@ def compute_sets(design: Design, *, period: float | None = None,
                 design.name, period, N, spectral_radius(model.A_K))
     rpi = maximal_rpi(model.A_K, model.W, C, max_iter=max_iter, state_names=list(design.states))
     converged = rpi.result is SetResult.CONVERGED
-    log = logger.info if converged else logger.warning
-    log("terminal set X_F: %s%s", rpi.status, "" if converged else f" ({rpi.reason})")
+    # the record carries the outcome; the commands say it once (sets table, planner build)
+    logger.debug("terminal set X_F: %s (%s)", rpi.status, rpi.reason)
     terminal = rpi.set if converged else None
     tc = tightened_constraints(X, V, model.K, model.A_K, model.W, N, terminal=terminal)
     return DesignSets(
