@@ -65,13 +65,44 @@ class CertContext:
                 for c in range(self.n)]
 
 
-def _halfspaces(H: Any) -> QPoly:
-    A = np.asarray(H.A, dtype=float)
-    return QPoly([[_dec(v) for v in row] for row in A], [_dec(v) for v in np.asarray(H.b, float)])
+def _halfspaces(H: Any, design: Any = None, key: str | None = None,
+                names: tuple = ()) -> QPoly:
+    """A set of the design as exact rows: from ``design.exact`` at ``key`` when it is there
+    (``lower``/``upper``, ``bounds.<name>`` or ``A``/``b``, rows in the loader's order), else
+    the decimals of the loaded floats. The result is checked against the loaded rows."""
+    A, b = np.asarray(H.A, dtype=float), np.asarray(H.b, float)
+    fallback = QPoly([[_dec(v) for v in row] for row in A], [_dec(v) for v in b])
+    exact = getattr(design, "exact", None)
+    if exact is None or key is None:
+        return fallback
+    n = A.shape[1]
+    if f"{key}.A" in exact and f"{key}.b" in exact:
+        P = QPoly([[Fraction(v) for v in row] for row in exact[f"{key}.A"]],
+                  [Fraction(v) for v in exact[f"{key}.b"]])
+    else:
+        lower, upper = [None] * n, [None] * n
+        if f"{key}.lower" in exact or f"{key}.upper" in exact:
+            lower = list(exact.get(f"{key}.lower", lower))
+            upper = list(exact.get(f"{key}.upper", upper))
+        for i, name in enumerate(names):
+            lo_hi = exact.get(f"{key}.bounds.{name}")
+            if lo_hi is not None:
+                lower[i], upper[i] = lo_hi
+        rows, rhs = [], []
+        for i in range(n):
+            for sign, v in ((1, upper[i]), (-1, lower[i])):
+                if isinstance(v, Fraction | int):
+                    rows.append([Fraction(sign if j == i else 0) for j in range(n)])
+                    rhs.append(sign * Fraction(v))
+        P = QPoly(rows, rhs)
+    if P.m != A.shape[0] or (P.m and not np.allclose(P.floats()[0], A, rtol=1e-12, atol=0)
+                             or P.m and not np.allclose(P.floats()[1], b, rtol=1e-12, atol=0)):
+        return fallback
+    return P
 
 
 def _state_set(design: Any) -> QPoly:
-    X = _halfspaces(design.X_d)
+    X = _halfspaces(design.X_d, design, "sets.X_d", tuple(design.states))
     if design.h_x is None:
         return X
     from mrverify.design.symbolic import make_symbols
@@ -91,7 +122,8 @@ def _state_set(design: Any) -> QPoly:
 
 def _outer_polytope(design: Any, sets: Any) -> QPoly:
     if design.S_e_outer.kind == "given":
-        return _halfspaces(design.S_e_outer.given)
+        return _halfspaces(design.S_e_outer.given, design, "sets.S_e_outer.set",
+                           tuple(design.states))
     P = sets.S_e_outer
     return QPoly([[q(v) for v in row] for row in np.asarray(P.A, float)],
                  [q(v) for v in np.asarray(P.b, float)])
@@ -171,7 +203,7 @@ def build_context(design: Any) -> CertContext:
     S_bar = _outer_polytope(design, sets)
     S_box, S_box_ev = box_radius(S_bar)
     X = _state_set(design)
-    V = _halfspaces(design.V)
+    V = _halfspaces(design.V, design, "sets.V", tuple(design.inputs))
     KV = mat_mul(V.H, model.K) if V.m else []
     C = QPoly(X.H + KV, X.b + V.b)
     X_F = _terminal(sets, C, model.A_K.centre)
