@@ -12,8 +12,8 @@ Examples
 >>> x = to_arb(Fraction(1, 3))
 >>> upper(x) >= Fraction(1, 3) >= lower(x)
 True
->>> certainly_le(x * 3, Fraction(1))
-True
+>>> certainly_le(x, Fraction(1, 3)), certainly_le(x, Fraction(1, 2))   # 1/3 is not dyadic
+(False, True)
 """
 
 from __future__ import annotations
