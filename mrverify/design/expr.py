@@ -121,9 +121,10 @@ def parse_expression(text: object, symbols: Sequence[sympy.Symbol]) -> sympy.Exp
 
     Parameters
     ----------
-    text : str or int
-        The expression. A bare TOML integer is accepted; a bare float is not,
-        because its decimal text is gone (write it as a string, e.g. ``"0.1"``).
+    text : str, int or float read from TOML
+        The expression. A bare TOML number is accepted: an integer, or a float
+        read by the design reader, which keeps its decimal text; any other
+        float is refused, because its decimal text is gone.
     symbols : sequence of sympy.Symbol
         The names the expression may use.
 
@@ -133,10 +134,18 @@ def parse_expression(text: object, symbols: Sequence[sympy.Symbol]) -> sympy.Exp
         Outside the grammar, over a limit, an unknown name, or not a finite
         real constant where a constant is computed.
     """
+    exact = getattr(text, "exact", None)  # a TOML float read with its decimal text (design.reader)
+    if isinstance(text, float) and exact is not None:
+        text = str(exact.numerator) if exact.denominator == 1 else f"{exact.numerator}/{exact.denominator}"
+        if len(text) > LIMITS["literal_digits"] or not (exact == 0 or Fraction(1, 10**30) <= abs(exact)
+                                                        <= 10**30):
+            raise ExpressionError(f"the number {excerpt(float(exact), 30)} is outside the range "
+                                  "1e-30 <= |x| <= 1e30 (or 0)")
+        return sympy.Rational(exact.numerator, exact.denominator)
     if isinstance(text, bool) or not isinstance(text, (str, int)):
         kind = "a float (write it as a string, e.g. \"0.1\", so its decimal value is exact)" \
             if isinstance(text, float) else type(text).__name__
-        raise ExpressionError(f"expected an expression string or an integer, got {kind}")
+        raise ExpressionError(f"expected an expression string or a number, got {kind}")
     if isinstance(text, int):
         if abs(text) > LIMITS["literal_magnitude"]:
             raise ExpressionError(f"the number {excerpt(text, 30)} is outside the range |x| <= 1e30")

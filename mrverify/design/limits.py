@@ -14,8 +14,8 @@ __all__ = ["LIMITS"]
 #: The limits (expression limits are in :data:`mrverify.design.expr.LIMITS`).
 LIMITS = {
     "file_bytes": 1_000_000,          # size of the design file
-    "states": 16,                     # number of states
-    "inputs": 8,                      # number of inputs
+    "states": 8,                      # number of states (n = 8: `mrverify sets` ~15 s CPU)
+    "inputs": 4,                      # number of inputs
     "magnitude": Fraction(10**12),    # |x| of every finite number in the file
     "horizon": 500,                   # planner.horizon
     "facets": 1024,                   # sets.S_e_outer.facets

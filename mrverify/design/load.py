@@ -24,6 +24,7 @@ from mrverify.design.reader import Table, exact_of, exact_values, parse_toml
 from mrverify.design.schema import Design, GainSpec, LowLevelSpec, frozen_array
 from mrverify.design.smooth import nonfinite_on_box, singularity_at
 from mrverify.design.symbolic import ExpressionError, affine_form, linearize, make_symbols, parse
+from mrverify.design.uncertainty import read_uncertainty
 from mrverify.errors import excerpt
 
 EMBEDDED_DEFAULT = "segway-example1"
@@ -64,6 +65,7 @@ def load_design_bytes(raw: bytes, file: str) -> Design:
         raise DesignError(file, "<file>", f"is not valid TOML: {excerpt(str(detail), 200)}") from None
     top = Table(data, file)
     design = _build(top, file, hashlib.sha256(raw).hexdigest(), exact_values(data))
+    read_uncertainty(top, design)   # the optional [uncertainty] table (design/uncertainty.py)
     top.finish()
     return design
 

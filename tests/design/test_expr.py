@@ -103,6 +103,7 @@ REFUSED = [
     ("x" * (LIMITS["characters"] + 1), "the limit is"),
     (1.5, "a float"),
     (True, "got bool"),
+    (float("nan"), "a float"),
     ([1], "got list"),
     (10**31, "outside the range"),
 ]
@@ -126,3 +127,13 @@ def test_refused_with_message(text, message):
 ])
 def test_check_name(name, ok):
     assert (check_name(name) is None) is ok
+
+
+def test_toml_float_keeps_its_decimal():
+    from mrverify.design.reader import parse_toml
+
+    data = parse_toml("g = [0.1, 1e-3, 2.5e40]")
+    assert parse_expression(data["g"][0], SYMS) == R(1, 10)
+    assert parse_expression(data["g"][1], SYMS) == R(1, 1000)
+    with pytest.raises(ExpressionError, match="outside the range"):
+        parse_expression(data["g"][2], SYMS)
