@@ -152,7 +152,10 @@ def _timing(top: Table, A: np.ndarray):
     if ratio > LIMITS["steps_per_period"]:
         raise tm.error("planner_period", f"planner_period / low_level_period = {ratio}; the limit is "
                                          f"{LIMITS['steps_per_period']} low-level steps per period")
-    growth = float(np.max(np.linalg.eigvals(A).real)) * T
+    try:
+        growth = float(np.max(np.linalg.eigvals(A).real)) * T
+    except np.linalg.LinAlgError:
+        raise top.error("planning_model", "the eigenvalues of A could not be computed") from None
     if growth > math.log(LIMITS["growth"]):
         raise tm.error("planner_period", f"the planning model grows by exp({growth:.3g}) over one period "
                                          f"(max Re eig(A) * T); beyond exp({math.log(LIMITS['growth']):.3g}) "
