@@ -56,6 +56,8 @@ class Derived:
     u_lower: Fraction | None
     u_upper: Fraction | None
     q_e: sympy.Matrix
+    flow: dict
+    domain: dict
 
 
 def _bounds(A, b, k):
@@ -150,5 +152,11 @@ def derive(design) -> Derived:
         lower.append(lo)
         upper.append(hi)
         half_sq.append(sq)
+    u_sym = sympy.Symbol("u_" + design.inputs[0], real=True)
+    x_dot = f + g * (sympy.Matrix([u_sym]) + w)
+    flow = {xs[i].name: sympy.expand(x_dot[i, 0]) for i in range(len(xs))}
+    e_flow = x_dot - A * (sympy.Matrix(xs) - sympy.Matrix(es)) - B * w
+    flow.update({es[i].name: sympy.expand(e_flow[i, 0]) for i in range(len(es))})
+    domain = {s.name: (lo, hi) for s, lo, hi, sq in items if sq is None}
     return Derived(tuple(keep_names), tuple(keep_syms), tuple(lower), tuple(upper), tuple(half_sq),
-                   tuple(names), tuple(a_list), tuple(psi_list), h_e, h_x, ulo[0], uhi[0], q_e)
+                   tuple(names), tuple(a_list), tuple(psi_list), h_e, h_x, ulo[0], uhi[0], q_e, flow, domain)

@@ -15,7 +15,7 @@ from flint import arb
 from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2_derive import Derived
 
-__all__ = ["Evaluator", "walk_tree", "check_point", "check_segment"]
+__all__ = ["Evaluator", "walk_tree", "check_point", "check_segment", "root_problem"]
 
 
 class Evaluator:
@@ -202,4 +202,17 @@ def check_segment(ev: Evaluator, z0, z1, row: str, pieces: int, domain) -> str |
             return f"piece {j}: h_e >= 0 is not proved"
         if ev.der.h_x is not None and not bx.lin([(1, one)]) >= 0:
             return f"piece {j}: h_x >= 0 is not proved"
+    return None
+
+
+def root_problem(der, root) -> str | None:
+    """None when the root box contains D x (bounding box of S_e) x V, else which side does not."""
+    if len(root) != len(der.names):
+        return f"the root box has {len(root)} sides, the condition {len(der.names)} variables"
+    for name, (lo, hi), dlo, dhi, sq in zip(der.names, root, der.lower, der.upper, der.half_sq, strict=True):
+        if sq is not None:
+            if not (lo <= 0 <= hi and lo * lo >= sq and hi * hi >= sq):
+                return f"the root box side of {name} does not contain S_e's range"
+        elif not (lo <= dlo and dhi <= hi):
+            return f"the root box side of {name} does not contain [{dlo}, {dhi}]"
     return None

@@ -70,7 +70,8 @@ def test_b_zero_is_never_failed_by_branch_and_bound_and_proved_by_sos(di):
 @pytest.mark.parametrize("b", ["-1.5", "-0.5", "-0.1", "0.1", "0.5", "1.5"])
 def test_sign_of_b_decides(tmp_path, b):
     """b/c > 0 proved, b/c < 0 refuted (U = R), never the other way round."""
-    from mrverify.certify.assumption2 import Budget, claims
+    from mrverify.certify.assumption2 import Budget
+    from mrverify.certify.assumption2.claims import assumption_2_claim
     from mrverify.design import load_design
 
     from .conftest import DESIGNS
@@ -79,7 +80,7 @@ def test_sign_of_b_decides(tmp_path, b):
     path = tmp_path / "di.toml"
     path.write_text(text)
     design = load_design(path)
-    claim = claims(design, budget=Budget(boxes=20_000, seconds=20))[0]
+    claim = assumption_2_claim(design, budget=Budget(boxes=20_000, seconds=20))
     assert claim["status"] == ("proved" if float(b) > 0 else "failed")
     assert check(claim, design)[0]
 

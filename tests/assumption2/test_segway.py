@@ -6,7 +6,7 @@ from fractions import Fraction
 
 import pytest
 
-from mrverify.certify.assumption2 import claims
+from mrverify.certify.assumption2.claims import assumption_2_claim
 from mrverify.certify.assumption2.condition import derive_condition
 from mrverify.certify.assumption2.envelope import equilibrium_witness, linear_margin
 from mrverify.check.claims.assumption_2 import check
@@ -21,7 +21,7 @@ PATHS = ["example1.toml", "example2.toml", "published-code/example1.toml", "publ
 @pytest.fixture(scope="module", params=PATHS)
 def segway(request):
     design = load_design(SEGWAY / request.param)
-    return request.param, design, claims(design)[0]
+    return request.param, design, assumption_2_claim(design)
 
 
 def test_segway_assumption_2_is_refuted_and_the_checker_agrees(segway):

@@ -16,11 +16,12 @@ from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
 from mrverify.certify.assumption2.condition import Condition, derive_condition
 from mrverify.certify.assumption2.propose import propose_witness
+from mrverify.certify.assumption2.sampled import sampled_data_claim
 from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.witness import Witness
 from mrverify.errors import UnsupportedDesign
 
-__all__ = ["claims", "assumption_2_claim", "sampled_data_claim"]
+__all__ = ["claims", "assumption_2_claim"]
 
 log = logging.getLogger(__name__)
 
@@ -126,24 +127,14 @@ def assumption_2_claim(design, *, budget: Budget | None = None) -> dict:
             "evidence": evidence, "remaining": remaining}
 
 
-def sampled_data_claim(design) -> dict:
-    """The ``sampled_data`` claim: not computed yet, said so (inconclusive)."""
-    return {
-        "id": "sampled_data",
-        "statement": {"words": ("Assumption 2 with the sampled-data margin nu of the zero-order hold at the "
-                                "low-level period, so that S_e (and S_x) stay invariant on the flow"),
-                      "symbols": "forall z in I within D, v in V: exists u in U: psi_i + a_i u >= nu_i"},
-        "status": "inconclusive", "method": "none (issue 10 item 6 is not implemented)",
-        "depends_on": ["assumption_2"], "trusted": [], "seconds": 0.0, "evidence": {},
-        "remaining": ("the sampled-data margin (Lipschitz bounds of L_f h, L_g h, alpha h and a bound on "
-                      "z_dot over D) is not computed, so the zero-order hold is not covered"),
-    }
-
-
 def claims(design, sets=None, *, budget: Budget | None = None) -> list[dict]:
     """The ``assumption_2`` and ``sampled_data`` claim dicts for H5's claim assembly.
 
     ``sets`` (the design's ``DesignSets``) is not needed: the condition depends on
     the design only.
     """
-    return [assumption_2_claim(design, budget=budget), sampled_data_claim(design)]
+    try:
+        cond = derive_condition(design)
+    except UnsupportedDesign:
+        cond = None
+    return [assumption_2_claim(design, budget=budget), sampled_data_claim(design, cond, budget=budget)]

@@ -22,6 +22,7 @@ row and in neither barrier are dropped (the Segway's position, for example).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import re
@@ -84,6 +85,10 @@ class Condition:
         U as a box; None is an unbounded side.
     dropped : tuple of str
         Variables the condition provably does not depend on.
+    flow : dict
+        ``name -> d/dt`` of every x and e variable (in the symbols, ``u_<input>`` and ``v_<input>``).
+    domain : dict
+        ``name -> (lo, hi)`` of every x variable (D) and v variable (V), dropped or not.
     """
 
     names: tuple[str, ...]
@@ -96,6 +101,8 @@ class Condition:
     u_lower: tuple[Fraction | None, ...]
     u_upper: tuple[Fraction | None, ...]
     dropped: tuple[str, ...]
+    flow: dict = dataclasses.field(default_factory=dict, compare=False)
+    domain: dict = dataclasses.field(default_factory=dict, compare=False)
 
     @property
     def dim(self) -> int:
@@ -219,6 +226,12 @@ def derive_condition(design: Design) -> Condition:
         lower.append(lo)
         upper.append(hi)
     log.info("Assumption 2: %d variables kept, dropped %s", len(names), dropped or "none")
+    u = sympy.Matrix([sympy.Symbol(f"u_{s}", real=True) for s in design.inputs])
+    x_dot = f + g * (u + Vv)
+    e_dot = x_dot - A * (X - E) - B * Vv
+    flow = {s.name: sympy.expand(x_dot[i, 0]) for i, s in enumerate(x)}
+    flow.update({s.name: sympy.expand(e_dot[i, 0]) for i, s in enumerate(e)})
+    dom = {s.name: (lo, hi) for s, lo, hi in cands if not s.name.startswith("e_")}
     return Condition(names=tuple(names), symbols=tuple(syms), lower=tuple(lower), upper=tuple(upper),
                      rows=tuple(rows), h_e=h_e, h_x=h_x, u_lower=tuple(ulo), u_upper=tuple(uhi),
-                     dropped=tuple(dropped))
+                     dropped=tuple(dropped), flow=flow, domain=dom)

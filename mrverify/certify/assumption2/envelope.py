@@ -41,7 +41,7 @@ def restrict(cond: Condition, bounds: dict[str, tuple[Fraction, Fraction]]) -> C
 def scaled(cond: Condition, s: Fraction, *, prefix: str) -> Condition:
     """The variables starting with ``prefix`` (``"v_"``, ``"x_theta"``...) scaled by s about 0."""
     return restrict(cond, {n: (lo * s, hi * s) for n, lo, hi in zip(cond.names, cond.lower, cond.upper, strict=True)
-                           if n.startswith(prefix)})
+                           if n.startswith(prefix if isinstance(prefix, str) else tuple(prefix))})
 
 
 def equilibrium_witness(cond: Condition) -> Witness | None:

@@ -20,23 +20,17 @@ from fractions import Fraction
 import sympy
 
 from mrverify.check.assumption2_derive import derive
-from mrverify.check.assumption2_leaves import Evaluator, check_point, check_segment, walk_tree
+from mrverify.check.assumption2_leaves import (
+    Evaluator,
+    check_point,
+    check_segment,
+    root_problem,
+    walk_tree,
+)
 from mrverify.check.assumption2_sos import check_sos
 from mrverify.check.verdict import Verdict
 
 __all__ = ["check", "verify"]
-
-
-def _root_problem(der, root) -> str | None:
-    if len(root) != len(der.names):
-        return f"the root box has {len(root)} sides, the condition {len(der.names)} variables"
-    for name, (lo, hi), dlo, dhi, sq in zip(der.names, root, der.lower, der.upper, der.half_sq, strict=True):
-        if sq is not None:
-            if not (lo <= 0 <= hi and lo * lo >= sq and hi * hi >= sq):
-                return f"the root box side of {name} does not contain S_e's range"
-        elif not (lo <= dlo and dhi <= hi):
-            return f"the root box side of {name} does not contain [{dlo}, {dhi}]"
-    return None
 
 
 def _side(s) -> Fraction | None:
@@ -68,7 +62,7 @@ def check(claim: dict, design) -> tuple[bool, str]:
     if cond["h_e"] != str(der.h_e) or cond["h_x"] != (None if der.h_x is None else str(der.h_x)):
         return False, "condition.h_e or h_x differs from the design's"
     root = [(Fraction(lo), Fraction(hi)) for lo, hi in cond["box"]]
-    why = _root_problem(der, root)
+    why = root_problem(der, root)
     if why:
         return False, why
     evaluator = Evaluator(der)

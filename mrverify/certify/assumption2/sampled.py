@@ -1,0 +1,169 @@
+"""The ``sampled_data`` claim: Assumption 2 with the zero-order-hold margin (issue 10, item 6).
+
+The low level computes u at the samples t_k (period dt) and holds it; v is held by
+the planner. Following Breeden, Garg and Panagou (IEEE L-CSS 2022): if at every
+sample ``psi(z_k) + a(z_k) u_k >= nu`` and, on the region the state can reach within
+one period, ``|d/dt z_i| <= M_i`` and ``|d psi/d z_i| + u_max |d a/d z_i| <= L_i``, then
+on the whole period ``psi(z(t)) + a(z(t)) u_k >= psi(z_k) + a(z_k) u_k - dt sum_i L_i M_i``,
+so ``nu = dt sum_i L_i M_i`` keeps h_e (and h_x) invariant on the flow.
+
+The region is D for x (the closed loop staying in D is trusted, as for
+``assumption_2``), V for v, U for u, and the error box widened by ``delta_i >= M_i dt``
+for e (the error may leave S_e's box within a period only by that much). Bounds are
+arb enclosures maximised over a uniform grid of cells. Then branch and bound proves
+``psi - nu + a u >= 0`` on I within D (needs U bounded: with U = R the QP's input has
+no bound and the margin is infinite).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+from fractions import Fraction
+
+import sympy
+from flint import arb
+
+from mrverify.certify.assumption2.arbeval import Enclosure, ball, point
+from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
+from mrverify.certify.assumption2.condition import Condition, Row, exact
+
+__all__ = ["Margin", "sampled_margin", "sampled_data_claim"]
+
+
+def _up(x: arb) -> Fraction:
+    """A rational upper bound (6 significant digits, rounded up) of a finite ball."""
+    if not x.is_finite():
+        raise ArithmeticError("an enclosure is not finite")
+    man, exp = x.upper().man_exp()
+    q = Fraction(int(man)) * (Fraction(2) ** int(exp))
+    if q <= 0:
+        return Fraction(0)
+    k = 6 - 1 - math.floor(math.log10(q))
+    scale = Fraction(10) ** k
+    return Fraction(math.ceil(q * scale)) / scale
+
+
+def _q(x: Fraction) -> str:
+    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+
+
+@dataclasses.dataclass(frozen=True)
+class Margin:
+    """The rigorous sampled-data margin of one condition and the bounds it rests on."""
+
+    dt: Fraction
+    u_max: Fraction
+    cells: int
+    delta: tuple[Fraction, ...]
+    M: tuple[Fraction, ...]
+    L: dict
+    nu: dict
+
+
+def _region(cond: Condition, delta):
+    lo = [a - d for a, d in zip(cond.lower, delta, strict=True)]
+    hi = [b + d for b, d in zip(cond.upper, delta, strict=True)]
+    return lo, hi
+
+
+def _bounds(cond: Condition, lo, hi, cells: int, u_max: Fraction):
+    """(M, L) over the region [lo, hi] (kept variables), maximised over the grid."""
+    kept = list(cond.symbols)
+    flows = [cond.flow.get(s.name, sympy.Integer(0)) for s in kept]
+    extra = sorted({s for f in flows for s in f.free_symbols} - set(kept), key=lambda s: s.name)
+    u_syms = [s for s in extra if s.name.startswith("u_")]
+    dropped = [s for s in extra if not s.name.startswith("u_")]
+    flow_enc = Enclosure(kept + dropped + u_syms, flows)
+    exprs = [r.psi for r in cond.rows] + [r.a[0] for r in cond.rows]
+    grad_enc = Enclosure(kept, exprs)
+    fixed = [ball(*cond.domain[s.name]) for s in dropped]
+    fixed += [ball(cond.u_lower[0], cond.u_upper[0])] * len(u_syms)
+    n, m = len(kept), len(cond.rows)
+    M = [Fraction(0)] * n
+    L = [[Fraction(0)] * n for _ in range(m)]
+    U = point(u_max)
+    edges = [[lo[i] + (hi[i] - lo[i]) * Fraction(k, cells) for k in range(cells + 1)] for i in range(n)]
+    for idx in itertools.product(range(cells), repeat=n):
+        clo = [edges[i][k] for i, k in enumerate(idx)]
+        chi = [edges[i][k + 1] for i, k in enumerate(idx)]
+        X = [ball(a, b) for a, b in zip(clo, chi, strict=True)]
+        fv = flow_enc._f(*(X + fixed))
+        for i in range(n):
+            M[i] = max(M[i], _up(abs(fv[i])))
+        G = grad_enc._g(*X)
+        for r in range(m):
+            for i in range(n):
+                g = abs(G[r * n + i]) + U * abs(G[(m + r) * n + i])
+                L[r][i] = max(L[r][i], _up(g))
+    return M, L
+
+
+def sampled_margin(cond: Condition, dt: Fraction, *, max_cells: int = 4096) -> Margin:
+    """The margin nu per row (see the module docstring); U must be bounded."""
+    if cond.u_lower[0] is None or cond.u_upper[0] is None:
+        raise ValueError("the sampled-data margin needs U bounded")
+    u_max = max(abs(cond.u_lower[0]), abs(cond.u_upper[0]))
+    cells = max(1, int(max_cells ** (1 / cond.dim)))
+    is_e = [n.startswith("e_") for n in cond.names]
+    delta = [Fraction(0)] * cond.dim
+    for _ in range(6):
+        M, L = _bounds(cond, *_region(cond, delta), cells, u_max)
+        need = [mi * dt if e else Fraction(0) for mi, e in zip(M, is_e, strict=True)]
+        if all(nd <= d for nd, d in zip(need, delta, strict=True)):
+            break
+        delta = [2 * nd for nd in need]
+    else:
+        raise ArithmeticError("the widened region did not settle")
+    nu = {r.name: sum((li * mi for li, mi in zip(L[k], M, strict=True)), Fraction(0)) * dt
+          for k, r in enumerate(cond.rows)}
+    return Margin(dt, u_max, cells, tuple(delta), tuple(M), {r.name: tuple(L[k]) for k, r in enumerate(cond.rows)},
+                  nu)
+
+
+def with_margin(cond: Condition, nu: dict) -> Condition:
+    """``cond`` with every row's psi lowered by its margin."""
+    rows = tuple(Row(r.name, r.a, r.psi - sympy.Rational(nu[r.name].numerator, nu[r.name].denominator))
+                 for r in cond.rows)
+    return dataclasses.replace(cond, rows=rows)
+
+
+_STATEMENT = {
+    "words": ("with u computed at the samples of period dt and held (zero-order hold), and every CBF row "
+              "tightened by its margin nu (psi - nu + a u >= 0 at the samples), h_e (and h_x) stay "
+              "nonnegative on the flow; and such a u in U exists for every z in I within D and v in V"),
+    "symbols": "nu_i = dt sum_j L_ij M_j;  forall z in I within D, v in V: exists u in U: psi_i - nu_i + a_i u >= 0",
+}
+
+
+def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None = None) -> dict:
+    """The ``sampled_data`` claim dict (inconclusive, with the reason, where it cannot be done)."""
+    start = time.perf_counter()
+    base = {"id": "sampled_data", "statement": _STATEMENT, "depends_on": ["assumption_2"],
+            "trusted": ["the closed loop keeps x in the verification domain D",
+                        "the low level tightens its CBF rows by nu (low_level.sampled_data_margin); "
+                        "mrverify's low level does not do so yet",
+                        "v is held between planner updates", "python-flint's arb ball arithmetic is correct"]}
+    if cond is None or cond.u_lower[0] is None or cond.u_upper[0] is None:
+        return {**base, "status": "inconclusive", "method": "none", "seconds": time.perf_counter() - start,
+                "evidence": {}, "remaining": ("the margin needs a bound on u: U is unbounded and no bound on the "
+                                              "QP's solution is proved, so the zero-order hold is not covered")}
+    mg = sampled_margin(cond, exact(design.low_level_period))
+    res = branch_and_bound(with_margin(cond, mg.nu), budget or Budget(boxes=50_000, seconds=30))
+    ev = {"box": [[_q(a), _q(b)] for a, b in zip(cond.lower, cond.upper, strict=True)],
+          "dt": _q(mg.dt), "u_max": _q(mg.u_max), "cells": mg.cells, "delta": [_q(d) for d in mg.delta],
+          "M": [_q(x) for x in mg.M], "L": {k: [_q(x) for x in v] for k, v in mg.L.items()},
+          "nu": {k: _q(v) for k, v in mg.nu.items()}, "tree": list(res.nodes), "counts": dict(res.counts)}
+    method = ("Lipschitz margin of the zero-order hold (arb bounds over a grid), then interval branch and "
+              "bound on the tightened rows")
+    if res.witness is None and res.counts["open"] == 0:
+        status, remaining = "proved", None
+    else:
+        status = "inconclusive"
+        remaining = (f"with nu = {ev['nu']}, {res.counts['open']} boxes are open"
+                     + (" (a counterexample with the margin exists; the margin may be conservative)"
+                        if res.witness is not None else ""))
+    return {**base, "status": status, "method": method, "seconds": time.perf_counter() - start,
+            "evidence": ev, "remaining": remaining}

@@ -1,0 +1,143 @@
+"""Checker of the ``sampled_data`` claim (issue 10, item 6; SPEC.md, section sampled_data).
+
+The margin nu of the zero-order hold is re-verified from the checker's own
+derivation: dt is the design's low-level period, u_max bounds U, and on every cell
+of the stated uniform grid over the region (the root box, errors widened by
+delta), ``|d/dt z_i| <= M_i`` and ``|d psi_r/d z_i| + u_max |d a_r/d z_i| <= L_ri``
+(arb, natural extension); ``delta_i >= M_i dt`` for errors and
+``nu_r >= dt sum_i L_ri M_i`` exactly. Then the tree of the tightened rows
+``psi_r - nu_r + a_r u >= 0`` is walked like an ``assumption_2`` tree.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import time
+from fractions import Fraction
+
+import sympy
+from flint import arb
+
+from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
+from mrverify.check.assumption2_derive import dec, derive
+from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree
+from mrverify.check.verdict import Verdict
+
+__all__ = ["check", "verify"]
+
+_MAX_CELLS = 200_000
+
+
+def _ub(x: arb) -> Fraction | None:
+    if not x.is_finite():
+        return None
+    man, exp = x.upper().man_exp()
+    return Fraction(int(man)) * Fraction(2) ** int(exp)
+
+
+def _grid_problem(der, ev, region, M, L, u_max) -> str | None:
+    kept = list(der.symbols)
+    flows = []
+    for s in kept:
+        flows.append(der.flow.get(s.name, sympy.Integer(0)))
+    extra = sorted({t for f in flows for t in f.free_symbols} - set(kept), key=lambda t: t.name)
+    fixed = []
+    for t in extra:
+        if t.name.startswith("u_"):
+            fixed.append(q_hull(der.u_lower, der.u_upper))
+        elif t.name in der.domain and None not in der.domain[t.name]:
+            fixed.append(q_hull(*der.domain[t.name]))
+        else:
+            return f"a flow depends on {t.name}, which has no bounded range"
+    flow_tape = Tape(kept + extra, flows)
+    m = len(der.row_names)
+    grad_tape = Tape(kept, [sympy.diff(e, s) for e in list(der.row_psi) + list(der.row_a) for s in kept])
+    n, k = len(kept), int(ev["cells"])
+    if k ** n > _MAX_CELLS:
+        return f"{k}^{n} cells is more than the checker evaluates ({_MAX_CELLS})"
+    U = q_ball(u_max)
+    edges = [[lo + (hi - lo) * Fraction(j, k) for j in range(k + 1)] for lo, hi in region]
+    for idx in itertools.product(range(k), repeat=n):
+        X = [q_hull(edges[i][j], edges[i][j + 1]) for i, j in enumerate(idx)]
+        fv = flow_tape.run(X + fixed)
+        for i in range(n):
+            ub = _ub(abs(fv[i]))
+            if ub is None or ub > M[i]:
+                return f"cell {list(idx)}: |d/dt {der.names[i]}| <= M[{i}] is not proved"
+        G = grad_tape.run(X)
+        for r, name in enumerate(der.row_names):
+            for i in range(n):
+                ub = _ub(abs(G[r * n + i]) + U * abs(G[(m + r) * n + i]))
+                if ub is None or ub > L[name][i]:
+                    return f"cell {list(idx)}: the bound L[{name}][{i}] is not proved"
+    return None
+
+
+def check(claim: dict, design) -> tuple[bool, str]:
+    """``(ok, message)`` for a ``sampled_data`` claim against ``design``."""
+    status, ev = claim.get("status"), claim.get("evidence", {})
+    if not ev:
+        if status == "proved":
+            return False, "proved needs evidence"
+        return (bool(claim.get("remaining")), "no evidence") if status == "inconclusive" else \
+            (False, "failed is not accepted for sampled_data (the margin is an upper bound)")
+    if status == "failed":
+        return False, "failed is not accepted for sampled_data (the margin is an upper bound)"
+    try:
+        der = derive(design)
+    except (ValueError, ZeroDivisionError, TypeError) as exc:
+        return False, f"the checker cannot re-derive the condition: {exc}"
+    if der.u_lower is None or der.u_upper is None:
+        return False, "the margin needs U bounded"
+    dt = Fraction(ev["dt"])
+    if dt != dec(design.low_level_period):
+        return False, "dt is not the design's low-level period"
+    u_max = Fraction(ev["u_max"])
+    if u_max < max(abs(der.u_lower), abs(der.u_upper)):
+        return False, "u_max does not bound U"
+    root = [(Fraction(a), Fraction(b)) for a, b in ev["box"]]
+    why = root_problem(der, root)
+    if why:
+        return False, why
+    n = len(der.names)
+    delta = [Fraction(x) for x in ev["delta"]]
+    M = [Fraction(x) for x in ev["M"]]
+    L = {k: [Fraction(x) for x in v] for k, v in ev["L"].items()}
+    nu = {k: Fraction(x) for k, x in ev["nu"].items()}
+    if len(delta) != n or len(M) != n or set(L) != set(der.row_names) or set(nu) != set(der.row_names) \
+            or any(len(v) != n for v in L.values()):
+        return False, "delta, M, L and nu must have one entry per variable and row"
+    for name, d, mi in zip(der.names, delta, M, strict=True):
+        if name.startswith("e_") and d < mi * dt:
+            return False, f"delta of {name} is below M dt: the error may leave the region within a period"
+    for r in der.row_names:
+        if nu[r] < dt * sum((li * mi for li, mi in zip(L[r], M, strict=True)), Fraction(0)):
+            return False, f"nu[{r}] is below dt sum_i L_i M_i"
+    region = [(lo - d, hi + d) for (lo, hi), d in zip(root, delta, strict=True)]
+    why = _grid_problem(der, ev, region, M, L, u_max)
+    if why:
+        return False, why
+    shifted = dataclasses.replace(der, row_psi=tuple(
+        p - sympy.Rational(nu[r].numerator, nu[r].denominator) for r, p in zip(der.row_names, der.row_psi, strict=True)))
+    why, leaves, opened = walk_tree(Evaluator(shifted), ev["tree"], root)
+    if why:
+        return False, why
+    if status == "proved":
+        if opened:
+            return False, f"proved with {opened} open leaves"
+        return True, f"margin verified on {int(ev['cells']) ** n} cells; {leaves} leaves verified"
+    if not claim.get("remaining"):
+        return False, "inconclusive needs a remaining text"
+    return True, f"margin verified; {leaves} leaves verified, {opened} open"
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
+    start = time.perf_counter()
+    try:
+        ok, msg = check(claim, ctx.design)
+    except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, ArithmeticError) as exc:
+        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
+    status = claim.get("status", "inconclusive")
+    return Verdict(ok, status if ok else "inconclusive", f"sampled_data: {msg}", time.perf_counter() - start)

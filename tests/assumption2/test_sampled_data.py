@@ -1,0 +1,82 @@
+"""The sampled-data claim: the zero-order-hold margin, proved where U is bounded, re-checked."""
+
+from __future__ import annotations
+
+import copy
+from fractions import Fraction
+
+import pytest
+
+from mrverify.certify.assumption2 import claims
+from mrverify.check.claims.sampled_data import check
+from mrverify.design import load_design
+
+from .conftest import DESIGNS
+
+
+@pytest.fixture(scope="module")
+def bounded():
+    design = load_design(DESIGNS / "di-positive-bounded.toml")
+    return design, claims(design)[1]
+
+
+def test_margin_is_proved_with_bounded_u(bounded):
+    design, claim = bounded
+    assert claim["status"] == "proved" and claim["depends_on"] == ["assumption_2"]
+    ev = claim["evidence"]
+    dt = Fraction(ev["dt"])
+    assert dt == Fraction(1, 1000)
+    M = [Fraction(x) for x in ev["M"]]
+    # |d/dt e_v| = |u| <= 5 and |d/dt e_p| = |e_v| <= 0.756 on the widened region
+    assert M[1] >= 5 and M[0] >= Fraction(755929, 1000000)
+    nu = Fraction(ev["nu"]["h_e"])
+    L = [Fraction(x) for x in ev["L"]["h_e"]]
+    assert nu >= dt * sum(li * mi for li, mi in zip(L, M, strict=True))
+    assert 0 < nu < 1            # psi = 1 on L_g h_e = 0: the margin leaves room
+    assert check(claim, design) == (True, f"margin verified on {ev['cells'] ** 2} cells; "
+                                          f"{ev['counts']['u'] + ev['counts']['sign']} leaves verified")
+
+
+@pytest.mark.parametrize(("key", "value", "match"), [
+    ("nu", {"h_e": "1/1000"}, "nu\\[h_e\\] is below"),
+    ("M", ["1/10", "5"], "M\\[0\\] is not proved"),
+    ("dt", "1/10000", "not the design's low-level period"),
+    ("u_max", "1", "u_max does not bound U"),
+    ("delta", ["0", "0"], "delta of e_p is below"),
+])
+def test_tampered_margin_is_rejected(bounded, key, value, match):
+    import re
+
+    design, claim = bounded
+    bad = copy.deepcopy(claim)
+    bad["evidence"][key] = value
+    ok, msg = check(bad, design)
+    assert not ok and re.search(match, msg), msg
+
+
+def test_unbounded_u_is_inconclusive_and_says_why():
+    design = load_design(DESIGNS / "di-positive.toml")
+    claim = claims(design)[1]
+    assert claim["status"] == "inconclusive" and claim["evidence"] == {}
+    assert "U is unbounded" in claim["remaining"]
+    assert check(claim, design) == (True, "no evidence")
+    assert check(dict(claim, status="proved"), design) == (False, "proved needs evidence")
+
+
+def test_sampled_evidence_matches_the_schema(bounded):
+    import json
+
+    import jsonschema
+    from referencing import Registry, Resource
+
+    from mrverify.format import schema_files
+
+    docs = {name: json.loads(text) for name, text in schema_files().items()}
+    registry = Registry().with_resources((d["$id"], Resource.from_contents(d)) for d in docs.values())
+    main = docs["mrverify-certificate-1.json"]
+    validator = jsonschema.Draft202012Validator({"$ref": main["$id"] + "#/$defs/claim"}, registry=registry)
+    validator.validate(json.loads(json.dumps(bounded[1])))
+    bad = copy.deepcopy(bounded[1])
+    del bad["evidence"]["M"]
+    with pytest.raises(jsonschema.ValidationError):
+        validator.validate(bad)
