@@ -21,6 +21,7 @@ DESIGNS = (
     "examples/scalar/scalar-unstable.toml",
     "examples/scalar/scalar-infeasible-start.toml",
     "examples/scalar/scalar-expression-error-set.toml",
+    "examples/scalar/scalar-singular-dynamics.toml",
     "examples/double-integrator/double-integrator.toml",
     "examples/double-integrator/double-integrator-no-position-feedback.toml",
     "examples/double-integrator/double-integrator-outside-start.toml",
@@ -53,6 +54,8 @@ NOTES = {
     "scalar-infeasible-start": "x(0) = 1.5 violates x <= 1: the MPC is infeasible at t = 0.",
     "scalar-expression-error-set": "S_e given by an expression: S_e_outer is inconclusive "
         "(its methods belong to issue 10), so everything resting on it is inconclusive.",
+    "scalar-singular-dynamics": "f has a pole inside the verification domain: no finite "
+        "Jacobian bound exists there, so assumption_1 is inconclusive (and property_4 with it).",
     "double-integrator": "Every claim of the tube floor is proved (A_K is known exactly up to "
         "the enclosure: A is nilpotent, e^{AT} = I + A T).",
     "double-integrator-no-position-feedback": "Without position feedback no terminal set "

@@ -80,3 +80,22 @@ def test_S_e_outer_fails_with_the_facet_that_cuts_S_e():
     ok = claim_S_e_outer(SimpleNamespace(Q_e=[[Q(100)]],
                                          S_bar=QPoly([[Q(1)], [Q(-1)]], [Q(1, 10), Q(1, 10)])))
     assert ok["status"] == "proved" and ok["evidence"]["Q_e_inverse"] == [["1/100"]]
+
+
+@pytest.mark.parametrize("h, status, value", [
+    ("1 - 100*e_x**2", "proved", "1"),
+    ("-1 + 0*e_x", "failed", "-1"),
+    ("sqrt(2) - e_x**2", "inconclusive", None),
+])
+def test_property_4_decides_h_e_at_zero_exactly(h, status, value):
+    """h_e(0) >= 0 decides; the loader refuses h_e(0) <= 0, the claim must still say failed."""
+    import sympy
+
+    from mrverify.certify.error_set import claim_property_4
+
+    e = sympy.Symbol("e_x")
+    ctx = SimpleNamespace(design=SimpleNamespace(S_e=SimpleNamespace(h_e=sympy.sympify(
+        h, locals={"e_x": e}))))
+    c = claim_property_4(ctx)
+    assert c["status"] == status
+    assert c["evidence"].get("h_e_at_zero") == value

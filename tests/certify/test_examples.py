@@ -30,6 +30,8 @@ EXPECTED = {
                                                 property_3=F, theorem_1=F),
     "scalar/scalar-expression-error-set.toml": dict(S_e_outer=INC, tube=INC, property_3=INC,
                                                     theorem_1=INC, property_4=P),
+    "scalar/scalar-singular-dynamics.toml": dict(assumption_1=INC, property_4=INC, tube=P,
+                                                 terminal_set_rpi=P, theorem_1=INC),
     "double-integrator/double-integrator.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P,
                                                      assumption_1=P, assumption_3=P,
                                                      mpc_initial_feasibility=P, property_3=P,
