@@ -62,7 +62,7 @@ def load_design_bytes(raw: bytes, file: str) -> Design:
         raise DesignError(file, "<file>", "expected UTF-8 text") from None
     except (tomllib.TOMLDecodeError, RecursionError) as exc:
         detail = exc if isinstance(exc, tomllib.TOMLDecodeError) else "nested too deeply"
-        raise DesignError(file, "<file>", f"is not valid TOML: {excerpt(str(detail), 200)}") from None
+        raise DesignError(file, "<file>", f"is not valid TOML: {str(detail)[:200]}") from None
     top = Table(data, file)
     design = _build(top, file, hashlib.sha256(raw).hexdigest(), exact_values(data))
     read_uncertainty(top, design)   # the optional [uncertainty] table (design/uncertainty.py)
