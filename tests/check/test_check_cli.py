@@ -305,3 +305,18 @@ def test_simulate_skipped_when_rejected(case, capsys, tmp_path):
     report = tmp_path / "report.json"
     code, out, _ = run(capsys, path, "--simulate", "--json", report)
     assert code == 3 and "simulation" not in json.loads(report.read_text())
+
+
+def test_relative_design_path_resolves_against_the_certificate_ancestors(tmp_path, capsys,
+                                                                          monkeypatch):
+    design = _certs.copy_design(tmp_path)
+    cert = _certs.integrator(design)
+    cert["design"]["path"] = "integrator.toml"
+    deep = tmp_path / "certificates" / "sub"
+    deep.mkdir(parents=True)
+    write_certificate(deep / "c.json", cert)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    code, out, _ = run(capsys, deep / "c.json")
+    assert code == 1 and "design: SHA-256" not in out
