@@ -2,7 +2,7 @@
 
 A trial is a point ``theta`` of ``[0, 1]^p`` (random search draws it, the
 optimiser moves it). :class:`AttackSpace` decodes it into what Theorem 1
-covers, and nothing else (no ``[uncertainty]`` table is read yet):
+covers and, only when the design declares it, model uncertainty:
 
 * ``x0``: ``theta[:n]`` scaled to the box of the design's verification domain
   intersected with the single-variable rows of X_d; a point outside
@@ -17,6 +17,9 @@ covers, and nothing else (no ``[uncertainty]`` table is read yet):
   (``theta[2n+1:3n+1]``), so that ``x^-(t_k) = x_bar^-(t_k) + e``: a point of
   ``{x_bar^-} ⊕ S_e`` at which the reset Δ is applied (Property 3's premise).
 
+* with an ``[uncertainty]`` table declaring ``input_disturbance``: one constant
+  matched disturbance per trial in its box (the last entries of ``theta``).
+
 Decoding is deterministic: the same ``theta`` gives the same trial anywhere.
 """
 
@@ -28,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrverify.design.schema import Design
+from mrverify.design.uncertainty import uncertainty_of
 from mrverify.errors import UnsupportedDesign
 from mrverify.loop.barriers import h_e_function, h_x_function, halfspace_margins
 
@@ -44,19 +48,25 @@ class TrialInput:
     e0: tuple[float, ...]
     reset_k: int | None
     reset_e: tuple[float, ...] | None
+    #: the constant matched input disturbance of the trial (``[uncertainty]``), or None
+    disturbance: tuple[float, ...] | None = None
 
     def to_json(self) -> dict:
         return {"initial_state": list(self.x0), "initial_error": list(self.e0),
                 "reset": None if self.reset_k is None else {"k": self.reset_k,
-                                                              "error": list(self.reset_e)}}
+                                                              "error": list(self.reset_e)},
+                "uncertainty": {} if self.disturbance is None else {
+                    "input_disturbance": list(self.disturbance)}}
 
     @classmethod
     def from_json(cls, data: dict) -> TrialInput:
         reset = data.get("reset")
+        dist = (data.get("uncertainty") or {}).get("input_disturbance")
         return cls(tuple(float(v) for v in data["initial_state"]),
                    tuple(float(v) for v in data["initial_error"]),
                    None if reset is None else int(reset["k"]),
-                   None if reset is None else tuple(float(v) for v in reset["error"]))
+                   None if reset is None else tuple(float(v) for v in reset["error"]),
+                   None if dist is None else tuple(float(v) for v in dist))
 
 
 def _error_halfwidths(design: Design) -> np.ndarray:
@@ -123,12 +133,16 @@ class AttackSpace:
         self.resets = int(resets)
         self.halfwidths = _error_halfwidths(design) if self.errors else np.zeros(self.n)
         self.centre = self._centre()
-        self.dim = self.dimension(self.n, errors=self.errors)
+        self.disturbance = uncertainty_of(design).input_disturbance
+        self.dim = self.dimension(design, errors=self.errors)
 
     @staticmethod
-    def dimension(n: int, *, errors: bool) -> int:
-        """Entries of ``theta``: ``n`` (x0), plus ``2 n + 1`` (e0, reset index, reset error)."""
-        return n + (2 * n + 1 if errors else 0)
+    def dimension(design: Design, *, errors: bool) -> int:
+        """Entries of ``theta``: ``n`` (x0), ``2 n + 1`` with ``errors`` (e0, reset index, reset
+        error), and one per input when ``[uncertainty]`` declares an input disturbance."""
+        n = design.n
+        dist = uncertainty_of(design).input_disturbance
+        return n + (2 * n + 1 if errors else 0) + (0 if dist is None else len(dist[0]))
 
     def _admissible(self, x: np.ndarray) -> bool:
         return self._in_X_d_S_x(x) and bool(self._feasible(x))
@@ -185,12 +199,17 @@ class AttackSpace:
         if th.shape != (self.dim,):
             raise ValueError(f"theta must have {self.dim} entries, got {th.shape}")
         n = self.n
+        dist = None
+        if self.disturbance is not None:
+            lo, hi = (np.array(b, dtype=float) for b in self.disturbance)
+            th, td = th[:self.dim - len(lo)], th[self.dim - len(lo):]
+            dist = tuple((lo + td * (hi - lo)).tolist())
         x0 = self._initial_state(th[:n])
         if not self.errors:
-            return TrialInput(tuple(x0.tolist()), (0.0,) * n, None, None)
+            return TrialInput(tuple(x0.tolist()), (0.0,) * n, None, None, dist)
         e0 = self._error(th[n:2 * n], base=x0)
         k = reset_e = None
         if self.resets >= 2:
             k = 1 + min(int(math.floor(th[2 * n] * (self.resets - 1))), self.resets - 2)
             reset_e = tuple(self._error(th[2 * n + 1:]).tolist())
-        return TrialInput(tuple(x0.tolist()), tuple(e0.tolist()), k, reset_e)
+        return TrialInput(tuple(x0.tolist()), tuple(e0.tolist()), k, reset_e, dist)

@@ -162,7 +162,7 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
     report = CampaignReport(setup, int(seed), int(trials), optimiser)
     runner = _Runner(setup, workers)
     try:
-        dim = AttackSpace.dimension(design.n, errors=setup.attacks_errors)
+        dim = AttackSpace.dimension(design, errors=setup.attacks_errors)
         n_random = trials if optimiser == "none" else max(1, math.ceil(random_fraction * trials))
         round_size = batch * max(1, workers)
         for s in range(0, n_random, round_size):

@@ -12,8 +12,9 @@ JSON, ``"schema": "mrverify-counterexample/1"``:
     The trial's inputs (:class:`~mrverify.falsify.attack.TrialInput`);
     ``reset`` is ``{"k", "t", "error"}`` or null.
 ``uncertainty``
-    Values of the declared model uncertainty; ``{}`` (no ``[uncertainty]``
-    table is read yet, so only what Theorem 1 covers is attacked).
+    Values of the model uncertainty declared in the design's ``[uncertainty]``
+    table (``{"input_disturbance": [...]}``), or ``{}``: then only what Theorem 1
+    covers was attacked.
 ``property``, ``constraint``, ``time``, ``margin``
     The violated property, the constraint and time of its first crossing, and
     its worst (most negative) margin; ``worst_time``, ``worst_constraint`` where
@@ -100,7 +101,7 @@ class Counterexample:
                 "controller": self.controller, "seed": self.seed, "trial": self.trial,
                 "source": self.source, "theta": list(self.theta), "duration": self.duration,
                 "tolerance": self.tolerance, "attacked": list(self.attacked), **inputs,
-                "uncertainty": {}, "property": self.property, "constraint": self.constraint,
+                "property": self.property, "constraint": self.constraint,
                 "time": self.time, "margin": json_float(self.margin),
                 "worst_time": self.worst_time, "worst_constraint": self.worst_constraint,
                 "margins": {p: json_float(m) for p, m in self.margins.items()},

@@ -125,9 +125,12 @@ class Evaluator:
             for b, t in enumerate(inputs):
                 if t.reset_k is not None:
                     reset[b, t.reset_k] = t.reset_e
+        dist = None
+        if any(t.disturbance is not None for t in inputs):
+            dist = np.array([t.disturbance or (0.0,) * self.design.d for t in inputs], dtype=float)
         return simulate_batch(self.design, self.planners, self.low_level, x0, initial_error=e0,
-                              reset_error=reset, duration=self.setup.duration,
-                              vector_min=vector_min)
+                              reset_error=reset, input_disturbance=dist,
+                              duration=self.setup.duration, vector_min=vector_min)
 
     def run(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
         """Decode and simulate ``(index, source, theta)`` jobs, in batches of ``lanes``.

@@ -156,7 +156,7 @@ class _Lane:
 def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLevel | None,
                    x0: np.ndarray, *, duration: float | None = None,
                    initial_error: np.ndarray | None = None, reset_error: np.ndarray | None = None,
-                   integrator: str = "rk4", substeps: int = 2,
+                   input_disturbance: np.ndarray | None = None, integrator: str = "rk4", substeps: int = 2,
                    vector_min: int = 4) -> list[Trajectory]:
     """Run ``len(x0)`` trials of the hybrid loop at once; one Trajectory per trial.
 
@@ -176,6 +176,9 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         True ``x(0) = x0 + e0`` while the planner starts at ``x0``.
     reset_error : array_like, shape (B, K, n), optional
         At reset k >= 1 with a finite row: ``x^- := x_bar^-(t_k) + e``.
+    input_disturbance : array_like, shape (B, d), optional
+        A constant matched disturbance per trial: the plant receives ``u + v + d``
+        (the logged ``w`` stays ``u + v``); trials then always take the vectorised path.
     integrator, substeps
         As for :func:`~mrverify.loop.hybrid.simulate`.
     vector_min : int
@@ -216,6 +219,12 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     E0 = np.zeros((B, n)) if initial_error is None else np.array(initial_error, float).reshape(B, n)
     K_resets = (total + m - 1) // m
     RE = None if reset_error is None else np.array(reset_error, float).reshape(B, -1, n)
+    D = None
+    if input_disturbance is not None:
+        D = np.array(input_disturbance, dtype=float).reshape(B, d)
+        if not np.all(np.isfinite(D)):
+            raise ValueError("input_disturbance must be finite")
+        vector_min = 1
     step = make_step(design, integrator=integrator, substeps=substeps)
     vstep = vectorise_scalar_code(step)
     flow = PlanningFlow(design.A, design.B, dt, m)
@@ -246,7 +255,8 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         if not live:
             break
         if len(live) >= vector_min:
-            _flow_vector(lanes, live, i0, i1, dt, vqp, vstep, table, clock)
+            _flow_vector(lanes, live, i0, i1, dt, vqp, vstep, table, clock,
+                         None if D is None else D[live])
         else:
             for b in live:
                 ln = lanes[b]
@@ -307,13 +317,14 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
 
 
 def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, vqp, vstep,
-                 table, clock) -> None:
+                 table, clock, D: np.ndarray | None = None) -> None:
     """Samples ``i0 .. i1 - 1`` of one planner period for the live trials, over arrays."""
     L = np.array(live)
     nL, n, steps = L.size, len(lanes[live[0]].x), i1 - i0
     S = np.array([lanes[b].seq for b in live], dtype=float)        # (L, m + 1, n)
     V = np.array([lanes[b].plans[-1]["v"] for b in live], dtype=float)
     d = V.shape[1]
+    VD = V if D is None else V + D                                  # what the plant receives
     PX, PU = np.empty((nL, steps, n)), np.empty((nL, steps, d))
     PG, PC, PQ = np.empty((nL, steps)), np.empty((nL, steps), dtype=int), np.empty(steps)
     bad_code = np.array([not ok for _, ok in table])
@@ -334,7 +345,7 @@ def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: floa
                              tuple(u[r].tolist()))
         with np.errstate(all="ignore"):
             cols_x = tuple(np.broadcast_to(np.asarray(c, dtype=float), (nL,))
-                           for c in vstep(cols_x, tuple((u + V).T)))
+                           for c in vstep(cols_x, tuple((u + VD).T)))
             finite = np.isfinite(np.sum(np.array(cols_x), axis=0))
         for r in np.flatnonzero(alive & ~finite):
             ln = lanes[live[r]]

@@ -106,3 +106,17 @@ def test_batch_bad_input(ex1, kwargs, match):
     planners = [FixedPlanner(0.5, [0.0]) for _ in range(kwargs.pop("planners"))]
     with pytest.raises(ValueError, match=match):
         simulate_batch(ex1, planners, None, **kwargs)
+
+
+def test_input_disturbance_enters_the_plant_only(ex1):
+    low = CbfQp.from_design(ex1)
+    x0 = np.zeros((2, 4))
+    planners = [FixedPlanner(0.5, [0.1]) for _ in range(2)]
+    none = simulate_batch(ex1, planners, low, x0, duration=0.5, vector_min=1)
+    zero = simulate_batch(ex1, planners, low, x0, duration=0.5, input_disturbance=np.zeros((2, 1)))
+    _assert_same(none[1], zero[1], tol=0.0)
+    push = simulate_batch(ex1, planners, low, x0, duration=0.5,
+                          input_disturbance=np.array([[0.0], [2.0]]))
+    _assert_same(none[0], push[0], tol=0.0)
+    assert np.abs(push[1].x - none[1].x).max() > 1e-3
+    np.testing.assert_array_equal(push[1].w, push[1].u + push[1].v)   # w logged without d
