@@ -28,8 +28,8 @@ from flint import arb, arb_mat, fmpq
 
 __all__ = [
     "PREC", "CheckFailure", "precision", "q", "qvec", "qmat", "fmt", "to_arb", "arb_matrix",
-    "upper", "lower", "certainly_le", "certainly_lt", "dot", "matvec", "transpose", "matmul",
-    "shape_vec", "shape_mat", "column", "entries", "verify_bound", "verify_box", "abs_bound", "ball", "in_polytope", "dual_value",
+    "upper", "lower", "certainly_le", "dot", "matvec", "transpose", "matmul",
+    "column", "entries", "verify_bound", "verify_box", "ball", "in_polytope", "dual_value",
 ]
 
 #: Working precision (bits) of every arb computation of the checker.
@@ -84,15 +84,8 @@ def qmat(rows: Any, what: str, shape: tuple[int | None, int | None] = (None, Non
     return out
 
 
-def shape_vec(v: Sequence, length: int, what: str) -> None:
-    if len(v) != length:
-        raise CheckFailure(f"{what}: expected {length} entries, got {len(v)}")
 
 
-def shape_mat(M: Sequence[Sequence], rows: int, cols: int, what: str) -> None:
-    if len(M) != rows or any(len(r) != cols for r in M):
-        got = f"{len(M)} x {len(M[0]) if M else 0}"
-        raise CheckFailure(f"{what}: expected a {rows} x {cols} matrix, got {got}")
 
 
 def fmt(x: Fraction) -> str:
@@ -153,14 +146,8 @@ def certainly_le(x: arb, bound: Fraction) -> bool:
     return x.is_finite() and upper(x) <= bound
 
 
-def certainly_lt(x: arb, bound: Fraction) -> bool:
-    return x.is_finite() and upper(x) < bound
 
 
-def abs_bound(x: arb) -> Fraction:
-    """An exact rational >= |t| for every t in the ball."""
-    lo, hi = _ends(x)
-    return max(abs(lo), abs(hi))
 
 
 def dot(a: Sequence[Fraction], b: Sequence[Fraction]) -> Fraction:

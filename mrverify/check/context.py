@@ -83,6 +83,3 @@ class CheckContext:
             raise CheckFailure(f"{what}: {ref['set']} has no row {i!r} ({len(A)} rows)")
         return A[i], b[i]
 
-    def claim_status(self, cid: str) -> str:
-        return self.claims[cid]["status"]
-
