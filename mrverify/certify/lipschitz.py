@@ -180,9 +180,22 @@ def claim_assumption_1(ctx: Any) -> dict:
 
     Lf, rf = lip(jf)
     Lg = [lip(M) for M in jg]
-    attained = (f"L_f from row {rf} (d f_{rf} / dx, state {d.states[rf]}); "
-                + "; ".join(f"L_g{k} from row {r} (state {d.states[r]})"
-                            for k, (_, r) in enumerate(Lg))
+    cells = list(_grid(lo, hi, s))
+
+    def where(k: int) -> str:
+        """The cell where the enclosure of expression k reaches its largest magnitude."""
+        mags = [max(abs(_frac(x.mid()) - _frac(x.rad())), abs(_frac(x.mid()) + _frac(x.rad())))
+                for x in encl[k]]
+        c = cells[max(range(len(mags)), key=lambda t: mags[t])]
+        return "[" + ", ".join(f"{d.states[i]} in [{float(a):.4g}, {float(b):.4g}]"
+                               for i, (a, b) in enumerate(c)) + "]"
+
+    jmax = max(range(n), key=lambda j: max(abs(v) for v in jf[rf][j]))
+    attained = (f"L_f is the row sum of row {rf} (f_{rf}, state {d.states[rf]}); its largest "
+                f"entry d f_{rf} / d {d.states[jmax]} reaches its bound on the cell "
+                f"{where(rf * n + jmax)}"
+                + "".join(f"; L_g{k} from row {r} (state {d.states[r]})"
+                          for k, (_, r) in enumerate(Lg))
                 + f"; enclosures over a uniform grid of {s}^{n} cells of the domain")
     ev = {"reset": "affine", "splits": [s] * n,
           "jacobian_f": [[[qs(a), qs(b)] for a, b in row] for row in jf],
