@@ -27,6 +27,9 @@ def add_arguments(parser, positive_int) -> None:
     g.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     g.add_argument("--workers", type=positive_int, default=1,
                    help="processes (the report does not depend on it)")
+    g.add_argument("--dask", metavar="ADDRESS",
+                   help="run the trials on a Dask cluster (scheduler address, or local[:N] for N "
+                        "local worker processes); needs the 'dask' extra")
     g.add_argument("--junit", metavar="FILE", help="write JUnit XML (one case per property)")
     g.add_argument("--falsify-json", metavar="FILE", help="write the full campaign report")
     g.add_argument("--falsify-duration", type=float, metavar="S",
@@ -54,6 +57,7 @@ def run_falsify(args, design_path: str, code: int) -> tuple[dict, int]:
         raise UsageError(f"--falsify-duration: expected a positive number of seconds, got {duration}")
     report = run_campaign(design_path, controller=args.controller, trials=args.falsify,
                           seed=args.seed, workers=args.workers, duration=duration,
+                          dask=getattr(args, "dask", None),
                           progress=_progress if sys.stderr.isatty() else None)
     files = write_counterexamples(report, args.counterexamples)
     data = report_json(report, files)

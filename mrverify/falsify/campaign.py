@@ -20,8 +20,8 @@ needs no more than a box-constrained minimiser.
 
 Trials are run in fixed batches of ``batch`` consecutive jobs; with
 ``workers > 1`` the batches go to a process pool (one evaluator per worker,
-built once). The same seed gives the same trials and the same report,
-serial or parallel. A KeyboardInterrupt stops the campaign after the trials
+built once), or with ``dask`` to a Dask distributed cluster (extra ``dask``).
+The same seed gives the same trials and the same report, serial or parallel. A KeyboardInterrupt stops the campaign after the trials
 already done; the report says so (``interrupted``).
 
 A campaign is evidence: a violation it reports replays (see
@@ -43,7 +43,7 @@ from mrverify.falsify.attack import AttackSpace
 from mrverify.falsify.evaluate import Setup, TrialResult, default_attacked, evaluate
 from mrverify.loop.properties import DEFAULT_TOL
 
-__all__ = ["CampaignReport", "cma_installed", "run_campaign"]
+__all__ = ["CampaignReport", "cma_installed", "dask_installed", "run_campaign"]
 
 logger = logging.getLogger(__name__)
 
@@ -81,16 +81,28 @@ class CampaignReport:
         return min(bad, key=lambda t: (t.robustness.properties[prop].margin, t.index)) if bad else None
 
 
-class _Runner:
-    """Evaluates job lists serially or on a process pool, in fixed batches."""
+def dask_installed() -> bool:
+    """Whether Dask's distributed scheduler (extra ``dask``) can be imported."""
+    return importlib.util.find_spec("distributed") is not None
 
-    def __init__(self, setup: Setup, workers: int) -> None:
+
+class _Runner:
+    """Evaluates job lists serially, on a process pool or on a Dask cluster, in fixed batches."""
+
+    def __init__(self, setup: Setup, workers: int, dask: str | None = None) -> None:
         self.setup = setup
-        self.pool = cf.ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+        self.pool = self.client = self.cluster = None
+        if dask is not None:
+            self.client, self.cluster = _dask_client(dask)
+        elif workers > 1:
+            self.pool = cf.ProcessPoolExecutor(max_workers=workers)
 
     def __call__(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
         L = self.setup.lanes
         chunks = [jobs[s:s + L] for s in range(0, len(jobs), L)]
+        if self.client is not None:
+            futures = [self.client.submit(evaluate, self.setup, c, pure=False) for c in chunks]
+            return [r for part in self.client.gather(futures) for r in part]
         if self.pool is None:
             return [r for c in chunks for r in evaluate(self.setup, c)]
         futures = [self.pool.submit(evaluate, self.setup, c) for c in chunks]
@@ -99,6 +111,28 @@ class _Runner:
     def close(self, cancel: bool = False) -> None:
         if self.pool is not None:
             self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _dask_client(address: str):
+    """A client of the scheduler at ``address``; ``"local"`` or ``"local:N"`` starts a local
+    cluster of N worker processes (default 2), one thread each."""
+    if not dask_installed():
+        from mrverify.errors import UnsupportedDesign
+
+        raise UnsupportedDesign("--dask", "Dask's distributed scheduler installed "
+                                "(pip install mrverify[dask])")
+    from distributed import Client, LocalCluster
+
+    if address == "local" or address.startswith("local:"):
+        count = int(address.split(":", 1)[1]) if ":" in address else 2
+        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        return Client(cluster), cluster
+    return Client(address), None
 
 
 def _random_theta(seed: int, index: int, dim: int) -> tuple[float, ...]:
@@ -111,7 +145,7 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
                  batch: int = 16, random_fraction: float = 0.5, optimiser: str = "auto",
                  attacked: tuple[str, ...] | None = None, tol: float = DEFAULT_TOL,
                  stop_on_violation: bool = False, errors: bool | None = None,
-                 progress: Callable[[CampaignReport], None] | None = None) -> CampaignReport:
+                 dask: str | None = None, progress: Callable[[CampaignReport], None] | None = None) -> CampaignReport:
     """Run a falsification campaign of ``trials`` trials on the design file ``design_path``.
 
     Parameters
@@ -141,6 +175,9 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
         Stop after the batch in which the first violation is found.
     errors : bool, optional
         Attack the initial error and a reset point too (default: for ``"proposed"`` only).
+    dask : str, optional
+        A Dask scheduler address, or ``"local[:N]"`` for a local cluster of N processes;
+        replaces ``workers``. The report is the same.
     progress : callable, optional
         Called with the report after every round of batches.
     """
@@ -160,7 +197,7 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
     setup = Setup(str(design_path), controller, duration, batch, float(tol),
                   tuple(attacked) if attacked else default_attacked(controller), errors)
     report = CampaignReport(setup, int(seed), int(trials), optimiser)
-    runner = _Runner(setup, workers)
+    runner = _Runner(setup, workers, dask)
     try:
         dim = AttackSpace.dimension(design, errors=setup.attacks_errors)
         n_random = trials if optimiser == "none" else max(1, math.ceil(random_fraction * trials))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import logging
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -186,13 +187,16 @@ def _quiet(*names: str):
             lg.setLevel(level)
 
 
-_CACHE: dict[Setup, Evaluator] = {}
+_CACHE: dict[tuple[Setup, int], Evaluator] = {}
 
 
 def evaluate(setup: Setup, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
-    """Run ``jobs`` with this process's evaluator for ``setup`` (built on first use)."""
-    ev = _CACHE.get(setup)
+    """Run ``jobs`` with this thread's evaluator for ``setup`` (built on first use; one per
+    thread, since planners keep state)."""
+    key = (setup, threading.get_ident())
+    ev = _CACHE.get(key)
     if ev is None:
-        _CACHE.clear()
-        ev = _CACHE[setup] = Evaluator(setup)
+        for old in [k for k in _CACHE if k[1] == key[1]]:
+            del _CACHE[old]
+        ev = _CACHE[key] = Evaluator(setup)
     return ev.run(jobs)

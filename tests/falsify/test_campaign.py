@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from mrverify.falsify.campaign import run_campaign
+from mrverify.falsify.campaign import dask_installed, run_campaign
 from mrverify.falsify.counterexample import read_counterexample, write_counterexamples
 from mrverify.falsify.junit import report_json, write_junit
 from mrverify.falsify.replay import replay
@@ -111,3 +111,12 @@ def test_interrupt_keeps_the_trials_done_and_says_so(tmp_path):
 def test_campaign_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         run_campaign(EX2, **kwargs)
+
+
+@pytest.mark.skipif(not dask_installed(), reason="dask.distributed not installed (extra 'dask')")
+def test_local_dask_cluster_gives_the_serial_report():
+    kw = dict(controller="linear-mpc", trials=8, seed=11, batch=2, duration=0.3,
+              random_fraction=0.5)
+    serial = report_json(run_campaign(EX2, workers=1, **kw))
+    on_dask = report_json(run_campaign(EX2, dask="local:2", **kw))
+    assert json.dumps(serial, sort_keys=True) == json.dumps(on_dask, sort_keys=True)
