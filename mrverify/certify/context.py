@@ -103,8 +103,8 @@ def _halfspaces(H: Any, design: Any = None, key: str | None = None,
 
 def _state_set(design: Any) -> QPoly:
     X = _halfspaces(design.X_d, design, "sets.X_d", tuple(design.states))
-    if design.h_x is None:
-        return X
+    if design.h_x is None or getattr(design, "h_x_affine", True) is None:
+        return X            # a nonlinear h_x: X_d only (the tube floor refuses such a design)
     from mrverify.design.symbolic import make_symbols
 
     xs = make_symbols(design.states)
@@ -124,7 +124,12 @@ def _outer_polytope(design: Any, sets: Any) -> QPoly:
     if design.S_e_outer.kind == "given":
         return _halfspaces(design.S_e_outer.given, design, "sets.S_e_outer.set",
                            tuple(design.states))
-    P = sets.S_e_outer
+    if sets is None:
+        from mrverify.tube.sets_for_design import error_set_outer
+
+        P = error_set_outer(design)
+    else:
+        P = sets.S_e_outer
     return QPoly([[q(v) for v in row] for row in np.asarray(P.A, float)],
                  [q(v) for v in np.asarray(P.b, float)])
 
@@ -198,8 +203,6 @@ def build_context(design: Any) -> CertContext:
         logger.warning("%s: the tube floor cannot compute the sets: %s", design.name, exc)
     model = exact_model(design)
     Q_e = exact_Q_e(design)
-    if sets is None and design.S_e_outer.kind != "given":
-        raise ValueError(f"{design.name}: no S_e_bar without the tube floor ({err})")
     S_bar = _outer_polytope(design, sets)
     S_box, S_box_ev = box_radius(S_bar)
     X = _state_set(design)
@@ -222,7 +225,9 @@ def build_context(design: Any) -> CertContext:
         "domain": {"lower": [qs(v) for v in lo], "upper": [qs(v) for v in hi]},
         "A_K": {"center": _mat(model.A_K.centre), "radius": _mat(model.A_K.radius)},
     }
-    Sv = np.asarray((sets.S_e_outer if sets is not None else
-                     design.S_e_outer.given.to_polytope()).vertices, dtype=float)
+    from mrverify.tube.sets_for_design import error_set_outer
+
+    Sv = np.asarray((sets.S_e_outer if sets is not None else error_set_outer(design)).vertices,
+                    dtype=float)
     return CertContext(design, sets, err, model, Q_e, S_bar, S_box, S_box_ev, X, V, C, X_F,
                        x0, data, Sv)
