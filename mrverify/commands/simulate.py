@@ -9,6 +9,7 @@ import numpy as np
 
 from mrverify.commands._outputs import check_output_dir, check_output_file
 from mrverify.design import Design, load_design
+from mrverify.loop.trajectory import trajectory_format
 from mrverify.studies import run_one
 
 logger = logging.getLogger(__name__)
@@ -16,7 +17,7 @@ logger = logging.getLogger(__name__)
 
 def summarise(traj, design: Design, label: str) -> tuple[str, bool]:
     """Text summary and whether the run stayed within every monitored property."""
-    from mrverify.loop.properties import monitor_properties
+    from mrverify.loop.properties import all_passed, monitor_properties
 
     props = monitor_properties(traj, design)
     lines = [f"{label}: {len(traj.t)} samples, {len(traj.plan_t)} planner solves "
@@ -24,17 +25,14 @@ def summarise(traj, design: Design, label: str) -> tuple[str, bool]:
     if traj.stopped:
         lines.append(f"  run stopped early: {traj.stop_reason}")
     lines.append(f"  final state {np.array2string(traj.x_end, precision=4)} at t = {traj.t_end:g} s")
-    for name, res in props.items():
-        verdict = "ok" if res.passed else "VIOLATED"
-        at = "" if res.t is None else f" at t = {res.t:.3f} s ({res.where})"
-        lines.append(f"  {name}: {verdict}, worst margin {res.worst_margin:.4g}{at}")
+    lines += [f"  {res.summary()}" for res in props.values()]
     kinds: dict[str, int] = {}
     for e in traj.events:
         kinds[e.kind] = kinds.get(e.kind, 0) + 1
     for kind, count in kinds.items():
         first = traj.events_of(kind)[0]
         lines.append(f"  event {kind} x{count}, first at t = {first.t:.3f} s: {first.message}")
-    ok = all(r.passed for r in props.values()) and not traj.stopped
+    ok = all_passed(props) and not traj.stopped
     lines.append("  (monitors of this one run: evidence, not a proof)")
     return "\n".join(lines), ok
 
@@ -48,12 +46,14 @@ def run_simulate(args) -> int:
 
         return run_replay(args)
     design = load_design(args.design)
+    if args.output:
+        trajectory_format(args.output)          # .csv or .npz, else bad input before the run
     traj, label = run_one(design, args.controller, rate_hz=args.planner_rate, horizon=args.horizon,
                           duration=args.duration, integrator=args.integrator, weights=args.weights)
     text, ok = summarise(traj, design, label)
     sys.stdout.write(text + "\n")
     if args.output:
-        traj.to_csv(args.output, design)
+        traj.save(args.output, design)
         logger.info("wrote %s", args.output)
     if args.plot:
         from mrverify.plots import design_figures

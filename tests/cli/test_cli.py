@@ -44,7 +44,8 @@ BAD_CALLS = [
     (["sets", "{missing}", "-o", "{out}"], "cannot be read"),
     (["sets", str(EX1), "--format", "yaml", "-o", "{out}"], "invalid choice"),
     (["simulate", str(EX1), "--duration", "-1", "-o", "{out}"], "positive number"),
-    (["simulate", str(EX1), "--planner-rate", "3", "-o", "{out}"], "whole multiple"),
+    (["simulate", str(EX1), "--planner-rate", "3", "-o", "{out}.csv"], "whole multiple"),
+    (["simulate", str(EX1), "-o", "{out}"], "expected the extension .csv or .npz, got '.file'"),
     (["simulate", str(EX1), "--controller", "pid", "-o", "{out}"], "invalid choice"),
 ]
 
@@ -137,7 +138,7 @@ def test_simulate_writes_csv_and_plots(tmp_path, capsys):
         "segway-published-example1_proposed_h_e.png", "segway-published-example1_proposed_inputs.png",
         "segway-published-example1_proposed_states.png"]
     out = capsys.readouterr().out
-    assert "property_2: ok" in out and "evidence, not a proof" in out
+    assert "Property 2 (low-level tracking): ok" in out and "evidence, not a proof" in out
 
 
 def test_simulate_exit_1_when_a_property_is_violated(tmp_path, capsys):
@@ -148,7 +149,8 @@ def test_simulate_exit_1_when_a_property_is_violated(tmp_path, capsys):
     # theta comes within 10 % of |theta| <= 0.78: a zoom on that constraint is drawn
     assert (tmp_path / "segway-published-example2_linear-mpc_theta.png").is_file()
     out = capsys.readouterr().out
-    assert "property_3: VIOLATED" in out and "event planner_failure" in out
+    assert ("Property 3 (high-level safety): VIOLATED, first at t = 0.300 s: theta <= 0.78"
+            in out and "event planner_failure" in out)
 
 
 def test_demo_writes_everything_it_lists(tmp_path, capsys):
