@@ -16,10 +16,11 @@ from fractions import Fraction
 
 import numpy as np
 import scipy.linalg
+import sympy
 
 from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
-from mrverify.certify.assumption2.condition import Condition
+from mrverify.certify.assumption2.condition import Condition, Row
 from mrverify.certify.assumption2.propose import propose_witness
 from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.witness import Witness
@@ -30,12 +31,25 @@ log = logging.getLogger(__name__)
 
 
 def restrict(cond: Condition, bounds: dict[str, tuple[Fraction, Fraction]]) -> Condition:
-    """``cond`` with the named variables' ranges replaced (a point when lo == hi)."""
+    """``cond`` with the named variables' ranges replaced.
+
+    A variable given a single point (lo == hi) is substituted exactly and removed, so
+    that, for example, ``cos(theta)`` at ``theta = 0`` becomes 1 and the rows polynomial.
+    """
     lo, hi = list(cond.lower), list(cond.upper)
     for name, (a, b) in bounds.items():
         i = cond.names.index(name)
         lo[i], hi[i] = Fraction(a), Fraction(b)
-    return dataclasses.replace(cond, lower=tuple(lo), upper=tuple(hi))
+    fixed = {s: sympy.Rational(a.numerator, a.denominator)
+             for s, a, b in zip(cond.symbols, lo, hi, strict=True) if a == b}
+    keep = [i for i, s in enumerate(cond.symbols) if s not in fixed]
+    rows = tuple(Row(r.name, tuple(sympy.expand(x.xreplace(fixed)) for x in r.a), sympy.expand(r.psi.xreplace(fixed)))
+                 for r in cond.rows)
+    return dataclasses.replace(
+        cond, names=tuple(cond.names[i] for i in keep), symbols=tuple(cond.symbols[i] for i in keep),
+        lower=tuple(lo[i] for i in keep), upper=tuple(hi[i] for i in keep), rows=rows,
+        h_e=cond.h_e.xreplace(fixed), h_x=None if cond.h_x is None else cond.h_x.xreplace(fixed),
+        dropped=cond.dropped + tuple(f"{s.name}={fixed[s]}" for s in fixed))
 
 
 def scaled(cond: Condition, s: Fraction, *, prefix: str) -> Condition:

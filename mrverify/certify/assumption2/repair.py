@@ -44,12 +44,18 @@ def repair_error_set(design, *, lam: float = 0.1, digits: int = 6) -> list[list[
     M = As @ P + P @ As.T - mu * (Bs @ Bs.T) + 2 * lam * P
     cons = [(M + M.T) / 2 << 0, P >> 1e-6 * np.eye(n)] + [P[i, i] <= 1 for i in range(n)]
     prob = cp.Problem(cp.Maximize(cp.log_det(P)), cons)
-    try:
-        prob.solve(solver=cp.CLARABEL)
-    except cp.SolverError as exc:
-        raise SolverError("the repair LMI", "clarabel", str(exc)) from None
-    if not SolverStatus.parse(prob.status).ok or P.value is None:
-        raise SolverError("the repair LMI", "clarabel", prob.status)
+    status = "not run"
+    for solver in (cp.CLARABEL, cp.SCS):     # a status other than optimal is never used
+        try:
+            prob.solve(solver=solver)
+        except cp.SolverError as exc:
+            status = str(exc)
+            continue
+        status = prob.status
+        if SolverStatus.parse(status).ok and P.value is not None:
+            break
+    else:
+        raise SolverError("the repair LMI", "clarabel, scs", status)
     Ps = (P.value + P.value.T) / 2 * r[:, None] * r[None, :]
     Q = np.linalg.inv(Ps)
     Q = (Q + Q.T) / 2
