@@ -7,7 +7,8 @@ Prints tables; no asserts on time. Run from the repository root:
 1. Every emitted certificate in ``certificates/`` (target: under 10 s each, without
    ``--simulate``), median of a few in-process runs; the first run of a process also pays
    the imports (sympy, flint), reported apart.
-2. Growth with the state dimension: random stable systems n = 2..10 (seeded), horizon 10,
+2. Growth with the state dimension: random stable systems n = 2..8 (seeded; 8 is the
+   design-file limit of states), horizon 10,
    certified by ``mrverify.certify`` and then checked; and with the horizon N for n = 4.
 """
 
@@ -115,7 +116,7 @@ def main() -> None:
     logging.getLogger("mrverify").setLevel(logging.ERROR)
     runs = 1 if args.quick else 3
     emitted(runs)
-    growth([2, 4] if args.quick else [2, 3, 4, 6, 8, 10],
+    growth([2, 4] if args.quick else [2, 3, 4, 6, 8],
            [5, 20] if args.quick else [5, 10, 20, 40], runs)
 
 
