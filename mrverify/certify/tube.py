@@ -91,7 +91,7 @@ def direction_supports(ctx: Any, c: list) -> tuple[list, list] | None:
 
 def claim_tube(ctx: Any) -> tuple[dict, dict]:
     """The claim and the stated supports ``{(set, row): [s_0..s_N]}`` the MPC claim uses."""
-    base = {"words": WORDS, "symbols": SYMBOLS, "depends_on": ["S_e_outer"]}
+    base = {"words": WORDS, "symbols": SYMBOLS, "depends_on": []}   # E_k uses the stated S_e_bar
     if ctx.sets is None:
         return claim("tube", status="inconclusive", method="none", trusted=[], **base,
                      remaining=f"the tube floor cannot tighten this design: {ctx.sets_error}"), {}

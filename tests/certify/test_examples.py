@@ -28,7 +28,7 @@ EXPECTED = {
                                         mpc_initial_feasibility=INC, property_3=F, theorem_1=F),
     "scalar/scalar-infeasible-start.toml": dict(terminal_set_rpi=P, mpc_initial_feasibility=F,
                                                 property_3=F, theorem_1=F),
-    "scalar/scalar-expression-error-set.toml": dict(S_e_outer=INC, tube=INC, property_3=INC,
+    "scalar/scalar-expression-error-set.toml": dict(S_e_outer=INC, tube=P, property_3=INC,
                                                     theorem_1=INC, property_4=P),
     "scalar/scalar-singular-dynamics.toml": dict(assumption_1=INC, property_4=INC, tube=P,
                                                  terminal_set_rpi=P, theorem_1=INC),
