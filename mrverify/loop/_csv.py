@@ -7,7 +7,7 @@ it. Here every number of the table is formatted at once with numpy.
 Each finite nonzero ``x`` is written as ``d * 10**E`` in scientific notation
 of a fixed width, ``+2.8100000000000003e-001``: a sign, the 17 digits of an
 integer ``10**16 <= d < 10**17``, an exponent of three digits. ``d`` is
-``rint(|x| * 10**-E)`` computed in extended precision (``numpy.longdouble``
+``|x| * 10**-E`` rounded to an integer, computed in extended precision (``numpy.longdouble``
 with at least 63 mantissa bits) from powers of ten that are exact there
 (``10**k``, ``k <= 27``), so each of the at most 13 products has a relative
 error of at most ``2**-64``. Then ``|d*10**E - x| <= (0.5 + 13 * 2**-64 * d)
@@ -40,11 +40,14 @@ def _exact_powers() -> np.ndarray:
 
 
 _POW = _exact_powers()
+_HALF = np.longdouble(0.5)
 
 
 def _scaled(a: np.ndarray, k: np.ndarray) -> np.ndarray:
     """``a * 10**k`` in extended precision, by exact powers of ten (at most 13 roundings)."""
     t = a.astype(np.longdouble)
+    if k.min() >= 0 and k.max() <= _CHUNK:     # 1e-11 <= |x| < 1e17: one exact power, one product
+        return t * _POW[k]
     k = k.copy()
     while True:
         step = np.clip(k, -_CHUNK, _CHUNK)
@@ -70,7 +73,7 @@ def _digits(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         t[off] = _scaled(a[off], -E[off])
     else:
         raise RuntimeError("could not scale every value to 17 digits")   # log10 is never that far off
-    d = np.rint(t).astype(np.int64)
+    d = (t + _HALF).astype(np.int64)            # t + 1/2 is exact (t < 2**57); then truncated
     top = d == 10 ** 17                         # rounded up to 10**17: the same value, one digit less
     d[top] //= 10
     E[top] += 1
@@ -86,34 +89,40 @@ def _four_digit_table() -> np.ndarray:
 _FOUR = _four_digit_table()
 
 
-def _fraction_chars(rest: np.ndarray) -> np.ndarray:
-    """The 16 ASCII digits of each ``rest`` (``0 <= rest < 10**16``), as an (M, 16) uint8 array."""
-    groups = np.empty((rest.size, 4), dtype=np.uint32)
-    groups[:, 0] = _FOUR[rest // 10 ** 12]
-    groups[:, 1] = _FOUR[(rest // 10 ** 8) % 10 ** 4]
-    groups[:, 2] = _FOUR[(rest // 10 ** 4) % 10 ** 4]
-    groups[:, 3] = _FOUR[rest % 10 ** 4]
-    return groups.view(np.uint8)
+def _digit_chars(d: np.ndarray, out: np.ndarray) -> None:
+    """The 17 digits of each ``d`` (``0 <= d < 10**17``) into ``out[:, 1]`` (the lead digit)
+    and ``out[:, 3:19]`` (the 16 after the point), as ASCII."""
+    hi = d // 10 ** 8                                   # < 10**9
+    lo = (d - hi * 10 ** 8).astype(np.uint32)           # the last 8 digits
+    hi = hi.astype(np.uint32)
+    lead = hi // np.uint32(10 ** 8)
+    hi -= lead * np.uint32(10 ** 8)                     # digits 2..9
+    out[:, 1] = lead.astype(np.uint8) + ord("0")
+    groups = np.empty((d.size, 4), dtype=np.uint32)
+    for j, part in enumerate((hi, lo)):
+        top = part // np.uint32(10 ** 4)
+        groups[:, 2 * j] = _FOUR[top]
+        groups[:, 2 * j + 1] = _FOUR[part - top * np.uint32(10 ** 4)]
+    out[:, 3:3 + _FRAC] = groups.view(np.uint8)
 
 
 def _grid(x: np.ndarray, ncols: int) -> np.ndarray:
     """Fixed-width fields ``±d.dddddddddddddddde±ddd`` plus delimiter, one row of bytes per value."""
-    finite = np.isfinite(x)
-    regular = finite & (x != 0)
+    regular = np.isfinite(x) & (x != 0)
     d = np.zeros(x.size, dtype=np.int64)
     E = np.full(x.size, -_FRAC, dtype=np.int64)
     if regular.any():
         d[regular], E[regular] = _digits(x[regular])
-    lead, rest = np.divmod(d, 10 ** _FRAC)
     exp = E + _FRAC
     chars = np.empty((x.size, _WIDTH), dtype=np.uint8)
-    chars[:] = _TEMPLATE
-    chars[:, 0] = np.where(np.signbit(x), ord("-"), ord("+"))
-    chars[:, 1] = ord("0") + lead
-    chars[:, 3:3 + _FRAC] = _fraction_chars(rest)
-    at = 3 + _FRAC + 1
-    chars[:, at] = np.where(exp < 0, ord("-"), ord("+"))
-    chars[:, at + 1:at + 4] = _FOUR.view(np.uint8).reshape(-1, 4)[np.abs(exp), 1:]
+    chars[:, 0] = np.signbit(x).view(np.uint8) * np.uint8(2) + np.uint8(ord("+"))   # '+' or '-'
+    chars[:, 2] = ord(".")
+    _digit_chars(d, chars)
+    at = 3 + _FRAC
+    chars[:, at] = ord("e")
+    chars[:, at + 1] = (exp < 0).view(np.uint8) * np.uint8(2) + np.uint8(ord("+"))
+    chars[:, at + 2:at + 5] = _FOUR[np.abs(exp)].view(np.uint8).reshape(-1, 4)[:, 1:]
+    chars[:, -1] = ord(",")
     chars[ncols - 1::ncols, -1] = ord("\n")
     return chars
 
@@ -164,4 +173,3 @@ def write_table(fh: IO[bytes], table: np.ndarray, *, rows: int = 4096) -> None:
 
 _FRAC = 16                                  # digits after the point
 _WIDTH = 3 + _FRAC + 1 + 4 + 1              # sign, lead, '.', digits, 'e', exponent, delimiter
-_TEMPLATE = np.frombuffer(("+0." + "0" * _FRAC + "e+000,").encode("ascii"), dtype=np.uint8)
