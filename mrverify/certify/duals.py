@@ -120,6 +120,13 @@ def support_evidence(P: QPoly, mid: list, rad: list | None = None, box: list | N
     floats : (H, b) as float arrays, optional (cached by callers)
 
     Returns ``None`` when the LP fails (e.g. unbounded) or no multiplier is found.
+
+    Examples
+    --------
+    >>> box = QPoly([[Fraction(1)], [Fraction(-1)]], [Fraction(2), Fraction(1)])
+    >>> s = support_evidence(box, [Fraction(3)])
+    >>> s.value, s.y
+    (Fraction(6, 1), {0: Fraction(3, 1)})
     """
     n = P.n
     rad = rad or [ZERO] * n

@@ -123,7 +123,13 @@ def _round(x: Fraction, digits: int, ceil: bool) -> Fraction:
 
 
 def up(x: Fraction, digits: int = 12) -> Fraction:
-    """Smallest ``digits``-significant-decimal rational ``>= x``."""
+    """Smallest ``digits``-significant-decimal rational ``>= x``.
+
+    Examples
+    --------
+    >>> up(Fraction(1, 3), 3), down(Fraction(1, 3), 3)
+    (Fraction(167, 500), Fraction(333, 1000))
+    """
     return _round(Fraction(x), digits, ceil=True)
 
 
@@ -133,7 +139,13 @@ def down(x: Fraction, digits: int = 12) -> Fraction:
 
 
 def qs(x: Fraction | int) -> str:
-    """A rational as the certificate writes it: ``"-7399/1000"``, ``"3"``."""
+    """A rational as the certificate writes it: ``"-7399/1000"``, ``"3"``.
+
+    Examples
+    --------
+    >>> qs(Fraction(-7399, 1000)), parse_q("-7399/1000") == Fraction(-7399, 1000)
+    ('-7399/1000', True)
+    """
     x = Fraction(x)
     return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
 
