@@ -135,14 +135,14 @@ class _Ctx:
         self.design = design
 
 
-def test_verify_names_the_claim_and_never_raises(di):
+def test_verify_never_raises(di):
     design, claim = di("di-positive")
     v = verify(claim, _Ctx(design))
-    assert v.ok and v.status == "proved" and v.message.startswith("assumption_2: ")
+    assert v.ok and v.status == "proved" and v.message.startswith("20 leaves verified")
     bad = copy.deepcopy(claim)
     bad["evidence"]["tree"][0] = {"split": 0, "at": "not a number"}
     v = verify(bad, _Ctx(design))
-    assert not v.ok and v.message.startswith("assumption_2: malformed evidence")
+    assert not v.ok and v.message.startswith("malformed evidence")
 
 
 def test_evidence_matches_the_schema(di):

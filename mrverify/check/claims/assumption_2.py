@@ -113,4 +113,4 @@ def verify(claim: dict, ctx) -> Verdict:
     except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
         ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
     status = claim.get("status", "inconclusive")
-    return Verdict(ok, status if ok else "inconclusive", f"assumption_2: {msg}", time.perf_counter() - start)
+    return Verdict(ok, status if ok else "inconclusive", msg, time.perf_counter() - start)
