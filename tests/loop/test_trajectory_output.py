@@ -82,3 +82,13 @@ def test_npz_write_is_atomic(traj, tmp_path, monkeypatch):
         traj.save(target, EX1)
     assert target.read_bytes() == b"previous"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]
+
+
+@pytest.mark.parametrize("name", ["x.csv", "x.npz"])
+def test_another_design_is_refused_before_writing(traj, tmp_path, name):
+    from tests.loop._doubles import EX1_TEXT, variant
+    other = variant(EX1_TEXT, ('states = ["p_x", "v_x", "theta", "omega"]',
+                               'states = ["p", "v_x", "theta", "omega"]'))
+    with pytest.raises(ValueError, match="has states"):
+        traj.save(tmp_path / name, other)
+    assert list(tmp_path.iterdir()) == []
