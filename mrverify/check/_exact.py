@@ -88,9 +88,16 @@ def qmat(rows: Any, what: str, shape: tuple[int | None, int | None] = (None, Non
 
 
 
-def fmt(x: Fraction) -> str:
-    """A rational as certificate text."""
-    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+def fmt(x: Fraction, limit: int = 32) -> str:
+    """A rational for a message: exact when short, else a 12-digit decimal marked as such.
+
+    Examples
+    --------
+    >>> fmt(Fraction(-7399, 1000)), fmt(Fraction(1, 3**80))
+    ('-7399/1000', '~6.76549570119e-39')
+    """
+    text = str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
+    return text if len(text) <= limit else f"~{float(x):.12g}"
 
 
 def to_arb(x: Fraction | int) -> arb:
