@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.tube_mpc import TubeMpc
 from mrverify.design.schema import HalfSpaces
 from mrverify.loop.barriers import constraint_labels
 from mrverify.loop.hybrid import simulate
@@ -90,16 +91,8 @@ def test_property_2_fails_without_the_low_level_and_holds_with_it():
     assert r_on.passed and r_on.worst_margin > 0
 
 
-def _tube_mpc(design):
-    try:
-        from mrverify.control.tube_mpc import TubeMpc
-        return TubeMpc.from_design(design)
-    except ImportError as exc:          # the planner or the sets it needs are not there yet
-        pytest.skip(f"TubeMpc not available ({exc})")
-
-
 def test_property_2_along_the_proposed_strategy_on_example1():
-    planner = _tube_mpc(EX1)
+    planner = TubeMpc.from_design(EX1)
     traj = simulate(EX1, planner, QP1)
     res = monitor_properties(traj, EX1)
     assert traj.plan_ok.all() and not traj.events
