@@ -30,6 +30,9 @@ _TRUSTED = [
     "the closed loop keeps x in the verification domain D (the claim covers I within D only; "
     "D is not implied by S_x and its rows are not CBF rows of the QP)",
     "python-flint's arb ball arithmetic is correct",
+    "regularity (issue 10 item 7, not proved): the QP's solution is locally Lipschitz in (x, x_bar, v), "
+    "as the CBF invariance argument needs; grad h_e != 0 where h_e = 0 holds for the ellipsoid "
+    "(h_e = 0 gives e != 0, and grad h_e = -2 Q_e e)",
 ]
 _STATEMENT = {
     "words": ("for every x in the verification domain D, every e with h_e(e) >= 0 (and h_x(x) >= 0), "
