@@ -9,10 +9,12 @@ optimises or searches. The contract is ``mrverify/format/SPEC.md``.
 
 Examples
 --------
->>> from mrverify.check import check_certificate            # doctest: +SKIP
->>> report = check_certificate("certificates/segway-example1.json")  # doctest: +SKIP
->>> report.exit_code                                      # doctest: +SKIP
-1
+>>> from pathlib import Path
+>>> import mrverify
+>>> from mrverify.check import check_certificate
+>>> report = check_certificate(Path(mrverify.__file__).parents[1] / "certificates" / "scalar.json")
+>>> report.exit_code
+0
 """
 
 from mrverify.check.verdict import Verdict
