@@ -21,7 +21,7 @@ import sympy
 
 from mrverify.check._exact import CheckFailure, Mat, Vec, matmul, qmat, qvec
 
-__all__ = ["ExactData", "parse_data", "derive", "compare"]
+__all__ = ["ExactData", "parse_data", "derive", "compare", "state_rows_complete"]
 
 _INF = float("inf")
 
@@ -210,11 +210,10 @@ def derive(design: Any) -> dict[str, Any]:
                     for i in range(d) for j in range(n))
         out["K"] = tuple(tuple(-v if minus else v for v in r) for r in K)
     X_A, X_b = _halfspaces(exact, "sets.X_d", states)
-    if design.h_x is not None:
-        if design.h_x_affine is None:
-            raise CheckFailure("design: sets.h_x is not affine; the tube needs S_x a half-space")
+    if design.h_x is not None and design.h_x_affine is not None:
         c, c0 = design.h_x_affine
         X_A, X_b = X_A + (tuple(-Fraction(v) for v in c),), X_b + (Fraction(c0),)
+    # a nonlinear h_x has no row: X is then X_d alone (see state_rows_complete)
     out["X"] = (X_A, X_b)
     out["V"] = _halfspaces(exact, "sets.V", inputs)
     if design.S_e_outer.kind == "given":
@@ -226,6 +225,11 @@ def derive(design: Any) -> dict[str, Any]:
     out["domain.upper"] = tuple(_rational(v, "verification.domain.upper")
                                 for v in _get(exact, "verification.domain.upper"))
     return out
+
+
+def state_rows_complete(design: Any) -> bool:
+    """Whether ``data.X`` is all of X_d ∩ S_x (False when h_x is not affine: X is X_d only)."""
+    return design.h_x is None or design.h_x_affine is not None
 
 
 def _rows_multiset(A: Mat, b: Vec) -> Counter:

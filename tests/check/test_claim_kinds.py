@@ -325,3 +325,20 @@ def test_enclosure_too_tight_is_rejected(tmp_path):
     data["A_K"]["radius"] = [["1/10000000"]]        # |e^{-1/2} - 0.60653| = 6.6e-7
     code, _, rejected = check(tmp_path, skeleton(design, keep, data))
     assert code == 3 and rejected.startswith("data.A_K")
+
+
+# ------------------------------------------------------------------------------ nonlinear S_x
+def test_nonlinear_h_x_leaves_X_d_only_and_blocks_what_needs_S_x(tmp_path):
+    """h_x = 1/4 - x^2 (S_x = [-1/2, 1/2]) has no row: data.X is X_d; A3 and the MPC stay open."""
+    design = edited(tmp_path, 'V = { lower = [-2.0], upper = [2.0] }',
+                    'V = { lower = [-2.0], upper = [2.0] }\nh_x = "1/4 - x**2"')
+    design.write_text(design.read_text().replace("initial_state = [0.5]", "initial_state = [0.25]"))
+    data = {"initial_state": ["1/4"]}
+    full = _certs.integrator(design)
+    keep = {cid: (_certs.find(full, cid)["status"], _certs.find(full, cid)["evidence"])
+            for cid in ("S_e_outer", "tube", "terminal_set_rpi", "assumption_1")}
+    code, v, rejected = check(tmp_path, skeleton(design, keep, data))
+    assert code == 1 and all(v[c].ok for c in keep), rejected
+    a3 = _certs.find(full, "assumption_3")["evidence"]
+    code, v, _ = check(tmp_path, skeleton(design, {**keep, "assumption_3": ("proved", a3)}, data))
+    assert code == 3 and "S_x is not a half-space" in v["assumption_3"].message

@@ -9,6 +9,7 @@ from __future__ import annotations
 from mrverify.check._exact import CheckFailure, fmt, verify_bound
 from mrverify.check.claims._common import run
 from mrverify.check.claims.refutation import verify_refutation
+from mrverify.check.design_data import state_rows_complete
 from mrverify.check.verdict import Verdict
 
 __all__ = ["verify"]
@@ -18,6 +19,9 @@ def _proved(evidence: dict, ctx) -> str:
     d = ctx.data
     if d.XF_A is None:
         raise CheckFailure("data.X_F is null")
+    if not state_rows_complete(ctx.design):
+        raise CheckFailure("S_x is not a half-space (h_x is not affine): data.X holds X_d only, "
+                           "so 'proved' cannot be checked")
     for key, A, b in (("X", d.X_A, d.X_b), ("V", d.VK, d.V_b)):
         bounds = evidence.get(key)
         if not isinstance(bounds, list) or len(bounds) != len(A):

@@ -19,6 +19,7 @@ from mrverify.check._exact import (
 )
 from mrverify.check.claims._common import run
 from mrverify.check.claims.tube import stated_supports
+from mrverify.check.design_data import state_rows_complete
 from mrverify.check.verdict import Verdict
 
 __all__ = ["verify"]
@@ -28,6 +29,9 @@ def _proved(evidence: dict, ctx) -> str:
     d = ctx.data
     if d.XF_A is None:
         raise CheckFailure("data.X_F is null: the FTOCP has no terminal set")
+    if not state_rows_complete(ctx.design):
+        raise CheckFailure("S_x is not a half-space (h_x is not affine): data.X holds X_d only, "
+                           "so 'proved' cannot be checked")
     supports = stated_supports(ctx.claims["tube"]["evidence"], ctx)
     if "inputs" not in evidence:
         raise CheckFailure("evidence.inputs is missing")
