@@ -103,87 +103,143 @@ def _candidates(cond: Condition, fc: list[float], base: int) -> list[Fraction]:
     return list(dict.fromkeys(qs))
 
 
-def branch_and_bound(cond: Condition, budget: Budget = Budget()) -> SearchResult:
-    """Run method (a) on ``cond``; see the module docstring."""
-    if len(cond.u_lower) != 1:
-        raise UnsupportedDesign("system.inputs", "one input for interval branch and bound")
-    enc = Enclosure(cond.symbols, layout(cond))
+_COUNT_KEYS = ("outside_S_e", "outside_S_x", "sign", "u", "open", "split")
+
+
+def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, frontier: int | None = None):
+    """Depth-first search of the box ``[lo0, hi0]``.
+
+    Returns ``(nodes, counts, witness, open_boxes, tasks)``; with ``frontier`` set, boxes at
+    that depth are not processed but emitted as ``{"task": k}`` placeholders, listed in ``tasks``.
+    """
     base = 2 if cond.h_x is not None else 1
     m = len(cond.rows)
     start = time.perf_counter()
     nodes: list[dict] = []
-    counts = {"outside_S_e": 0, "outside_S_x": 0, "sign": 0, "u": 0, "open": 0, "split": 0}
-    stack = [(cond.lower, cond.upper)]
+    counts = dict.fromkeys(_COUNT_KEYS, 0)
+    stack = [(tuple(lo0), tuple(hi0), 0)]
     root_w = [b - a for a, b in zip(cond.lower, cond.upper, strict=True)]
     witness = None
     processed = 0
-    open_boxes = []
-    while stack:
-        lo, hi = stack.pop()
-        over = (processed >= budget.boxes or time.perf_counter() - start > budget.seconds
-                or witness is not None)
-        if over:
-            nodes.append(_leaf("open", lo, hi))
-            counts["open"] += 1
+    open_boxes: list = []
+    tasks: list = []
+
+    def leave(reason, lo, hi, **extra):
+        nodes.append(_leaf(reason, lo, hi, **extra))
+        counts[reason] += 1
+        if reason == "open":
             open_boxes.append(tuple(zip(lo, hi, strict=True)))
+
+    while stack:
+        lo, hi, depth = stack.pop()
+        if frontier is not None and depth == frontier:
+            nodes.append({"task": len(tasks)})
+            tasks.append((lo, hi))
+            continue
+        if (processed >= budget.boxes or time.perf_counter() - start > budget.seconds
+                or witness is not None):
+            leave("open", lo, hi)
             continue
         processed += 1
         bv = enc.over(lo, hi)
         if bv.value(0) < 0:
-            nodes.append(_leaf("outside_S_e", lo, hi))
-            counts["outside_S_e"] += 1
+            leave("outside_S_e", lo, hi)
             continue
         if cond.h_x is not None and bv.value(1) < 0:
-            nodes.append(_leaf("outside_S_x", lo, hi))
-            counts["outside_S_x"] += 1
+            leave("outside_S_x", lo, hi)
             continue
         a_vals = [bv.value(base + 2 * k) for k in range(m)]
         if cond.u_unbounded:
-            for s in (1, -1):
-                if all((a * s) > 0 for a in a_vals):
-                    nodes.append(_leaf("sign", lo, hi, sign=s))
-                    counts["sign"] += 1
-                    break
-            else:
-                s = 0
-            if s:
+            sign = next((s for s in (1, -1) if all((a * s) > 0 for a in a_vals)), 0)
+            if sign:
+                leave("sign", lo, hi, sign=sign)
                 continue
         fc = [float(v.mid()) for v in bv.centre]
-        done = False
-        for u in _candidates(cond, fc, base):
-            U = point(u)
-            if all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: U}) >= 0 for k in range(m)):
-                nodes.append(_leaf("u", lo, hi, u=[_q(u)]))
-                counts["u"] += 1
-                done = True
-                break
-        if done:
+        u_ok = next((u for u in _candidates(cond, fc, base)
+                     if all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: point(u)}) >= 0 for k in range(m))),
+                    None)
+        if u_ok is not None:
+            leave("u", lo, hi, u=[_q(u_ok)])
             continue
         witness = find_witness(cond, enc, lo, hi, bv)
         if witness is not None:
             log.info("Assumption 2 refuted: %s witness in box %d", witness.kind, processed)
-            nodes.append(_leaf("open", lo, hi, witness=True))
-            counts["open"] += 1
-            open_boxes.append(tuple(zip(lo, hi, strict=True)))
+            leave("open", lo, hi, witness=True)
+            continue
+        splittable = [j for j in range(cond.dim) if hi[j] - lo[j] > root_w[j] * _MIN_WIDTH]
+        if not splittable:
+            leave("open", lo, hi)
             continue
         score = [0.0] * cond.dim
         for k in range(base, base + 2 * m):
             score = [s + t for s, t in zip(score, bv.smear(k), strict=True)]
-        splittable = [j for j in range(cond.dim) if hi[j] - lo[j] > root_w[j] * _MIN_WIDTH]
-        if not splittable:
-            nodes.append(_leaf("open", lo, hi))
-            counts["open"] += 1
-            open_boxes.append(tuple(zip(lo, hi, strict=True)))
-            continue
         i = max(splittable, key=lambda j: (score[j], hi[j] - lo[j]))
         mid = (lo[i] + hi[i]) / 2
         nodes.append({"split": i, "at": _q(mid)})
         counts["split"] += 1
-        hi_left = hi[:i] + (mid,) + hi[i + 1:]
-        lo_right = lo[:i] + (mid,) + lo[i + 1:]
-        stack.append((lo_right, hi))
-        stack.append((lo, hi_left))
+        stack.append((lo[:i] + (mid,) + lo[i + 1:], hi, depth + 1))
+        stack.append((lo, hi[:i] + (mid,) + hi[i + 1:], depth + 1))
+    return nodes, counts, witness, open_boxes, tasks
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(cond: Condition) -> None:
+    _WORKER["cond"] = cond
+    _WORKER["enc"] = Enclosure(cond.symbols, layout(cond))
+
+
+def _run_task(args):
+    lo, hi, budget = args
+    nodes, counts, witness, open_boxes, _ = _search(_WORKER["cond"], _WORKER["enc"], lo, hi, budget)
+    return nodes, counts, witness, open_boxes
+
+
+#: Depth of the deterministic prefix whose open boxes become independent subtrees (2^3 = 8 at most).
+FRONTIER = 3
+
+
+def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int = 1) -> SearchResult:
+    """Run method (a) on ``cond``; see the module docstring.
+
+    The first :data:`FRONTIER` levels are searched here; the subtrees below are independent
+    tasks, run on ``workers`` processes (``workers=1``: in this process). The box budget is
+    split evenly among the tasks, so when it, not the time budget, binds the tree is the same
+    for any number of workers.
+    """
+    if len(cond.u_lower) != 1:
+        raise UnsupportedDesign("system.inputs", "one input for interval branch and bound")
+    start = time.perf_counter()
+    enc = Enclosure(cond.symbols, layout(cond))
+    nodes, counts, witness, open_boxes, tasks = _search(cond, enc, cond.lower, cond.upper, budget,
+                                                        frontier=FRONTIER)
+    if tasks:
+        left = max(1, budget.boxes - sum(counts[k] for k in ("outside_S_e", "outside_S_x", "sign", "u", "split")))
+        sub = Budget(boxes=max(1, left // len(tasks)), seconds=budget.seconds)
+        jobs = [(lo, hi, sub) for lo, hi in tasks]
+        if workers <= 1:
+            _init_worker(cond)
+            results = [_run_task(j) for j in jobs]
+        else:
+            from concurrent.futures import ProcessPoolExecutor
+
+            with ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(cond,)) as pool:
+                results = list(pool.map(_run_task, jobs))
+        merged: list[dict] = []
+        for node in nodes:
+            if "task" in node:
+                t_nodes, t_counts, t_witness, t_open = results[node["task"]]
+                merged += t_nodes
+                for k in _COUNT_KEYS:
+                    counts[k] += t_counts[k]
+                open_boxes += t_open
+                if witness is None and t_witness is not None:
+                    witness = t_witness
+            else:
+                merged.append(node)
+        nodes = merged
     secs = time.perf_counter() - start
-    log.info("branch and bound: %s in %.1f s", counts, secs)
+    log.info("branch and bound: %s in %.1f s (%d workers)", counts, secs, workers)
     return SearchResult(nodes=tuple(nodes), counts=counts, witness=witness, seconds=secs,
                         open_boxes=tuple(open_boxes))

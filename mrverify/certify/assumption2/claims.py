@@ -78,7 +78,7 @@ def _inconclusive(what: str, seconds: float, method: str) -> dict:
             "remaining": what}
 
 
-def assumption_2_claim(design, *, budget: Budget | None = None) -> dict:
+def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1) -> dict:
     """The ``assumption_2`` claim of ``design`` (see the module docstring)."""
     start = time.perf_counter()
     method = "interval branch and bound (python-flint arb, natural extension meet mean-value form)"
@@ -104,7 +104,7 @@ def assumption_2_claim(design, *, budget: Budget | None = None) -> dict:
     bud = budget or Budget()
     if sos is not None:       # SOS proves it; branch and bound still runs (briefly), for comparison
         bud = Budget(boxes=min(bud.boxes, 20_000), seconds=min(bud.seconds, 10.0))
-    res = branch_and_bound(cond, bud)
+    res = branch_and_bound(cond, bud, workers=workers)
     evidence = {"condition": _condition_json(cond), "tree": list(res.nodes), "counts": dict(res.counts),
                 "witness": _witness_json(res.witness), "float_minimum": search,
                 "open_region": [[[_q(a), _q(b)] for a, b in box] for box in res.open_boxes[:200]]}
@@ -130,14 +130,16 @@ def assumption_2_claim(design, *, budget: Budget | None = None) -> dict:
             "evidence": evidence, "remaining": remaining}
 
 
-def claims(design, sets=None, *, budget: Budget | None = None) -> list[dict]:
-    """The ``assumption_2`` and ``sampled_data`` claim dicts for H5's claim assembly.
+def claims(design, sets=None, *, budget: Budget | None = None, workers: int = 1) -> list[dict]:
+    """The ``assumption_2`` and ``sampled_data`` claim dicts for the certificate's claim assembly.
 
     ``sets`` (the design's ``DesignSets``) is not needed: the condition depends on
-    the design only.
+    the design only. ``workers`` processes run the branch-and-bound subtrees (the
+    tree is the same for any number when the box budget binds).
     """
     try:
         cond = derive_condition(design)
     except UnsupportedDesign:
         cond = None
-    return [assumption_2_claim(design, budget=budget), sampled_data_claim(design, cond, budget=budget)]
+    return [assumption_2_claim(design, budget=budget, workers=workers),
+            sampled_data_claim(design, cond, budget=budget)]

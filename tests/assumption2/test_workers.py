@@ -1,0 +1,17 @@
+"""Branch and bound on several processes gives the same tree as on one."""
+
+from __future__ import annotations
+
+from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
+from mrverify.certify.assumption2.condition import derive_condition
+from mrverify.design import load_design
+
+from .conftest import DESIGNS
+
+
+def test_same_tree_for_one_and_two_workers():
+    cond = derive_condition(load_design(DESIGNS / "di-zero.toml"))
+    one = branch_and_bound(cond, Budget(boxes=2_000, seconds=600), workers=1)
+    two = branch_and_bound(cond, Budget(boxes=2_000, seconds=600), workers=2)
+    assert one.nodes == two.nodes and one.counts == two.counts
+    assert one.counts["open"] > 0 and one.witness is None
