@@ -40,6 +40,7 @@ class ClaimResult:
     status: str
     method: str
     verdict: Verdict
+    trusted: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,8 @@ class Report:
             "rejected": self.rejected, "seconds": round(self.seconds, 6),
             "claims": [{"id": r.id, "status": r.status, "verdict": r.verdict.label,
                         "checker_status": r.verdict.status, "method": r.method,
-                        "seconds": round(r.verdict.seconds, 6), "message": r.verdict.message}
+                        "seconds": round(r.verdict.seconds, 6), "message": r.verdict.message,
+                        "trusted": list(r.trusted)}
                        for r in self.results],
         }
 
@@ -71,6 +73,10 @@ class Report:
         lines = ["  ".join(c.ljust(w) for c, w in zip(row[:4], widths, strict=True)) + "  " + row[4]
                  for row in rows]
         lines += [f"{r.id}: {r.verdict.message}" for r in self.results]
+        trusted = list(dict.fromkeys(t for r in self.results for t in r.trusted))
+        if trusted:
+            lines.append("taken on trust (not checked):")
+            lines += [f"  - {t}" for t in trusted]
         if self.rejected:
             lines.append(f"REJECTED: {self.rejected}")
         lines.append(self.summary())
@@ -155,8 +161,8 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None) -
     ctx = CheckContext(design=design, data=data, enclosure=enc, claims=claims)
     for cid in order:
         ctx.verdicts[cid] = _verify_one(claims[cid], ctx)
-    results = tuple(ClaimResult(c["id"], c["status"], c["method"], ctx.verdicts[c["id"]])
-                    for c in cert["claims"])
+    results = tuple(ClaimResult(c["id"], c["status"], c["method"], ctx.verdicts[c["id"]],
+                                tuple(c["trusted"])) for c in cert["claims"])
     bad = [r for r in results if not r.verdict.ok]
     if bad:
         return _reject(cert_path, str(dfile), f"claim '{bad[0].id}': {bad[0].verdict.message}",
