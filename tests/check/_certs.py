@@ -88,6 +88,8 @@ def integrator(design: Path) -> dict:
         claim("theorem_1", "inconclusive", {}, "waits for assumption_2"),
         claim("theorem_1_sampled_data", "inconclusive", {}, "waits for theorem_1, sampled_data"),
     ]
+    find_in = {c["id"]: c for c in claims}
+    find_in["assumption_1"]["trusted"] = ["f and g model the plant"]
     return {
         "schema": "mrverify-certificate/1", "tool": {"name": "mrverify", "version": "0.1.0"},
         "solvers": [], "created": "2026-12-16T00:00:00Z",

@@ -40,6 +40,9 @@ def test_valid_certificate_exit_1_with_every_claim_verified(case, capsys, tmp_pa
     assert verdicts["tube"] == ("proved", "verified")
     assert verdicts["theorem_1"] == ("inconclusive", "verified")
     assert "theorem_1 is inconclusive" in out
+    trusted = {c["id"]: c["trusted"] for c in data["claims"]}
+    assert trusted["assumption_1"] == ["f and g model the plant"]
+    assert "taken on trust (not checked):\n  - f and g model the plant" in out
 
 
 def test_all_proved_gives_exit_0(case, capsys, tmp_path, monkeypatch):
