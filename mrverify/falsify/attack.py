@@ -37,7 +37,7 @@ from mrverify.loop.barriers import h_e_function, h_x_function, halfspace_margins
 
 __all__ = ["AttackSpace", "TrialInput"]
 
-_BISECT = 30
+_BISECT = 20          # halvings: the boundary to 1e-6 of the segment
 
 
 @dataclass(frozen=True)

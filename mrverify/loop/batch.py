@@ -41,6 +41,7 @@ import logging
 import math
 import time
 import types
+import weakref
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -121,6 +122,17 @@ class _VectorQp:
             uj, gj, cj = self.scalar(tuple(float(c[j]) for c in cols))
             u[j], gamma[j], code[j] = uj[0], gj, cj
         return u[:, None], gamma, code
+
+
+_VECTOR_QPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _vector_qp(low_level) -> _VectorQp:
+    """The vectorised QP of ``low_level``, compiled once per controller object."""
+    vqp = _VECTOR_QPS.get(low_level)
+    if vqp is None:
+        vqp = _VECTOR_QPS[low_level] = _VectorQp(low_level)
+    return vqp
 
 
 class _PerLaneQp:
@@ -230,7 +242,7 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     flow = PlanningFlow(design.A, design.B, dt, m)
     solve, table = hybrid._low_level_fn(low_level, n, d)
     if low_level is not None and getattr(low_level, "solver", None) == "closed_form":
-        vqp: Callable = _VectorQp(low_level)
+        vqp: Callable = _vector_qp(low_level)
     elif low_level is None:
         vqp = _PerLaneQp(lambda args: ((0.0,) * d, math.nan, 0), d)
     else:
