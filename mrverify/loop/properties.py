@@ -123,7 +123,7 @@ class PropertyResult:
     def summary(self) -> str:
         """One line: the monitor in words, the verdict, the first crossing and the worst margin."""
         if self.worst_margin == math.inf:
-            return f"{self.title}: ok, nothing to check ({self.checked} points)"
+            return f"{self.title}: ok, no constraint to check; all {self.checked} points finite"
         worst = f"worst margin {self.worst_margin:.4g} at t = {self.t:.3f} s: {self.where}"
         if self.passed:
             return f"{self.title}: ok, {worst}"

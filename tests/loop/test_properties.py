@@ -158,7 +158,8 @@ def test_x_d_every_sample_reports_the_first_crossing(ex2_run):
 
 def test_summary_lines(ex2_run):
     res = monitor_properties(ex2_run, EX2)
-    assert res["property_1"].summary() == "Property 1 (low-level safety): ok, nothing to check (1005 points)"  # 500 + 4 + 1 + 500
+    assert res["property_1"].summary() == ("Property 1 (low-level safety): ok, no constraint to check; "
+                                           "all 1005 points finite")  # 500 + 4 + 1 + 500
     assert res["property_4"].summary() == ("Property 4 (high-level tracking): ok, worst margin 1 "
                                            "at t = 0.000 s: h_e(e^+) >= 0 at reset")
     bad = dataclasses.replace(ex2_run, v_plan=np.full_like(ex2_run.v_plan, 21.0))
