@@ -51,3 +51,11 @@ def test_certify_usage_errors(argv):
     with pytest.raises(SystemExit) as exc:
         main(argv)
     assert exc.value.code == 2
+
+
+def test_certify_reports_progress_per_claim(tmp_path, capsys):
+    assert main(["certify", str(SCALAR), "-o", str(tmp_path / "c.json"), "--workers", "2"]) == 0
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.startswith("[")]
+    assert len(lines) == 12
+    assert lines[-1].startswith("[12/12] theorem_1_sampled_data: inconclusive")
