@@ -28,6 +28,7 @@ __all__ = ["CheckInputError", "ClaimResult", "Report", "check_certificate", "res
 logger = logging.getLogger(__name__)
 
 EXIT_PROVED, EXIT_NOT_PROVED, EXIT_REJECTED = 0, 1, 3
+CASCADE = "depends on the rejected claim"
 
 
 class CheckInputError(ValueError):
@@ -163,9 +164,10 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None) -
         ctx.verdicts[cid] = _verify_one(claims[cid], ctx)
     results = tuple(ClaimResult(c["id"], c["status"], c["method"], ctx.verdicts[c["id"]],
                                 tuple(c["trusted"])) for c in cert["claims"])
-    bad = [r for r in results if not r.verdict.ok]
-    if bad:
-        return _reject(cert_path, str(dfile), f"claim '{bad[0].id}': {bad[0].verdict.message}",
+    bad = [c for c in order if not ctx.verdicts[c].ok]
+    if bad:   # name a root cause: a rejected claim none of whose dependencies was rejected
+        root = next((c for c in bad if not ctx.verdicts[c].message.startswith(CASCADE)), bad[0])
+        return _reject(cert_path, str(dfile), f"claim '{root}': {ctx.verdicts[root].message}",
                        start, results)
     needed = ["theorem_1"] + closure("theorem_1", claims)
     proved = all(claims[c]["status"] == "proved" for c in needed)
@@ -176,7 +178,7 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None) -
 def _verify_one(claim: dict, ctx: CheckContext) -> Verdict:
     for dep in claim["depends_on"]:
         if not ctx.verdicts[dep].ok:
-            return Verdict(False, "inconclusive", f"depends on the rejected claim '{dep}'")
+            return Verdict(False, "inconclusive", f"{CASCADE} '{dep}'")
         if claim["status"] == "proved" and ctx.claims[dep]["status"] != "proved":
             return Verdict(False, "inconclusive", f"stated 'proved' but depends on '{dep}', "
                            f"which is {ctx.claims[dep]['status']}")

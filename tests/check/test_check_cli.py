@@ -323,3 +323,17 @@ def test_relative_design_path_resolves_against_the_certificate_ancestors(tmp_pat
     monkeypatch.chdir(elsewhere)
     code, out, _ = run(capsys, deep / "c.json")
     assert code == 1 and "design: SHA-256" not in out
+
+
+def test_rejection_names_the_root_cause_not_a_cascade(case, capsys, tmp_path):
+    _, cert, path = case
+    bad = copy.deepcopy(cert)
+    lower_a_support(bad)
+    bad["claims"].reverse()          # theorem_1 (rejected by cascade) now comes first
+    path.write_text(dumps(bad))
+    report = tmp_path / "r.json"
+    code, _, _ = run(capsys, path, "--json", report)
+    data = json.loads(report.read_text())
+    assert code == 3 and data["rejected"].startswith("claim 'tube': directions[0]")
+    cascade = {c["id"]: c["message"] for c in data["claims"]}
+    assert cascade["mpc_initial_feasibility"] == "depends on the rejected claim 'tube'"
