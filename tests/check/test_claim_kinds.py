@@ -342,3 +342,39 @@ def test_nonlinear_h_x_leaves_X_d_only_and_blocks_what_needs_S_x(tmp_path):
     a3 = _certs.find(full, "assumption_3")["evidence"]
     code, v, _ = check(tmp_path, skeleton(design, {**keep, "assumption_3": ("proved", a3)}, data))
     assert code == 3 and "S_x is not a half-space" in v["assumption_3"].message
+
+
+# ------------------------------------------------------------------------------ affine reset
+def test_affine_reset_enters_A_K_W_and_the_tube(tmp_path):
+    """Delta(x) = x/2 + 1/100: A_K = 1/4, W = [-1/25, 3/50], h(W, d) = |d|/20 + d/100.
+
+    Along +1: 3/50, then 3/50 + 3/200 (stated 61/1000, 76/1000: the 1/100 is a ball);
+    along -1: 1/25, then 1/25 + 1/100 (stated 41/1000, 51/1000). X_F = [-1/2, 1/2]:
+    1/8 + 1/20 ± 1/100 <= 1/2.
+    """
+    design = _certs.copy_design(tmp_path, edit=lambda t: t.replace(
+        "[sets]", "[reset]\nT = [[0.5]]\np = [0.01]\n\n[sets]"))
+    plus = {"support": ["0", "61/1000", "76/1000"], "multipliers": [["1/2", "0"], ["1/8", "0"]]}
+    minus = {"support": ["0", "41/1000", "51/1000"], "multipliers": [["0", "1/2"], ["0", "1/8"]]}
+    dirs = []
+    for name, i, c, ev in (("X", 0, "1", plus), ("X", 1, "-1", minus), ("X_F", 0, "1", plus),
+                           ("X_F", 1, "-1", minus), ("V", 0, "-1", minus), ("V", 1, "1", plus)):
+        dirs.append({"source": {"set": name, "row": i}, "c": [c], **copy.deepcopy(ev)})
+    tube = {"S_e_outer_box": _certs.box1("1/10", "1/10"), "directions": dirs}
+    rpi = {"X_F_box": _certs.box1("1/2", "1/2"),
+           "facets": [{"mu": ["1/4", "0"], "nu": ["1/2", "0"]},
+                      {"mu": ["0", "1/4"], "nu": ["0", "1/2"]}]}
+    data = {"reset": {"T": [["1/2"]], "p": ["1/100"]},
+            "A_K": {"center": [["1/4"]], "radius": [["0"]]}}
+    keep = {"tube": ("proved", tube), "terminal_set_rpi": ("proved", rpi),
+            "mpc_initial_feasibility": ("proved", {"inputs": [["0"], ["0"], ["0"]]})}
+    code, v, rejected = check(tmp_path, skeleton(design, keep, data))
+    assert code == 1, rejected
+    assert all(v[c].ok and v[c].status == "proved" for c in keep)
+    tight = copy.deepcopy(keep)
+    tight["tube"][1]["directions"][0]["support"] = ["0", "3/50", "3/40"]   # no room for the ball
+    code, v, _ = check(tmp_path, skeleton(design, tight, data))
+    assert code == 3 and "k = 1" in v["tube"].message
+    data["reset"]["p"] = ["0"]
+    code, _, rejected = check(tmp_path, skeleton(design, keep, data))
+    assert code == 3 and rejected.startswith("data.reset.p")
