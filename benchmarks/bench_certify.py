@@ -22,6 +22,7 @@ from mrverify.certify import certify
 from mrverify.certify.regenerate import DESIGNS
 from mrverify.check.verify import check_certificate
 from mrverify.design import load_design
+from mrverify.errors import BadInput
 from mrverify.format import write_certificate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -104,6 +105,7 @@ domain = {{ lower = {vec(-5 * ones)}, upper = {vec(5 * ones)} }}
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="fewer sizes")
+    p.add_argument("--growth-only", action="store_true", help="skip the example designs")
     args = p.parse_args()
     logging.getLogger("mrverify").setLevel(logging.WARNING)
     with tempfile.TemporaryDirectory() as d:
@@ -112,7 +114,7 @@ def main() -> None:
               "Assumption 2 methods, then with them)\n")
         print("| design | certify | certify + A2 | check | theorem_1 |")
         print("|---|---|---|---|---|")
-        for rel in DESIGNS if not args.quick else DESIGNS[:1] + DESIGNS[4:5]:
+        for rel in () if args.growth_only else DESIGNS if not args.quick else DESIGNS[:1] + DESIGNS[4:5]:
             c0, k0, st = _timed(ROOT / rel, tmp, assumption2=False)
             c1, _, st1 = _timed(ROOT / rel, tmp, assumption2=True)
             print(f"| `{rel}` | {c0:.2f} | {c1:.2f} | {k0:.2f} | {st1} |")
@@ -125,7 +127,11 @@ def main() -> None:
         for n, N in sizes:
             path = tmp / f"random-{n}-{N}.toml"
             path.write_text(random_design(n, N, seed=n * 100 + N))
-            c0, k0, st = _timed(path, tmp, assumption2=False)
+            try:
+                c0, k0, st = _timed(path, tmp, assumption2=False)
+            except BadInput as exc:          # e.g. the loader's limit on the number of states
+                print(f"| {n} | {N} | - | - | refused: {exc} |")
+                continue
             print(f"| {n} | {N} | {c0:.2f} | {k0:.2f} | {st} |")
 
 
