@@ -56,11 +56,14 @@ def claims_table(cert: dict) -> str:
 
 def run_certify(args: argparse.Namespace) -> int:
     from mrverify.certify import certify
+    from mrverify.commands._outputs import check_output_file
     from mrverify.design import load_design
     from mrverify.format import write_certificate
 
+    check_output_file(args.output, "-o")
     design = load_design(args.design)
     out = Path(args.output) if args.output else default_output(design.name)
+    check_output_file(out, "-o")
     total = 12
 
     def progress(claim: dict, _seen=[]) -> None:  # noqa: B006 - a counter local to this run

@@ -59,3 +59,14 @@ def test_certify_reports_progress_per_claim(tmp_path, capsys):
     lines = [line for line in err.splitlines() if line.startswith("[")]
     assert len(lines) == 12
     assert lines[-1].startswith("[12/12] theorem_1_sampled_data: inconclusive")
+
+
+@pytest.mark.parametrize("target", ["missing-dir/sub/c.json", "."])
+def test_certify_unwritable_output_exit_2(tmp_path, monkeypatch, capsys, target):
+    """An output that cannot be written is refused before any work (exit 2, one line)."""
+    monkeypatch.chdir(tmp_path)
+    blocker = tmp_path / "missing-dir"
+    blocker.write_text("a file, not a directory")
+    assert main(["certify", str(SCALAR), "-o", target]) == 2
+    err = capsys.readouterr().err
+    assert "-o" in err and len(err.strip().splitlines()) == 1
