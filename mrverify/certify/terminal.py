@@ -26,7 +26,8 @@ from mrverify.certify.rational import ZERO, dot, row_times
 from mrverify.certify.record import claim
 from mrverify.certify.tube import _round_ball
 
-__all__ = ["claim_assumption_3", "claim_terminal_set_rpi", "width_refutation"]
+__all__ = ["claim_assumption_3", "claim_terminal_set_rpi", "mode_refutation",
+           "width_refutation"]
 
 logger = logging.getLogger(__name__)
 
@@ -104,6 +105,41 @@ def width_refutation(ctx: Any) -> dict | None:
     return None
 
 
+def mode_refutation(ctx: Any) -> dict | None:
+    """A ``mode`` refutation (SPEC.md): a real eigenvalue λ >= 1 of A_K whose left eigenvector
+    l is bounded by C and excited by W: l'T_r (w+ - w-) > 2 η, η = Σ_j |ε_j| M_j,
+    ε = A_K'l - λ l over the whole enclosure, M the box of C (every entry needed)."""
+    if ctx.sets is None:
+        return None
+    C = ctx.C
+    box, box_ev = box_radius(C)
+    if any(b is None for b in box):
+        return None
+    AKc, R, Tr = ctx.model.A_K.centre, ctx.model.A_K.radius, ctx.model.reset_T
+    for m in ctx.sets.terminal.modes:
+        lam_f = complex(m["eigenvalue"])
+        if abs(lam_f.imag) > 1e-12 or lam_f.real < 1 - 1e-9:
+            continue
+        left = np.real(np.asarray(m["left"], dtype=float))
+        if not np.any(left):
+            continue
+        lam = max(Fraction(1), dyadic(lam_f.real, 52))
+        l_ = [dyadic(float(v), 40) for v in left / np.max(np.abs(left))]
+        mid = [a - lam * b for a, b in zip(row_times(l_, AKc), l_, strict=True)]
+        rad = row_times([abs(v) for v in l_], R)
+        eta = sum(((abs(a) + r) * M for a, r, M in zip(mid, rad, box, strict=True)), ZERO)
+        d = row_times(l_, Tr)
+        pts = _points(ctx, d)
+        if pts is None:
+            continue
+        wp, wm = pts
+        if dot(d, [a - b for a, b in zip(wp, wm, strict=True)]) > 2 * eta:
+            return {"kind": "mode", "l": [qs(v) for v in l_], "lambda": qs(lam),
+                    "C_box": box_json(box_ev, C.m), "w_plus": [qs(v) for v in wp],
+                    "w_minus": [qs(v) for v in wm]}
+    return None
+
+
 def _facet_evidence(ctx: Any, XF: QPoly, box: list) -> tuple[list, list | None]:
     """(mu, nu) per facet, or the list of facets whose inequality could not be shown."""
     AKc, R = ctx.model.A_K.centre, ctx.model.A_K.radius
@@ -139,6 +175,12 @@ def claim_terminal_set_rpi(ctx: Any) -> dict:
                          method=f"width refutation along c after k = {ref['k']} steps: the tube "
                                 "E_k is wider than C = X ∩ {x : K x ∈ V}, so no nonempty RPI "
                                 "set lies in C", **kw)
+        ref = mode_refutation(ctx)
+        if ref is not None:
+            return claim("terminal_set_rpi", status="failed", evidence={"refutation": ref},
+                         method=f"mode refutation: A_K has the eigenvalue {ref['lambda']} >= 1 "
+                                "whose left eigenvector C bounds and W excites, so no nonempty "
+                                "RPI set lies in C", **kw)
         return claim("terminal_set_rpi", status="inconclusive", method="none", **kw,
                      remaining=_no_set_reason(ctx) + "; neither an invariant set nor a "
                                "refutation was found")

@@ -177,3 +177,19 @@ def test_nonlinear_h_x_is_inconclusive_not_an_error(tmp_path):
     for cid in ("tube", "terminal_set_rpi", "assumption_3", "mpc_initial_feasibility",
                 "theorem_1"):
         assert got[cid] == INC, cid
+
+
+def test_mode_refutation_when_the_width_needs_too_many_steps(tmp_path):
+    """|p| <= 5000: E_k outgrows C only after ~5000 steps; the eigenvalue-1 argument is used."""
+    text = (ROOT / "examples" / "double-integrator"
+            / "double-integrator-no-position-feedback.toml").read_text()
+    design_file = tmp_path / "wide.toml"
+    design_file.write_text(text.replace("X_d = { lower = [-5.0, -2.0], upper = [5.0, 2.0] }",
+                                        "X_d = { lower = [-5000.0, -2.0], upper = [5000.0, 2.0] }"))
+    cert = certify(load_design(design_file), assumption2=False)
+    rpi = next(c for c in cert["claims"] if c["id"] == "terminal_set_rpi")
+    assert rpi["status"] == F and rpi["evidence"]["refutation"]["kind"] == "mode"
+    assert rpi["evidence"]["refutation"]["lambda"] == "1"
+    out = tmp_path / "c.json"
+    write_certificate(out, cert)
+    assert main(["-q", "check", str(out), "--design", str(design_file)]) == 1
