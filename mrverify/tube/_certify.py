@@ -23,7 +23,7 @@ from scipy.optimize import linprog, nnls
 
 from mrverify.errors import SetError
 from mrverify.sets import Ellipsoid, Polytope
-from mrverify.sets.core import float_up, gamma, solve_exact
+from mrverify.sets.core import float_up, gamma, solve_exact, to_fractions
 from mrverify.sets.core.outcomes import LINPROG_OPTIMAL
 from mrverify.tube._arrays import inner_hrep
 
@@ -36,8 +36,8 @@ class HPolyCert:
         self.k = np.asarray(k, dtype=float)
         self.n = self.H.shape[1]
         self.hint = None if hint is None or len(hint) == 0 else np.asarray(hint, dtype=float)
-        self._Hq = [[Fraction(v) for v in row] for row in self.H]
-        self._kq = [Fraction(v) for v in self.k]
+        self._Hq = to_fractions(self.H) if self.H.size else [[] for _ in self.H]
+        self._kq = to_fractions(self.k)[0] if self.k.size else []
         self._radius: np.ndarray | None = None
 
     # -- dual guesses -------------------------------------------------------------------
@@ -59,7 +59,7 @@ class HPolyCert:
         return np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
 
     def _exact(self, d: np.ndarray, y: np.ndarray) -> Fraction | None:
-        dq = [Fraction(v) for v in d]
+        dq = to_fractions(d)[0]
         order = np.argsort(-y)
         S = [int(i) for i in order if y[i] > 1e-13 * max(1.0, float(y.max()))]
         extra = [int(i) for i in order if int(i) not in S]
@@ -258,8 +258,8 @@ class SupportOracle:
         if not np.all(np.isfinite(b_in)):            # inner side not certified
             self._Vin = self._V[:0]
             return self._Vin
-        Aq = [[Fraction(v) for v in row] for row in A_in]
-        bq = [Fraction(v) for v in b_in]
+        Aq = to_fractions(A_in)
+        bq = to_fractions(b_in)[0]
 
         def inside(x):
             return all(sum((a * Fraction(float(xi)) for a, xi in zip(row, x, strict=True)),

@@ -48,7 +48,7 @@ from scipy.optimize import linprog
 
 from mrverify.errors import SetResult
 from mrverify.sets import Polytope
-from mrverify.sets.core import U, sub_down
+from mrverify.sets.core import U, sub_down, to_fractions
 from mrverify.sets.core.outcomes import LINPROG_INFEASIBLE, LINPROG_OPTIMAL, LINPROG_UNBOUNDED
 from mrverify.tube._arrays import as_square, inner_hrep, product_error
 from mrverify.tube._certify import HPolyCert, SupportOracle, nonneg_null
@@ -226,7 +226,7 @@ def _diagnose(A, oracle, F, g, modes, names, all_modes) -> RPIResult:
         lo, lo_rows = cert.upper(-l_), _lp_rows(F, g, -l_)[1]
         if not (np.isfinite(hi) and np.isfinite(lo)):
             continue
-        lq = [Fraction(v) for v in l_]
+        lq = to_fractions(l_)[0]
         delta = [sum((Fraction(A[i, j]) * lq[i] for i in range(len(lq))), Fraction(0))
                  - Fraction(lam_hat) * lq[j] for j in range(len(lq))]
         if any(d != 0 and not np.isfinite(R[j]) for j, d in enumerate(delta)):
@@ -313,7 +313,7 @@ def _exact_row(Fo, Ao_q, P, Vin, i, j) -> tuple[list, Fraction]:
     """
     cols = [int(c) for c in np.argmax(P, axis=1)]      # x_o = P x selects these coordinates
     Vq = [[Fraction(v[c]) for c in cols] for v in Vin]
-    q = [Fraction(v) for v in Fo[i]]
+    q = to_fractions(Fo[i])[0]
     acc = Fraction(0)
     for _ in range(j):
         acc -= max(sum((a * b for a, b in zip(q, v, strict=True) if a), Fraction(0)) for v in Vq)
@@ -335,7 +335,7 @@ def _empty_at(t, Ao, P, oracle, Fo, g, H, k, origin, modes, names) -> RPIResult:
     Vin = oracle.inside_vertices()
     if res.status == LINPROG_OPTIMAL and res.fun < 0 and len(Vin):
         S = [int(s) for s in np.flatnonzero(res.x > 1e-9)]
-        Ao_q = [[Fraction(v) for v in row] for row in Ao]
+        Ao_q = to_fractions(Ao)
         exact = [_exact_row(Fo, Ao_q, P, Vin, *origin[s]) for s in S]
         rhs = [g_i for _, g_i in exact]
         rhs = [Fraction(g[origin[s][0]]) + r for s, r in zip(S, rhs, strict=True)]
