@@ -63,6 +63,20 @@ class _Box:
             return nat.intersection(mv)
         return mv if mv.is_finite() else nat
 
+    def gain_row(self, kp: int, ka: int, kj: int, K: arb, MU: arb) -> arb:
+        """Enclosure of psi + a K a_j - MU h_e over the box (expressions kp, ka, kj; h_e is 0)."""
+        n = self.n
+        a = self.lin([(ka, arb(1))])
+        aj = self.lin([(kj, arb(1))])
+        nat = self.nat[kp] + K * self.nat[ka] * self.nat[kj] - MU * self.nat[0]
+        mv = self.mid[kp] + K * self.mid[ka] * self.mid[kj] - MU * self.mid[0]
+        for i in range(n):
+            mv += (self.G[kp * n + i] + K * (self.G[ka * n + i] * aj + a * self.G[kj * n + i])
+                   - MU * self.G[i]) * self.D[i]
+        if nat.is_finite() and mv.is_finite():
+            return nat.intersection(mv)
+        return mv if mv.is_finite() else nat
+
 
 def _frac(s) -> Fraction:
     return Fraction(s)
@@ -91,6 +105,10 @@ def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> str | None:
             if not (bx.lin([(ka, s)]) > 0):
                 return "the sign of a row's L_g h is not fixed on the box"
         return None
+    mu = _frac(node.get("mu", "0"))
+    if mu < 0:
+        return "mu must be >= 0"
+    MU = q_ball(mu)
     if reason == "u":
         if len(node["u"]) != 1:
             return "u must have one entry"
@@ -99,8 +117,21 @@ def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> str | None:
             return "u is not in U"
         U = q_ball(u)
         for ka, kp in ev.k_row:
-            if not (bx.lin([(kp, one), (ka, U)]) >= 0):
-                return f"psi + a u >= 0 is not proved on the box for u = {node['u'][0]}"
+            if not (bx.lin([(kp, one), (ka, U), (0, -MU)]) >= 0):
+                return f"psi + a u - mu h_e >= 0 is not proved on the box for u = {node['u'][0]}"
+        return None
+    if reason == "gain":
+        k = _frac(node["gain"])
+        if k < 0:
+            return "the gain must be >= 0"
+        K = q_ball(k)
+        kj = ev.k_row[-1][0]                       # u = k * (L_g h_e)(z)
+        u_box = K * bx.lin([(kj, one)])
+        if (u_lo is not None and not u_box >= q_ball(u_lo)) or (u_hi is not None and not u_box <= q_ball(u_hi)):
+            return "u = k L_g h_e is not proved inside U on the box"
+        for ka, kp in ev.k_row:
+            if not (bx.gain_row(kp, ka, kj, K, MU) >= 0):
+                return f"psi + a k L_g h_e - mu h_e >= 0 is not proved on the box for k = {node['gain']}"
         return None
     return f"unknown leaf reason {reason!r}"
 

@@ -65,7 +65,7 @@ PROVED_TAMPERS = [
     (_drop_leaf, "not the box its place|not covered"),
     (_move_endpoint, "leaves do not cover"),
     (_move_split, "not inside its box"),
-    (_big_u, "psi \\+ a u >= 0 is not proved"),
+    (_big_u, "psi \\+ a u - mu h_e >= 0 is not proved"),
     (_flip_sign, "sign of a row's L_g h is not fixed"),
     (_relabel_outside, "h_e < 0 is not proved"),
     (_shrink_root, "does not contain"),
@@ -203,3 +203,21 @@ def test_tampered_sos_is_rejected(di, tamper, match):
     tamper(bad)
     ok, msg = check(bad, design)
     assert not ok and msg.startswith("sos: ") and re.search(match, msg), msg
+
+
+def test_tampered_gain_and_mu_are_rejected(di):
+    design, claim = di("pendulum")
+    bad = copy.deepcopy(claim)
+    del bad["evidence"]["sos"]
+    tree = bad["evidence"]["tree"]
+    leaf = tree[_first(tree, lambda n: n.get("leaf") == "gain")]
+    leaf["gain"] = "0"
+    ok, msg = check(bad, design)
+    assert not ok and "is not proved on the box for k = 0" in msg, msg
+    bad = copy.deepcopy(claim)
+    del bad["evidence"]["sos"]
+    tree = bad["evidence"]["tree"]
+    leaf = tree[_first(tree, lambda n: n.get("leaf") == "u")]
+    leaf["mu"] = "1000"
+    ok, msg = check(bad, design)
+    assert not ok and "psi + a u - mu h_e >= 0 is not proved" in msg, msg

@@ -170,6 +170,18 @@ class BoxValues:
             mv = mv + gi * self.dX[i]
         return _meet(nat, mv)
 
+    def with_gain(self, kp: int, ka: int, kj: int, gain: arb, mu: arb) -> arb:
+        """Enclosure of ``psi + a * (gain * a_j) - mu h_e`` (expressions kp, ka, kj; h_e is 0)."""
+        n = self.n
+        nat = self.nat[kp] + gain * self.nat[ka] * self.nat[kj] - mu * self.nat[0]
+        mv = self.centre[kp] + gain * self.centre[ka] * self.centre[kj] - mu * self.centre[0]
+        a, aj = self.value(ka), self.value(kj)
+        for i in range(n):
+            gi = (self.G[kp * n + i] + gain * (self.G[ka * n + i] * aj + a * self.G[kj * n + i])
+                  - mu * self.G[i])
+            mv = mv + gi * self.dX[i]
+        return _meet(nat, mv)
+
     def smear(self, k: int) -> list[float]:
         """``|dF_k/dz_i| * width_i`` per variable (which split helps expression k most)."""
         n = self.n

@@ -5,7 +5,9 @@ mean-value form):
 
 * ``outside_S_e`` / ``outside_S_x``: ``h_e < 0`` (or ``h_x < 0``), so the box is outside I;
 * ``sign``: U = R and every row's ``a`` has the same strict sign (u can be taken large);
-* ``u``: one rational u in U makes every row ``psi + a u >= 0``.
+* ``u``: one rational u in U makes every row ``psi + a u - mu h_e >= 0`` (mu >= 0 rational:
+  inside I, h_e >= 0, so the row is >= mu h_e >= 0 there; mu = 0 or alpha_e / 2);
+* ``gain``: the feedback ``u = k a_he(z)`` with one rational k >= 0 (inside U) does.
 
 Otherwise it is bisected where the enclosure is widest (smear heuristic). The
 result is the bisection tree in preorder with rational leaf boxes. A budget
@@ -103,7 +105,43 @@ def _candidates(cond: Condition, fc: list[float], base: int) -> list[Fraction]:
     return list(dict.fromkeys(qs))
 
 
-_COUNT_KEYS = ("outside_S_e", "outside_S_x", "sign", "u", "open", "split")
+_COUNT_KEYS = ("outside_S_e", "outside_S_x", "sign", "u", "gain", "open", "split")
+_GAINS = tuple(Fraction(10) ** j for j in range(-2, 7))
+
+
+def _mus(cond: Condition) -> tuple[Fraction, ...]:
+    """Multipliers mu >= 0 of h_e tried per leaf: a row needs only psi + a u >= mu h_e >= 0 in I."""
+    return (Fraction(0), cond.alpha_e / 2) if cond.alpha_e > 0 else (Fraction(0),)
+
+
+def _gain_leaf(cond: Condition, bv, fc: list[float], base: int) -> tuple[Fraction, Fraction] | None:
+    """``(k, mu)``: k >= 0 with every row - mu h_e >= 0 at u = k * a_he(z) on the box, or None.
+
+    The feedback u = k L_g h_e drives h_e up wherever the input has authority; with U bounded
+    it must also stay in U on the box.
+    """
+    m = len(cond.rows)
+    kj = base + 2 * (m - 1)               # the h_e row's a
+    a_c = fc[kj]
+    tries = []
+    if a_c != 0.0:
+        need = max(-fc[base + 2 * k + 1] / (fc[base + 2 * k] * a_c) if fc[base + 2 * k] * a_c > 0 else 0.0
+                   for k in range(m))
+        if 0.0 < need < 1e12:
+            tries += [Fraction(2 * need).limit_denominator(1000), Fraction(8 * need).limit_denominator(1000)]
+    tries += [k for k in _GAINS if not tries or k > tries[0]][:3]
+    a_j = bv.value(kj)
+    for k in tries:
+        K = point(k)
+        if cond.u_lower[0] is not None and not (K * a_j >= point(cond.u_lower[0])):
+            continue
+        if cond.u_upper[0] is not None and not (K * a_j <= point(cond.u_upper[0])):
+            continue
+        for mu in _mus(cond):
+            if all(bv.with_gain(base + 2 * r + 1, base + 2 * r, kj, K, point(mu)) >= 0 for r in range(m)):
+                return k, mu
+    return None
+
 
 
 def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, frontier: int | None = None):
@@ -155,11 +193,15 @@ def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, fronti
                 leave("sign", lo, hi, sign=sign)
                 continue
         fc = [float(v.mid()) for v in bv.centre]
-        u_ok = next((u for u in _candidates(cond, fc, base)
-                     if all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: point(u)}) >= 0 for k in range(m))),
-                    None)
+        u_ok = next(((u, mu) for mu in _mus(cond) for u in _candidates(cond, fc, base)
+                     if all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: point(u), 0: -point(mu)}) >= 0
+                            for k in range(m))), None)
         if u_ok is not None:
-            leave("u", lo, hi, u=[_q(u_ok)])
+            leave("u", lo, hi, u=[_q(u_ok[0])], **({"mu": _q(u_ok[1])} if u_ok[1] else {}))
+            continue
+        gain = _gain_leaf(cond, bv, fc, base)
+        if gain is not None:
+            leave("gain", lo, hi, gain=_q(gain[0]), **({"mu": _q(gain[1])} if gain[1] else {}))
             continue
         witness = find_witness(cond, enc, lo, hi, bv)
         if witness is not None:
@@ -215,7 +257,7 @@ def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int
     nodes, counts, witness, open_boxes, tasks = _search(cond, enc, cond.lower, cond.upper, budget,
                                                         frontier=FRONTIER)
     if tasks:
-        left = max(1, budget.boxes - sum(counts[k] for k in ("outside_S_e", "outside_S_x", "sign", "u", "split")))
+        left = max(1, budget.boxes - sum(counts[k] for k in _COUNT_KEYS if k != "open"))
         sub = Budget(boxes=max(1, left // len(tasks)), seconds=budget.seconds)
         jobs = [(lo, hi, sub) for lo, hi in tasks]
         if workers <= 1:

@@ -101,6 +101,7 @@ class Condition:
     u_lower: tuple[Fraction | None, ...]
     u_upper: tuple[Fraction | None, ...]
     dropped: tuple[str, ...]
+    alpha_e: Fraction = Fraction(0)
     flow: dict = dataclasses.field(default_factory=dict, compare=False)
     domain: dict = dataclasses.field(default_factory=dict, compare=False)
 
@@ -234,4 +235,4 @@ def derive_condition(design: Design) -> Condition:
     dom = {s.name: (lo, hi) for s, lo, hi in cands if not s.name.startswith("e_")}
     return Condition(names=tuple(names), symbols=tuple(syms), lower=tuple(lower), upper=tuple(upper),
                      rows=tuple(rows), h_e=h_e, h_x=h_x, u_lower=tuple(ulo), u_upper=tuple(uhi),
-                     dropped=tuple(dropped), flow=flow, domain=dom)
+                     dropped=tuple(dropped), alpha_e=exact(ll.alpha_e), flow=flow, domain=dom)
