@@ -18,7 +18,7 @@ def certs(tmp_path_factory):
     """``name -> certificate dict`` written by ``mrverify certify`` (once per module)."""
     out = tmp_path_factory.mktemp("certs")
     made = {}
-    for name in ("di-positive", "di-zero", "di-negative", "di-negative-bounded"):
+    for name in ("di-positive", "di-zero", "di-negative", "di-negative-bounded", "di-positive-bounded"):
         path = out / f"{name}.json"
         code = main(["certify", str(ROOT / "examples" / "assumption2" / f"{name}.toml"), "-o", str(path)])
         assert code in (0, 1)
@@ -81,3 +81,22 @@ def test_tampered_assumption_2_exits_3(certs, tmp_path, capsys, monkeypatch, nam
     out, err = capsys.readouterr()
     assert code == 3
     assert "claim 'assumption_2'" in out + err, out + err
+
+
+def test_sampled_data_is_verified_and_a_tampered_margin_exits_3(certs, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    cert = json.loads(json.dumps(certs["di-positive-bounded"]))
+    sd = next(c for c in cert["claims"] if c["id"] == "sampled_data")
+    assert sd["status"] == "proved"
+    path = tmp_path / "ok.json"
+    write_certificate(path, cert)
+    report = tmp_path / "report.json"
+    assert main(["check", str(path), "--json", str(report)]) in (0, 1)
+    verdicts = {c["id"]: (c["status"], c["verdict"]) for c in json.loads(report.read_text())["claims"]}
+    assert verdicts["sampled_data"] == ("proved", "verified")
+    capsys.readouterr()
+    sd["evidence"]["nu"]["h_e"] = "1/1000000"
+    write_certificate(path, cert)
+    assert main(["check", str(path)]) == 3
+    out, err = capsys.readouterr()
+    assert "claim 'sampled_data'" in out + err
