@@ -26,7 +26,7 @@ from mrverify.certify.record import claim
 from mrverify.certify.terminal import claim_assumption_3, claim_terminal_set_rpi
 from mrverify.certify.tube import claim_tube
 
-__all__ = ["CLAIM_IDS", "DEPENDS", "certify", "derive_status"]
+__all__ = ["CLAIM_IDS", "DERIVED", "certify", "derive_status"]
 
 logger = logging.getLogger(__name__)
 
@@ -39,7 +39,6 @@ DERIVED = {
                   "property_3", "property_4"),
     "theorem_1_sampled_data": ("theorem_1", "sampled_data"),
 }
-DEPENDS: dict = {}   # filled from the claims themselves; kept for callers that list the graph
 
 _CTX: CertContext | None = None       # the context of the current run (inherited by workers)
 _A2 = True                            # use the Assumption 2 methods of this run

@@ -45,9 +45,13 @@ def exact_expr(e: Any) -> sympy.Expr:
 
 
 def _to_fraction(v: Any) -> Fraction:
-    r = sympy.nsimplify(v) if not isinstance(v, sympy.Rational) else v
-    if not isinstance(r, sympy.Rational):
-        raise ValueError(f"expected a rational entry in the planning model, got {v}")
+    r = sympy.simplify(v)
+    if not r.is_Rational:
+        from mrverify.errors import UnsupportedDesign
+
+        raise UnsupportedDesign("planning_model.linearize_at",
+                                f"the certificate needs rational Jacobians at the linearisation "
+                                f"point (give planning_model.A and B); got the entry {v}")
     return Fraction(int(r.p), int(r.q))
 
 
@@ -103,8 +107,8 @@ def _planning_AB(design: Any) -> tuple[list, list, str]:
            **{s: sympy.Rational(v.numerator, v.denominator) for s, v in zip(us, u0, strict=True)}}
     A = F.jacobian(list(xs)).subs(sub)
     B = F.jacobian(list(us)).subs(sub)
-    A = [[_to_fraction(sympy.simplify(A[i, j])) for j in range(design.n)] for i in range(design.n)]
-    B = [[_to_fraction(sympy.simplify(B[i, j])) for j in range(design.d)] for i in range(design.n)]
+    A = [[_to_fraction(A[i, j]) for j in range(design.n)] for i in range(design.n)]
+    B = [[_to_fraction(B[i, j]) for j in range(design.d)] for i in range(design.n)]
     return A, B, "exact Jacobians of f + g u at the design's linearisation point"
 
 

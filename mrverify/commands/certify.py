@@ -55,7 +55,7 @@ def claims_table(cert: dict) -> str:
 
 
 def run_certify(args: argparse.Namespace) -> int:
-    from mrverify.certify import certify
+    from mrverify.certify import CLAIM_IDS, certify
     from mrverify.commands._outputs import check_output_file
     from mrverify.design import load_design
     from mrverify.format import write_certificate
@@ -64,12 +64,12 @@ def run_certify(args: argparse.Namespace) -> int:
     design = load_design(args.design)
     out = Path(args.output) if args.output else default_output(design.name)
     check_output_file(out, "-o")
-    total = 12
+    seen: list[str] = []
 
-    def progress(claim: dict, _seen=[]) -> None:  # noqa: B006 - a counter local to this run
-        _seen.append(claim["id"])
-        logger.info("[%2d/%d] %s: %s (%.2f s)", len(_seen), total, claim["id"], claim["status"],
-                    claim["seconds"])
+    def progress(claim: dict) -> None:
+        seen.append(claim["id"])
+        logger.info("[%2d/%d] %s: %s (%.2f s)", len(seen), len(CLAIM_IDS), claim["id"],
+                    claim["status"], claim["seconds"])
 
     logger.info("certifying %s (%s)", design.name, args.design)
     cert = certify(design, workers=args.workers, progress=progress, design_path=args.design)

@@ -70,3 +70,18 @@ def test_certify_unwritable_output_exit_2(tmp_path, monkeypatch, capsys, target)
     assert main(["certify", str(SCALAR), "-o", target]) == 2
     err = capsys.readouterr().err
     assert "-o" in err and len(err.strip().splitlines()) == 1
+
+
+def test_certify_irrational_linearisation_is_unsupported_exit_2(tmp_path, capsys):
+    """A Jacobian entry cos(1) cannot be a rational of the certificate: exit 2, named key."""
+    text = (ROOT / "examples" / "double-integrator" / "double-integrator.toml").read_text()
+    text = text.replace('f = ["v", "0"]', 'f = ["v", "sin(p) - sin(1)"]').replace(
+        "A = [[0.0, 1.0], [0.0, 0.0]]\nB = [[0.0], [1.0]]",
+        "linearize_at = { x = [1.0, 0.0], u = [0.0] }")
+    design = tmp_path / "d.toml"
+    design.write_text(text)
+    out = tmp_path / "c.json"
+    assert main(["certify", str(design), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "planning_model.linearize_at" in err and "cos(1)" in err
+    assert not out.exists()
