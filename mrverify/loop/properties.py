@@ -167,9 +167,16 @@ def _set_part(H: HalfSpaces, names, at: _Points, context: str) -> _Part:
     return _Part(tuple(f"{c} ({context}{at.when})" for c in constraint_labels(H, names)), M, at)
 
 
-def _part(label: str, fn, at: _Points) -> _Part:
+def _part(label: str, fn, at: _Points, context: str = "") -> _Part:
     values = fn(at.values) if len(at.times) else np.zeros(0)
-    return _Part((f"{label}{at.when}",), np.asarray(values, dtype=float).reshape(-1, 1), at)
+    name = f"{label} ({context}{at.when})" if context else f"{label}{at.when}"
+    return _Part((name,), np.asarray(values, dtype=float).reshape(-1, 1), at)
+
+
+def _h_x_label(design: Design) -> str:
+    """``h_x(x) = 1521/2500 - theta**2 >= 0``; the expression left out when it is long."""
+    text = str(design.h_x)
+    return f"h_x(x) = {text} >= 0" if len(text) <= 60 else "h_x(x) >= 0"
 
 
 def _flow(traj: Trajectory, values, left, end) -> list[_Points]:
@@ -246,8 +253,9 @@ def monitor_properties(traj: Trajectory, design: Design, *,
 
     parts = [_set_part(design.X_c, states, at, "x in X_c") for at in x_flow]
     parts.append(_set_part(design.U, inputs, u_at, "u in U"))
+    hx_label = _h_x_label(design) if h_x is not None else ""
     if h_x is not None:
-        parts += [_part("h_x(x) >= 0", h_x, at) for at in x_flow]
+        parts += [_part(hx_label, h_x, at, "x in S_x") for at in x_flow]
     out["property_1"] = _worst("property_1", "x(t) in S_x ⊆ X_c and u(t) in U on the flow",
                                tol, parts)
 
@@ -258,7 +266,7 @@ def monitor_properties(traj: Trajectory, design: Design, *,
     parts = [_set_part(design.X_d, states, x_plus, "x^+ in X_d"),
              _set_part(design.V, inputs, v_plus, "v in V")]
     if h_x is not None:
-        parts.append(_part("h_x(x^+) >= 0", h_x, x_plus))
+        parts.append(_part(hx_label, h_x, x_plus, "x^+ in S_x"))
     out["property_3"] = _worst("property_3", "x^+(t_k) in X_d ∩ S_x and v(t_k) in V at every "
                                "reset", tol, parts)
 
@@ -267,7 +275,7 @@ def monitor_properties(traj: Trajectory, design: Design, *,
 
     parts = [_set_part(design.X_d, states, at, "x in X_d") for at in x_flow]
     if h_x is not None:
-        parts += [_part("h_x(x) >= 0", h_x, at) for at in x_flow]
+        parts += [_part(hx_label, h_x, at, "x in S_x") for at in x_flow]
     out["X_d_every_sample"] = _worst("X_d_every_sample", "x(t) in X_d ∩ S_x at every low-level "
                                      "sample, left limit and the end", tol, parts, decides=False)
     return out

@@ -13,7 +13,7 @@ from mrverify.design.schema import HalfSpaces
 from mrverify.loop.barriers import constraint_labels
 from mrverify.loop.hybrid import simulate
 from mrverify.loop.properties import all_passed, monitor_properties
-from tests.loop._doubles import EX1_TEXT, FixedPlanner, example, variant
+from tests.loop._doubles import EX1_TEXT, EX2_TEXT, FixedPlanner, example, variant
 
 EX1 = example("example1.toml")
 EX2 = example("example2.toml")
@@ -185,3 +185,19 @@ def test_constraint_labels(A, b, names, labels):
 def test_constraint_labels_need_one_name_per_column():
     with pytest.raises(ValueError, match="one entry per column"):
         constraint_labels(HalfSpaces(np.eye(2), np.ones(2)), ["x"])
+
+
+def test_s_x_violations_name_h_x():
+    design = variant(EX2_TEXT, ('V = { lower = [-20.0], upper = [20.0] }',
+                                'V = { lower = [-20.0], upper = [20.0] }\nh_x = "0.5**2 - theta**2"'))
+    x0 = np.array([0.0, 0.0, 0.6, 0.0])                      # inside X_d, outside S_x
+    traj = simulate(design, FixedPlanner(0.1, 0.0), None, duration=0.2, x0=x0)
+    res = monitor_properties(traj, design)
+    p3 = res["property_3"]
+    assert not p3.passed and p3.first_t == 0.0
+    assert p3.where == "h_x(x) = 1/4 - theta**2 >= 0 (x^+ in S_x at reset)"
+    assert p3.worst_margin == pytest.approx(0.25 - traj.x_plus[:, 2].max() ** 2)
+    p1 = res["property_1"]
+    assert not p1.passed and p1.first_where == "h_x(x) = 1/4 - theta**2 >= 0 (x in S_x)"
+    assert p1.first_index == 0
+    assert not res["X_d_every_sample"].passed
