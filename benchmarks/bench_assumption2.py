@@ -6,8 +6,8 @@ Run from the repository root:  python benchmarks/bench_assumption2.py [--quick]
 Targets (issue 10): certify < 60 s and check < 10 s per Segway design on 2 cores. The
 growth study uses chains of n = 2..5 integrators (planning model equal to the system,
 U = R) with the error ellipsoid of the repair LMI, where the condition holds with a
-margin, and branch and bound alone (no SOS). Ratios are measured in one run. A local Dask
-cluster is not measured: Dask is not implemented (issue 10 item 8).
+margin, and branch and bound alone (no SOS). Ratios (1 worker, 2 workers, a local Dask
+cluster of 2 workers) are measured in one run.
 """
 
 from __future__ import annotations
@@ -127,14 +127,21 @@ def _claim_of(cond, res, status):
 
 
 def workers_table(cond, budget: Budget) -> None:
+    import importlib.util
+
     times = {}
-    for w in (1, 2):
+    runs = [("1 worker", {"workers": 1}), ("2 workers", {"workers": 2})]
+    if importlib.util.find_spec("distributed") is not None:
+        runs.append(("Dask local:2", {"dask": "local:2"}))
+    for label, kw in runs:
         t0 = time.perf_counter()
-        res = branch_and_bound(cond, budget, workers=w)
-        times[w] = (time.perf_counter() - t0, res.nodes)
-    same = times[1][1] == times[2][1]
-    print(f"\nworkers: 1 -> {times[1][0]:.2f} s, 2 -> {times[2][0]:.2f} s, ratio 2/1 = "
-          f"{times[2][0] / times[1][0]:.2f}; identical trees: {same}")
+        res = branch_and_bound(cond, budget, **kw)
+        times[label] = (time.perf_counter() - t0, res.nodes)
+    base_t, base_nodes = times["1 worker"]
+    print("\n| run | seconds | ratio to 1 worker | same tree |")
+    print("|---|---|---|---|")
+    for label, (t, nodes) in times.items():
+        print(f"| {label} | {t:.2f} | {t / base_t:.2f} | {nodes == base_nodes} |")
 
 
 def main() -> None:

@@ -15,3 +15,13 @@ def test_same_tree_for_one_and_two_workers():
     two = branch_and_bound(cond, Budget(boxes=2_000, seconds=600), workers=2)
     assert one.nodes == two.nodes and one.counts == two.counts
     assert one.counts["open"] > 0 and one.witness is None
+
+
+def test_same_tree_on_a_local_dask_cluster():
+    import pytest
+
+    pytest.importorskip("distributed")
+    cond = derive_condition(load_design(DESIGNS / "di-zero.toml"))
+    one = branch_and_bound(cond, Budget(boxes=2_000, seconds=600), workers=1)
+    dask = branch_and_bound(cond, Budget(boxes=2_000, seconds=600), dask="local:2")
+    assert one.nodes == dask.nodes and one.counts == dask.counts

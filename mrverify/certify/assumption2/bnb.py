@@ -238,15 +238,48 @@ def _run_task(args):
     return nodes, counts, witness, open_boxes
 
 
+def _dask_task(cond: Condition, job):
+    """One subtree on a Dask worker (the enclosure is compiled once per worker process)."""
+    if _WORKER.get("cond") is not cond and _WORKER.get("key") != id(cond):
+        _init_worker(cond)
+        _WORKER["key"] = id(cond)
+    return _run_task(job)
+
+
+def _run_dask(address: str, cond: Condition, jobs: list) -> list:
+    """Run the subtrees on the Dask scheduler at ``address`` (``"local:N"``: a local cluster)."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise UnsupportedDesign("--dask", "Dask's distributed scheduler installed (pip install mrverify[dask])") \
+            from None
+    cluster = None
+    if address == "local" or address.startswith("local:"):
+        count = int(address.split(":", 1)[1]) if ":" in address else 2
+        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(address)
+    try:
+        remote = client.scatter(cond, broadcast=True)
+        return client.gather([client.submit(_dask_task, remote, job, pure=False) for job in jobs])
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 #: Depth of the deterministic prefix whose open boxes become independent subtrees (2^3 = 8 at most).
 FRONTIER = 3
 
 
-def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int = 1) -> SearchResult:
+def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int = 1,
+                     dask: str | None = None) -> SearchResult:
     """Run method (a) on ``cond``; see the module docstring.
 
     The first :data:`FRONTIER` levels are searched here; the subtrees below are independent
-    tasks, run on ``workers`` processes (``workers=1``: in this process). The box budget is
+    tasks, run on ``workers`` processes (``workers=1``: in this process) or on the Dask
+    scheduler at ``dask`` (``"local:N"`` starts a local cluster of N workers). The box budget is
     split evenly among the tasks, so when it, not the time budget, binds the tree is the same
     for any number of workers.
     """
@@ -260,7 +293,9 @@ def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int
         left = max(1, budget.boxes - sum(counts[k] for k in _COUNT_KEYS if k != "open"))
         sub = Budget(boxes=max(1, left // len(tasks)), seconds=budget.seconds)
         jobs = [(lo, hi, sub) for lo, hi in tasks]
-        if workers <= 1:
+        if dask is not None:
+            results = _run_dask(dask, cond, jobs)
+        elif workers <= 1:
             _init_worker(cond)
             results = [_run_task(j) for j in jobs]
         else:

@@ -78,7 +78,8 @@ def _inconclusive(what: str, seconds: float, method: str) -> dict:
             "remaining": what}
 
 
-def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1) -> dict:
+def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1,
+                       dask: str | None = None) -> dict:
     """The ``assumption_2`` claim of ``design`` (see the module docstring)."""
     start = time.perf_counter()
     method = "interval branch and bound (python-flint arb, natural extension meet mean-value form)"
@@ -104,7 +105,7 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
     bud = budget or Budget()
     if sos is not None:       # SOS proves it; branch and bound still runs (briefly), for comparison
         bud = Budget(boxes=min(bud.boxes, 20_000), seconds=min(bud.seconds, 10.0))
-    res = branch_and_bound(cond, bud, workers=workers)
+    res = branch_and_bound(cond, bud, workers=workers, dask=dask)
     evidence = {"condition": _condition_json(cond), "tree": list(res.nodes), "counts": dict(res.counts),
                 "witness": _witness_json(res.witness), "float_minimum": search,
                 "open_region": [[[_q(a), _q(b)] for a, b in box] for box in res.open_boxes[:200]]}
@@ -130,16 +131,18 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
             "evidence": evidence, "remaining": remaining}
 
 
-def claims(design, sets=None, *, budget: Budget | None = None, workers: int = 1) -> list[dict]:
+def claims(design, sets=None, *, budget: Budget | None = None, workers: int = 1,
+           dask: str | None = None) -> list[dict]:
     """The ``assumption_2`` and ``sampled_data`` claim dicts for the certificate's claim assembly.
 
     ``sets`` (the design's ``DesignSets``) is not needed: the condition depends on
     the design only. ``workers`` processes run the branch-and-bound subtrees (the
-    tree is the same for any number when the box budget binds).
+    tree is the same for any number when the box budget binds); ``dask`` names a Dask
+    scheduler (``"local:N"``: a local cluster) to run them on instead.
     """
     try:
         cond = derive_condition(design)
     except UnsupportedDesign:
         cond = None
-    return [assumption_2_claim(design, budget=budget, workers=workers),
+    return [assumption_2_claim(design, budget=budget, workers=workers, dask=dask),
             sampled_data_claim(design, cond, budget=budget)]
