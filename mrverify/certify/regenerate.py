@@ -41,13 +41,13 @@ NOTES = {
     "segway-example2": "With the paper's X_d = {|theta| <= 0.78} and the box S_e_bar, **no** "
         "terminal set exists: the tube along theta grows wider than the 1.56 the constraint "
         "allows (width refutation after about 30 steps), so Assumption 3 fails for every "
-        "choice of X_F inside C. Assumption 2 is refuted as well.",
+        "choice of X_F inside C.",
     "segway-published-example1": "The published code's terminal sets are provably empty: "
         "A_K keeps the eigenvalue 1 of the position integrator and |p| <= 10 bounds it, while "
         "every step the error box moves l'x (l its left eigenvector) by a fixed amount; after "
-        "about 40 steps the tube is wider than C. Assumption 2 is refuted too.",
+        "about 40 steps the tube is wider than C.",
     "segway-published-example2": "As published-code Example 1: no robust positive invariant "
-        "set exists inside C (width refutation), and Assumption 2 is refuted.",
+        "set exists inside C (width refutation).",
     "scalar": "x_dot = -x + w: every claim, Theorem 1 included, is proved; only the "
         "sampled-data extension is inconclusive (its margin is not computed yet).",
     "scalar-unstable": "A_K ≈ 1.58: the width refutation shows that no terminal set exists.",
