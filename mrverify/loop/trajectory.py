@@ -166,9 +166,10 @@ class Trajectory:
         One row per low-level sample, the columns of :meth:`table`. Numbers are
         written with 17 significant digits in a fixed width
         (``+2.8100000000000003e-001``; reading them back gives the same floats),
-        the whole table formatted by array operations (:func:`mrverify.loop._csv.write_table`). The file is
-        written to a temporary file in the same directory and moved into
-        place, so a failure never leaves a partial file.
+        the whole table formatted by array operations
+        (:func:`mrverify.loop._csv.write_table`). The file is written to a
+        temporary file in the same directory and moved into place, so a
+        failure never leaves a partial file.
         """
         columns, table = self.table(design)
         path = Path(path)
@@ -184,6 +185,9 @@ class Trajectory:
         values are the floats themselves (no decimal conversion).
         """
         columns, table = self.table(design)
+        if "columns" in columns:
+            raise ValueError(f"design {design.name!r}: a column named 'columns' would hide the "
+                             "npz entry that lists the column names; rename it or write a .csv")
         path = Path(path)
         arrays = {name: np.ascontiguousarray(table[:, j]) for j, name in enumerate(columns)}
         with atomic_open(path, "wb") as fh:
@@ -221,7 +225,7 @@ def read_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
         with np.load(path, allow_pickle=False) as data:
             columns = [str(c) for c in data["columns"]]
             return columns, np.column_stack([data[c] for c in columns])
-    with open(path, newline="") as fh:
+    with open(path, newline="", encoding="utf-8") as fh:
         columns = fh.readline().strip().split(",")
         table = np.loadtxt(fh, delimiter=",", ndmin=2)
     return columns, table.reshape(-1, len(columns))

@@ -92,3 +92,14 @@ def test_another_design_is_refused_before_writing(traj, tmp_path, name):
     with pytest.raises(ValueError, match="has states"):
         traj.save(tmp_path / name, other)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_npz_refuses_a_column_named_columns(tmp_path):
+    from tests.loop._doubles import EX1_TEXT, variant
+    design = variant(EX1_TEXT, ('states = ["p_x", "v_x", "theta", "omega"]',
+                                'states = ["columns", "v_x", "theta", "omega"]'))
+    traj = simulate(design, FixedPlanner(0.5, 0.0), None, duration=0.01)
+    with pytest.raises(ValueError, match="column named 'columns'"):
+        traj.save(tmp_path / "x.npz", design)
+    assert list(tmp_path.iterdir()) == []
+    assert read_table(traj.save(tmp_path / "x.csv", design))[0][1] == "columns"
