@@ -149,6 +149,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="n = 2..3 and a small budget")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
+    logging.getLogger("distributed").setLevel(logging.WARNING)
     segway_table()
     ns = (2, 3) if args.quick else (2, 3, 4, 5)
     budget = Budget(boxes=20_000 if args.quick else 100_000, seconds=60 if args.quick else 300)
