@@ -32,20 +32,20 @@ def as_matrix(M: Any, name: str, *, rows: int | None = None, cols: int | None = 
     if X.ndim == 1 and vector_as_column:
         X = X.reshape(-1, 1)
     if X.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D matrix, got an array of shape {X.shape}")
+        raise SetError(f"{name} must be a 2-D matrix, got an array of shape {X.shape}")
     if rows is not None and X.shape[0] != rows:
-        raise ValueError(f"{name} must have {rows} rows, got shape {X.shape}")
+        raise SetError(f"{name} must have {rows} rows, got shape {X.shape}")
     if cols is not None and X.shape[1] != cols:
-        raise ValueError(f"{name} must have {cols} columns, got shape {X.shape}")
+        raise SetError(f"{name} must have {cols} columns, got shape {X.shape}")
     if not np.all(np.isfinite(X)):
-        raise ValueError(f"{name} must have finite entries")
+        raise SetError(f"{name} must have finite entries")
     return X
 
 
 def as_square(M: Any, name: str) -> np.ndarray:
     X = as_matrix(M, name)
     if X.shape[0] != X.shape[1] or X.shape[0] == 0:
-        raise ValueError(f"{name} must be a non-empty square matrix, got shape {X.shape}")
+        raise SetError(f"{name} must be a non-empty square matrix, got shape {X.shape}")
     return X
 
 

@@ -170,7 +170,7 @@ class SupportOracle:
         if not isinstance(W, Polytope | Ellipsoid):
             raise TypeError(f"W must be a Polytope or an Ellipsoid, got {type(W).__name__}")
         if W.dim != dim:
-            raise ValueError(f"W must have dimension {dim}, got {W.dim}")
+            raise SetError(f"W must have dimension {dim}, got {W.dim}")
         self.W = W
         self.dim = dim
         self.polytope = isinstance(W, Polytope)
@@ -180,7 +180,7 @@ class SupportOracle:
         self._radius: np.ndarray | None = None
         if self.polytope:
             if not W.is_bounded():
-                raise ValueError("W must be bounded (a tube of an unbounded disturbance set is "
+                raise SetError("W must be bounded (a tube of an unbounded disturbance set is "
                                  "unbounded)")
             self._V = np.asarray(W.vertices, dtype=float)
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
+from mrverify.errors import SetError
 from mrverify.tube._arrays import as_matrix, as_square, freeze
 
 __all__ = ["closed_loop", "DiscreteModel", "convert_gain", "discretise", "lqr_gain", "spectral_radius"]
@@ -101,7 +102,7 @@ def lqr_gain(A_bar: Any, B_bar: Any, Q: Any, R: Any, *, states: Any = None) -> n
     d = B_bar.shape[1]
     idx = np.arange(n) if states is None else np.asarray(states, dtype=int).ravel()
     if idx.size == 0 or len(set(idx.tolist())) != idx.size or idx.min() < 0 or idx.max() >= n:
-        raise ValueError(f"states must be distinct indices in 0..{n - 1}, got {list(idx)}")
+        raise SetError(f"states must be distinct indices in 0..{n - 1}, got {list(idx)}")
     m = idx.size
     Q = as_matrix(Q, "Q", rows=m, cols=m)
     R = as_matrix(np.atleast_2d(np.asarray(R, dtype=float)), "R", rows=d, cols=d)
@@ -130,13 +131,13 @@ def convert_gain(K: Any, *, convention: str) -> np.ndarray:
     """
     K = np.atleast_2d(np.asarray(K, dtype=float))
     if K.ndim != 2:
-        raise ValueError(f"gain K must be a (d, n) matrix, got shape {K.shape}")
+        raise SetError(f"gain K must be a (d, n) matrix, got shape {K.shape}")
     if convention == "plus":
         return K.copy()
     elif convention == "minus":
         return -K
     else:
-        raise ValueError(f"unknown gain convention {convention!r}; accepted: 'plus', 'minus'")
+        raise SetError(f"unknown gain convention {convention!r}; accepted: 'plus', 'minus'")
 
 
 def spectral_radius(M: Any) -> float:
@@ -196,9 +197,9 @@ class DiscreteModel:
         T = np.eye(n) if reset_T is None else as_matrix(reset_T, "reset_T", rows=n, cols=n)
         p = np.zeros(n) if reset_p is None else np.asarray(reset_p, dtype=float).reshape(-1)
         if p.shape != (n,):
-            raise ValueError(f"reset_p must have shape ({n},), got {np.shape(reset_p)}")
+            raise SetError(f"reset_p must have shape ({n},), got {np.shape(reset_p)}")
         if getattr(S_e_outer, "dim", None) != n:
-            raise ValueError(f"S_e_outer must be a set of dimension {n}, "
+            raise SetError(f"S_e_outer must be a set of dimension {n}, "
                              f"got {type(S_e_outer).__name__} of dim {getattr(S_e_outer, 'dim', None)}")
         W = S_e_outer if reset_T is None else T @ S_e_outer
         if np.any(p != 0.0):
@@ -241,5 +242,5 @@ def _positive(value: Any, name: str) -> float:
     except (TypeError, ValueError):
         raise TypeError(f"{name} must be a positive number, got {value!r}") from None
     if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        raise SetError(f"{name} must be a positive finite number, got {value!r}")
     return v

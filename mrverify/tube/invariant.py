@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
-from mrverify.errors import SetResult
+from mrverify.errors import SetError, SetResult
 from mrverify.sets import Polytope
 from mrverify.sets.core import U, sub_down, to_fractions
 from mrverify.sets.core.outcomes import LINPROG_INFEASIBLE, LINPROG_OPTIMAL, LINPROG_UNBOUNDED
@@ -92,7 +92,7 @@ class RPIResult:
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
-            raise ValueError(f"RPIResult status must be one of {', '.join(STATUSES)}; "
+            raise SetError(f"RPIResult status must be one of {', '.join(STATUSES)}; "
                              f"got {self.status!r}")
 
     @property
@@ -173,12 +173,12 @@ def maximal_rpi(A_K: Any, W: Any, X: Polytope, *, max_iter: int = 200, tol: floa
     A = as_square(A_K, "A_K")
     n = A.shape[0]
     if X.dim != n:
-        raise ValueError(f"X must have dimension {n}, got {X.dim}")
+        raise SetError(f"X must have dimension {n}, got {X.dim}")
     names = state_names or [f"x{i}" for i in range(n)]
     if len(names) != n:
-        raise ValueError(f"state_names must have {n} entries, got {len(names)}")
+        raise SetError(f"state_names must have {n} entries, got {len(names)}")
     if int(max_iter) < 1:
-        raise ValueError(f"max_iter must be >= 1, got {max_iter!r}")
+        raise SetError(f"max_iter must be >= 1, got {max_iter!r}")
     oracle = SupportOracle(W, n)
     F, g = inner_hrep(X)             # {F x <= g} ⊆ X (equal for an H-polytope)
     modes = _modes(A)

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.errors import SetResult
+from mrverify.errors import SetError, SetResult
 from mrverify.sets import Polytope
 from mrverify.sets.core import U
 from mrverify.tube._arrays import as_square, convex_hull, inner_hrep, power_rows
@@ -74,11 +74,11 @@ def mrpi_outer(A_K: Any, W: Polytope, *, eps: float, max_s: int = 200) -> MRPIRe
     n = A.shape[0]
     eps = float(eps)
     if not np.isfinite(eps) or eps <= 0:
-        raise ValueError(f"eps must be a positive number, got {eps!r}")
+        raise SetError(f"eps must be a positive number, got {eps!r}")
     oracle = SupportOracle(W, n)
     f, gw = inner_hrep(W)            # A^s W ⊆ α {f w <= g_in} ⊆ α W
     if f.shape[0] == 0 or np.any(gw <= 0):
-        raise ValueError("mrpi_outer needs W = {f_i'w <= g_i} with g_i > 0 (0 in the interior)")
+        raise SetError("mrpi_outer needs W = {f_i'w <= g_i} with g_i > 0 (0 in the interior)")
     rho = float(np.max(np.abs(np.linalg.eigvals(A))))
     if rho >= 1:
         return MRPIResult(SetResult.UNBOUNDED_MODE.value, None, 0, np.nan, np.nan,

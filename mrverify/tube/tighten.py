@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
+from mrverify.errors import SetError
 from mrverify.sets import Polytope
 from mrverify.sets.core import sub_down
 from mrverify.sets.core.outcomes import LINPROG_OPTIMAL
@@ -55,10 +56,10 @@ def tighten(P: Polytope, supports_along_rows: Any) -> Polytope:
     A, b = inner_hrep(P)             # tighten the inner side of P's bracket
     h = np.asarray(supports_along_rows, dtype=float).reshape(-1)
     if h.shape != b.shape:
-        raise ValueError(f"supports_along_rows must have one entry per row of P ({b.size}), "
+        raise SetError(f"supports_along_rows must have one entry per row of P ({b.size}), "
                          f"got shape {np.shape(supports_along_rows)}")
     if np.any(np.isnan(h)):
-        raise ValueError("supports_along_rows must not contain NaN")
+        raise SetError("supports_along_rows must not contain NaN")
     with np.errstate(invalid="ignore"):
         bt = np.where(np.isposinf(h), -np.inf, sub_down(b, h))
     return Polytope(A, bt)
@@ -146,13 +147,13 @@ def tightened_constraints(X: Polytope, V: Polytope, K: Any, A_K: Any, W: Any, N:
     n = A_K.shape[0]
     N = _horizon(N)
     if X.dim != n:
-        raise ValueError(f"X must have dimension {n}, got {X.dim}")
+        raise SetError(f"X must have dimension {n}, got {X.dim}")
     K = as_matrix(np.atleast_2d(np.asarray(K, dtype=float)), "K", rows=V.dim, cols=n)
     XA, VA = inner_hrep(X)[0], inner_hrep(V)[0]
     blocks = [XA, VA @ K]
     if terminal is not None:
         if terminal.dim != n:
-            raise ValueError(f"terminal must have dimension {n}, got {terminal.dim}")
+            raise SetError(f"terminal must have dimension {n}, got {terminal.dim}")
         blocks.append(inner_hrep(terminal)[0])
     C = np.vstack(blocks)
     # the exact input direction K'a_j is computed in floats: take its error into account

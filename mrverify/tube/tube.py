@@ -211,7 +211,7 @@ def _template(A_K: np.ndarray, W: Any, last: Polytope, k0: int, n_random: int,
 
 def _horizon(N: Any) -> int:
     if isinstance(N, bool) or not isinstance(N, int | np.integer) or N < 0:
-        raise ValueError(f"horizon N must be a non-negative integer, got {N!r}")
+        raise SetError(f"horizon N must be a non-negative integer, got {N!r}")
     return int(N)
 
 
@@ -233,7 +233,7 @@ def interface_dict(state_pos: Any, state_neg: Any, input_support: Any) -> dict:
     pos, neg, inp = (np.atleast_2d(np.asarray(a, dtype=float))
                      for a in (state_pos, state_neg, input_support))
     if pos.shape != neg.shape or inp.shape[0] != pos.shape[0]:
-        raise ValueError(f"support arrays must share N+1 rows: got {pos.shape}, {neg.shape}, "
+        raise SetError(f"support arrays must share N+1 rows: got {pos.shape}, {neg.shape}, "
                          f"{inp.shape}")
     return {"N": pos.shape[0] - 1, "state_support_pos": pos.tolist(),
             "state_support_neg": neg.tolist(), "input_support": inp.tolist()}
