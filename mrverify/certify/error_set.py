@@ -8,7 +8,6 @@ of S_e violates it; a rational point just inside S_e near ``e*`` is the countere
 
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 from typing import Any
 
@@ -23,36 +22,19 @@ from mrverify.certify.record import claim
 __all__ = ["exact_Q_e", "claim_property_4", "claim_S_e_outer"]
 
 
-def _shortest_axis(Qii: float) -> Fraction:
-    """The shortest decimal ``a`` with ``1.0 / a**2 == Qii`` (how the loader built Q_e)."""
-    for digits in range(1, 18):
-        a = float(f"{1.0 / math.sqrt(Qii):.{digits}g}")
-        if 1.0 / a**2 == Qii:
-            return Fraction(repr(a))
-    return Fraction(1) / Fraction(Qii)   # not from semi-axes: use Q_ii itself below
-
-
 def exact_Q_e(design: Any) -> list | None:
-    """The error ellipsoid's exact Q_e (None when S_e is an expression)."""
+    """The error ellipsoid's exact Q_e from the file's numbers (None when S_e is an expression):
+    ``diag(1/a_i^2)`` for ``semi_axes`` a, else the matrix ``Q`` as written."""
     spec = design.S_e
     if spec.kind != "ellipsoid":
         return None
     exact = getattr(design, "exact", None) or {}
     axes = exact.get("sets.S_e.ellipsoid.semi_axes")
-    Q = np.asarray(spec.Q_e, dtype=float)
-    n = Q.shape[0]
-    if axes is None and np.count_nonzero(Q - np.diag(np.diag(Q))) == 0:
-        axes = []
-        for i in range(n):
-            a = _shortest_axis(float(Q[i, i]))
-            if 1.0 / float(a) ** 2 != Q[i, i]:
-                axes = None
-                break
-            axes.append(a)
+    n = len(design.states)
     if axes is not None:
         return [[Fraction(1) / Fraction(axes[i]) ** 2 if i == j else Fraction(0) for j in range(n)]
                 for i in range(n)]
-    return design_array(design, "sets.S_e.ellipsoid.Q", Q)
+    return design_array(design, "sets.S_e.ellipsoid.Q", np.asarray(spec.Q_e, dtype=float))
 
 
 def claim_S_e_outer(ctx: Any) -> dict:
