@@ -148,6 +148,8 @@ VARIANTS = {   # features of the design format the certificate must carry exactl
     "affine-reset": DI.replace("[sets]", "[reset]\nT = [[0.9, 0.0], [0.0, 0.9]]\n"
                                          "p = [0.01, 0.0]\n\n[sets]"),
     "affine-h_x": DI.replace("V = { lower", 'h_x = "4 - p - v"\nV = { lower'),
+    "ellipsoid-Q": DI.replace("ellipsoid = { semi_axes = [0.05, 0.1] }",
+                              "ellipsoid = { Q = [[400.0, 10.0], [10.0, 100.0]] }"),
     "minus-gain": DI.replace('gain = [[-1.0, -1.5]]\nconvention = "plus"',
                              'gain = [[1.0, 1.5]]\nconvention = "minus"'),
 }
