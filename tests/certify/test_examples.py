@@ -174,11 +174,15 @@ def test_nonlinear_h_x_is_inconclusive_not_an_error(tmp_path):
     """The tube floor refuses a non-affine S_x; the certificate says so instead of failing."""
     design_file = tmp_path / "hx.toml"
     design_file.write_text(DI.replace("V = { lower", 'h_x = "16 - p**2 - v**2"\nV = { lower'))
-    got = _status(certify(load_design(design_file), assumption2=False))
+    cert = certify(load_design(design_file), assumption2=False)
+    got = _status(cert)
     assert got["S_e_outer"] == P and got["assumption_1"] == P
     for cid in ("tube", "terminal_set_rpi", "assumption_3", "mpc_initial_feasibility",
                 "theorem_1"):
         assert got[cid] == INC, cid
+    out = tmp_path / "c.json"
+    write_certificate(out, cert)
+    assert main(["-q", "check", str(out), "--design", str(design_file)]) == 1
 
 
 def test_mode_refutation_when_the_width_needs_too_many_steps(tmp_path):
