@@ -69,3 +69,21 @@ def test_findings_on_the_paper_examples():
         rpi = _statuses(name)["terminal_set_rpi"]
         assert rpi["status"] == "failed"
         assert rpi["evidence"]["refutation"]["kind"] == "width"
+
+
+def test_example_2_has_a_terminal_set_with_a_finer_outer_bound(tmp_path):
+    """README: with 16 facets instead of the box, Example 2's tube floor claims are proved."""
+    from mrverify.certify import certify
+    from mrverify.design import load_design
+    from mrverify.format import write_certificate
+
+    text = (ROOT / "examples" / "segway" / "example2.toml").read_text()
+    design_file = tmp_path / "example2-16.toml"
+    design_file.write_text(text.replace('kind = "box"', 'kind = "polytope"\nfacets = 16'))
+    cert = certify(load_design(design_file), assumption2=False)
+    got = {c["id"]: c["status"] for c in cert["claims"]}
+    for cid in ("tube", "terminal_set_rpi", "assumption_3", "mpc_initial_feasibility"):
+        assert got[cid] == "proved", cid
+    out = tmp_path / "c.json"
+    write_certificate(out, cert)
+    assert main(["-q", "check", str(out), "--design", str(design_file)]) == 1
