@@ -21,7 +21,7 @@ import numpy as np
 
 from mrverify.errors import SetError
 
-__all__ = ["SetError", "as_matrix", "as_vector", "as_directions", "readonly"]
+__all__ = ["SetError", "as_matrix", "as_square", "as_vector", "as_directions", "readonly"]
 
 
 def _to_float(x: Any, name: str, expected: str) -> np.ndarray:
@@ -48,13 +48,29 @@ def as_matrix(
     x: Any,
     name: str,
     *,
-    expected: str = "(m, n)",
+    expected: str | None = None,
     rows: int | None = None,
     cols: int | None = None,
     allow_inf: bool = False,
+    vector_as_column: bool = False,
 ) -> np.ndarray:
-    """Return ``x`` as a fresh 2-D float array, or raise :class:`SetError`."""
+    """Return ``x`` as a fresh 2-D float array, or raise :class:`SetError`.
+
+    ``expected`` describes the shape in messages (default: from ``rows`` and
+    ``cols``, e.g. ``(4, n)``); with ``vector_as_column`` a 1-D input is one column.
+
+    Examples
+    --------
+    >>> as_matrix([1.0, 2.0], "B", rows=3, vector_as_column=True)
+    Traceback (most recent call last):
+    ...
+    mrverify.errors.SetError: B must have shape (3, n) with 3 rows; got shape (2, 1)
+    """
+    if expected is None:
+        expected = f"({'m' if rows is None else rows}, {'n' if cols is None else cols})"
     arr = _to_float(x, name, expected)
+    if arr.ndim == 1 and vector_as_column:
+        arr = arr.reshape(-1, 1)
     if arr.ndim != 2:
         raise SetError(f"{name} must be a 2-D array of shape {expected}; got shape {arr.shape}")
     if rows is not None and arr.shape[0] != rows:
@@ -66,6 +82,15 @@ def as_matrix(
             f"{name} must have shape {expected} with {cols} columns; got shape {arr.shape}"
         )
     _check_finite(arr, name, allow_inf)
+    return arr
+
+
+def as_square(x: Any, name: str) -> np.ndarray:
+    """Return ``x`` as a fresh non-empty square float array, or raise :class:`SetError`."""
+    arr = as_matrix(x, name, expected="(n, n)")
+    if arr.shape[0] != arr.shape[1] or arr.shape[0] == 0:
+        raise SetError(f"{name} must be a non-empty square array of shape (n, n); got shape "
+                       f"{arr.shape}")
     return arr
 
 

@@ -16,43 +16,15 @@ from typing import Any
 import numpy as np
 
 from mrverify.errors import SetError
-from mrverify.sets import Polytope
+from mrverify.sets import Polytope, _validate
 from mrverify.sets.core import float_up, gamma, to_fractions
 
 logger = logging.getLogger(__name__)
 
 
-def as_matrix(M: Any, name: str, *, rows: int | None = None, cols: int | None = None,
-              vector_as_column: bool = False) -> np.ndarray:
-    """Validate a finite 2-D float array, naming the argument in errors."""
-    try:
-        X = np.array(M, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a numeric matrix, got {type(M).__name__}") from None
-    if X.ndim == 1 and vector_as_column:
-        X = X.reshape(-1, 1)
-    if X.ndim != 2:
-        raise SetError(f"{name} must be a 2-D matrix, got an array of shape {X.shape}")
-    if rows is not None and X.shape[0] != rows:
-        raise SetError(f"{name} must have {rows} rows, got shape {X.shape}")
-    if cols is not None and X.shape[1] != cols:
-        raise SetError(f"{name} must have {cols} columns, got shape {X.shape}")
-    if not np.all(np.isfinite(X)):
-        raise SetError(f"{name} must have finite entries")
-    return X
-
-
-def as_square(M: Any, name: str) -> np.ndarray:
-    X = as_matrix(M, name)
-    if X.shape[0] != X.shape[1] or X.shape[0] == 0:
-        raise SetError(f"{name} must be a non-empty square matrix, got shape {X.shape}")
-    return X
-
-
-def freeze(X: np.ndarray) -> np.ndarray:
-    Y = np.array(X, dtype=float, copy=True)
-    Y.setflags(write=False)
-    return Y
+as_matrix = _validate.as_matrix   # one validation for sets and tube: SetError naming the argument
+as_square = _validate.as_square
+freeze = _validate.readonly
 
 
 def inner_hrep(P: Any) -> tuple[np.ndarray, np.ndarray]:

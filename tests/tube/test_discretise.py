@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from mrverify.errors import SetError
 from mrverify.tube.discretise import (
     DiscreteModel,
     convert_gain,
@@ -88,19 +89,20 @@ def _box():
 
 
 BAD = [
-    (lambda: discretise([[0.0, 1.0]], [[0.0]], 0.5), ValueError, "A must be a non-empty square"),
-    (lambda: discretise(np.eye(2), np.ones((3, 1)), 0.5), ValueError, "B must have 2 rows"),
+    (lambda: discretise([[0.0, 1.0]], [[0.0]], 0.5), SetError, r"A must be a non-empty square array of shape \(n, n\); got shape \(1, 2\)"),
+    (lambda: discretise(np.eye(2), np.ones((3, 1)), 0.5), SetError, r"B must have shape \(2, n\) with 2 rows; got shape \(3, 1\)"),
     (lambda: discretise(np.eye(2), np.ones((2, 1)), 0.0), ValueError, "period must be a positive"),
     (lambda: discretise(np.eye(2), np.ones((2, 1)), -1), ValueError, "period must be a positive"),
     (lambda: discretise(np.eye(2), np.ones((2, 1)), "x"), TypeError, "period must be a positive"),
-    (lambda: discretise([[np.nan]], [[1.0]], 1.0), ValueError, "A must have finite"),
-    (lambda: discretise("ab", [[1.0]], 1.0), TypeError, "A must be a numeric matrix"),
+    (lambda: discretise([[np.nan]], [[1.0]], 1.0), SetError, "A must not contain NaN; got 1 NaN"),
+    (lambda: discretise([[np.inf]], [[1.0]], 1.0), SetError, "A must be finite; got 1 infinite"),
+    (lambda: discretise("ab", [[1.0]], 1.0), SetError, r"A must be a numeric array of shape \(n, n\)"),
     (lambda: convert_gain([1.0], convention="paper"), ValueError, "accepted: 'plus', 'minus'"),
     (lambda: lqr_gain(np.eye(2), np.ones((2, 1)), np.eye(2), 1.0, states=[0, 5]), ValueError,
      "states must be distinct"),
-    (lambda: lqr_gain(np.eye(2), np.ones((2, 1)), np.eye(3), 1.0), ValueError, "Q must have 2 rows"),
+    (lambda: lqr_gain(np.eye(2), np.ones((2, 1)), np.eye(3), 1.0), SetError, r"Q must have shape \(2, 2\) with 2 rows; got shape \(3, 3\)"),
     (lambda: DiscreteModel.build(np.eye(2), np.ones(2), 0.5, [[1.0, 2.0, 3.0]], _box()),
-     ValueError, "K must have 3 columns|K must have 2 columns"),
+     SetError, r"K must have shape \(1, 2\) with 2 columns; got shape \(1, 3\)"),
     (lambda: DiscreteModel.build(np.eye(3), np.ones(3), 0.5, [[1.0, 2.0, 3.0]], _box()),
      ValueError, "S_e_outer must be a set of dimension 3"),
     (lambda: DiscreteModel.build(np.eye(2), np.ones(2), 0.5, [[1.0, 2.0]], _box(), reset_p=[1.0]),

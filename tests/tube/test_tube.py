@@ -243,7 +243,8 @@ def _W():
 
 BAD = [
     (lambda: tube_support(np.ones((2, 3)), _W(), np.eye(2), 3), ValueError, "A_K must be a non-empty square"),
-    (lambda: tube_support(np.eye(2), _W(), np.ones((2, 3)), 3), ValueError, "directions must have 2 columns"),
+    (lambda: tube_support(np.eye(2), _W(), np.ones((2, 3)), 3), ValueError,
+     r"directions must have shape \(m, 2\) with 2 columns; got shape \(2, 3\)"),
     (lambda: tube_support(np.eye(2), _W(), np.eye(2), -1), ValueError, "horizon N must be"),
     (lambda: tube_support(np.eye(2), _W(), np.eye(2), 2.5), ValueError, "horizon N must be"),
     (lambda: tube_support(np.eye(3), _W(), np.eye(3), 2), ValueError, "W must have dimension 3"),
