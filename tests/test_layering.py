@@ -210,6 +210,15 @@ def test_checker_imports_only_format_and_design(graph):
     assert checker_leaks(graph) == []
 
 
+def test_soundness_core_stands_on_errors_alone(graph):
+    """mrverify.sets.core is the lowest room of the generator: it imports only the errors."""
+    core = {m: t for m, t in graph.items() if m.startswith("mrverify.sets.core")}
+    assert set(core) >= {"mrverify.sets.core", "mrverify.sets.core.rounding",
+                         "mrverify.sets.core.rational"}
+    outside = {b for t in core.values() for b in t if not b.startswith("mrverify.sets.core")}
+    assert outside == {"mrverify.errors"}
+
+
 # the test of the test: a synthetic package with planted faults ---------------------------
 
 def _plant(tmp_path: Path, files: dict[str, str]) -> dict[str, set[str]]:
