@@ -7,7 +7,10 @@ Gain convention everywhere: the paper's, planner input ``v = v_bar + K x`` and
 Modules: :mod:`.discretise` (ZOH, LQR, :class:`DiscreteModel`), :mod:`.tube`
 (support sums, polytopes ``E_k``, interface dict), :mod:`.tighten`
 (``X ⊖ E_k``, ``V ⊖ K E_k``, ``X_F ⊖ E_N``), :mod:`.invariant` (maximal RPI set
-and diagnostics), :mod:`.mrpi` (minimal-RPI outer approximation).
+and diagnostics), :mod:`.mrpi` (minimal-RPI outer approximation),
+:mod:`.sets_for_design` (design -> :class:`~.sets_for_design.DesignSets`, the one
+record the planner and the certificate read; imported on its own, as it needs
+the design floor).
 """
 
 from mrverify.tube.discretise import (
