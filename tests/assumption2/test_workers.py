@@ -25,3 +25,20 @@ def test_same_tree_on_a_local_dask_cluster():
     one = branch_and_bound(cond, Budget(boxes=2_000, seconds=600), workers=1)
     dask = branch_and_bound(cond, Budget(boxes=2_000, seconds=600), dask="local:2")
     assert one.nodes == dask.nodes and one.counts == dask.counts
+
+
+def test_checker_leaves_on_two_workers(di):
+    import copy
+
+    from mrverify.check.claims.assumption_2 import check
+
+    design, claim = di("pendulum")
+    no_sos = copy.deepcopy(claim)
+    del no_sos["evidence"]["sos"]
+    assert check(no_sos, design, workers=2) == check(no_sos, design)
+    assert check(no_sos, design, workers=2)[0]
+    tree = no_sos["evidence"]["tree"]
+    last_u = max(i for i, n in enumerate(tree) if n.get("leaf") == "u")
+    tree[last_u]["u"] = ["1000000"]           # a <= 0 on that box: a u far below -psi
+    ok, msg = check(no_sos, design, workers=2)
+    assert not ok and msg.startswith(f"tree node {last_u} (u)")

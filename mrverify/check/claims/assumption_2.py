@@ -37,8 +37,8 @@ def _side(s) -> Fraction | None:
     return None if s is None else Fraction(s)
 
 
-def check(claim: dict, design) -> tuple[bool, str]:
-    """``(ok, message)`` for an ``assumption_2`` claim against ``design``."""
+def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
+    """``(ok, message)`` for an ``assumption_2`` claim against ``design`` (leaves on ``workers``)."""
     status, ev = claim.get("status"), claim.get("evidence", {})
     if status == "inconclusive" and not ev:
         return bool(claim.get("remaining")), "inconclusive with no evidence"
@@ -68,7 +68,7 @@ def check(claim: dict, design) -> tuple[bool, str]:
     evaluator = Evaluator(der)
     leaves = opened = 0
     if "tree" in ev:
-        why, leaves, opened = walk_tree(evaluator, ev["tree"], root)
+        why, leaves, opened = walk_tree(evaluator, ev["tree"], root, workers=workers, design=design)
         if why:
             return False, why
     sos_ok = False
@@ -109,7 +109,7 @@ def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
     start = time.perf_counter()
     try:
-        ok, msg = check(claim, ctx.design)
+        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1))
     except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
         ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
     status = claim.get("status", "inconclusive")

@@ -74,7 +74,7 @@ def _grid_problem(der, ev, region, M, L, u_max) -> str | None:
     return None
 
 
-def check(claim: dict, design) -> tuple[bool, str]:
+def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     """``(ok, message)`` for a ``sampled_data`` claim against ``design``."""
     status, ev = claim.get("status"), claim.get("evidence", {})
     if not ev:
@@ -120,7 +120,8 @@ def check(claim: dict, design) -> tuple[bool, str]:
         return False, why
     shifted = dataclasses.replace(der, row_psi=tuple(
         p - sympy.Rational(nu[r].numerator, nu[r].denominator) for r, p in zip(der.row_names, der.row_psi, strict=True)))
-    why, leaves, opened = walk_tree(Evaluator(shifted), ev["tree"], root)
+    why, leaves, opened = walk_tree(Evaluator(shifted), ev["tree"], root, workers=workers, design=design,
+                                    shift=nu)
     if why:
         return False, why
     if status == "proved":
@@ -136,7 +137,7 @@ def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
     start = time.perf_counter()
     try:
-        ok, msg = check(claim, ctx.design)
+        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1))
     except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, ArithmeticError) as exc:
         ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
     status = claim.get("status", "inconclusive")
