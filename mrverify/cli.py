@@ -41,6 +41,7 @@ COMMANDS: dict[str, str] = {
     "demo": "mrverify.commands.demo:run_demo",
     "certify": "mrverify.commands.certify:run_certify",
     "check": "mrverify.commands.check:run_check",
+    "repair": "mrverify.commands.repair:run_repair",
 }
 
 
@@ -119,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
     from mrverify.commands.certify import add_parser as add_certify_parser
 
     add_certify_parser(sub, _positive_int)
+
+    from mrverify.commands.repair import add_parser as add_repair_parser
+
+    add_repair_parser(sub)
 
     c = sub.add_parser("check", help="re-verify a certificate with the independent checker",
                        description="Re-verify a certificate (mrverify-certificate/1) against its "

@@ -115,7 +115,7 @@ def propose_witness(cond: Condition, enc: Enclosure, *, starts: int = 12, seed: 
         witness = None
         if value < 0:
             witness = _certify_near(cond, enc, z, k)
-        log.info("row %s: float minimum %.4g, witness %s", row.name, value, witness is not None)
+        log.debug("row %s: float minimum %.4g, witness %s", row.name, value, witness is not None)
         out.append(Proposal(row.name, value, z, witness))
     return out
 
