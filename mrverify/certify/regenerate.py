@@ -25,6 +25,8 @@ DESIGNS = (
     "examples/double-integrator/double-integrator.toml",
     "examples/double-integrator/double-integrator-no-position-feedback.toml",
     "examples/double-integrator/double-integrator-outside-start.toml",
+    "examples/planar-double-integrator/planar-double-integrator.toml",
+    "examples/cart-pole/cart-pole.toml",
 )
 
 
@@ -33,6 +35,10 @@ def certificate_path(root: Path, name: str) -> Path:
 
 
 NOTES = {
+    "planar-double-integrator": "Two uncoupled copies of the double integrator with two inputs: "
+        "the tube floor is proved; Assumption 2 is inconclusive (its methods handle one input).",
+    "cart-pole": "Barto, Sutton and Anderson's cart-pole at 20 Hz: the tube floor and a terminal "
+        "set are proved; Assumption 2 is refuted (a segment witness), so Theorem 1 is not proved.",
     "segway-example1": "Every claim of the tube floor is proved: S_e ⊆ S_e_bar, the tube, a "
         "terminal set X_F (a cylinder, unbounded along p_x) that is robust positive invariant "
         "for every A_K in the enclosure, and a plan from x(0). Theorem 1 is nevertheless "
