@@ -31,7 +31,8 @@ def test_b_over_c_negative_with_u_unbounded_is_refuted_by_a_segment(di):
     # the sign change of a = 2 e_p - 4 e_v between the ends, exactly
     a = [2 * Fraction(z[0]) - 4 * Fraction(z[1]) for z in (w["z0"], w["z1"])]
     assert a[0] * a[1] < 0
-    assert check(claim, design) == (True, "segment witness verified: the QP is infeasible there")
+    assert check(claim, design) == (True, "segment witness verified: the QP is infeasible there"
+                                     "; also at rest (x = 0, v = 0), so no scaled envelope of D and V exists")
 
 
 def test_b_over_c_negative_with_bounded_u_is_refuted_by_a_point(di):
@@ -44,7 +45,8 @@ def test_b_over_c_negative_with_bounded_u_is_refuted_by_a_point(di):
     a = 2 * ep - 4 * ev
     psi = 1 - 4 * ep * ep - 6 * ep * ev
     assert h_e >= 0 and psi + abs(a) * 1 < 0          # max over |u| <= 1 of psi + a u, exactly
-    assert check(claim, design) == (True, "point witness verified: the QP is infeasible there")
+    assert check(claim, design) == (True, "point witness verified: the QP is infeasible there"
+                                     "; also at rest (x = 0, v = 0), so no scaled envelope of D and V exists")
 
 
 def test_b_zero_is_never_failed_by_branch_and_bound_and_proved_by_sos(di):

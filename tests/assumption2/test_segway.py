@@ -29,7 +29,8 @@ def test_segway_assumption_2_is_refuted_and_the_checker_agrees(segway):
     assert claim["status"] == "failed"
     w = claim["evidence"]["witness"]
     assert w["kind"] == "segment" and w["row"] == "h_e"
-    assert check(claim, design) == (True, "segment witness verified: the QP is infeasible there")
+    assert check(claim, design) == (True, "segment witness verified: the QP is infeasible there"
+                                     "; also at rest (x = 0, v = 0), so no scaled envelope of D and V exists")
     # the witness lies in the verification domain and V (|theta| <= 0.78, |v| <= v_max)
     names = claim["evidence"]["condition"]["variables"]
     z = dict(zip(names, (Fraction(q) for q in w["z0"]), strict=True))
@@ -45,3 +46,17 @@ def test_segway_fails_even_at_rest(path, margin):
     w = equilibrium_witness(cond)
     assert w is not None and w.kind == "segment"
     assert len(w.z) == 4            # x = 0 and v = 0 substituted: the witness is an error on S_e
+
+
+def test_at_rest_witness_is_in_the_certificate_and_checked(segway):
+    import copy
+
+    _, design, claim = segway
+    rest = claim["evidence"]["at_rest_witness"]
+    names = claim["evidence"]["condition"]["variables"]
+    assert all(q == "0" for n, q in zip(names, rest["z0"], strict=True) if n[0] in "xv")
+    bad = copy.deepcopy(claim)
+    bad["evidence"]["at_rest_witness"]["z0"][0] = "1/1000"       # x_v_x moved off rest
+    bad["evidence"]["at_rest_witness"]["z1"][0] = "1/1000"
+    ok, msg = check(bad, design)
+    assert not ok and msg.startswith("at_rest_witness (segment): "), msg

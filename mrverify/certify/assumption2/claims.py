@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import time
+from fractions import Fraction
 
 from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
@@ -72,6 +73,25 @@ def _witness_json(w: Witness | None) -> dict | None:
             "row": w.row, "pieces": w.pieces}
 
 
+def _at_rest(cond: Condition) -> dict | None:
+    """A proved witness with every x and v at 0, in the condition's full variables, or None."""
+    from mrverify.certify.assumption2.envelope import equilibrium_witness
+
+    if any(n[0] in "xv" and not (lo <= 0 <= hi) for n, lo, hi in zip(cond.names, cond.lower, cond.upper,
+                                                                       strict=True)):
+        return None
+    w = equilibrium_witness(cond)
+    if w is None:
+        return None
+    e_names = [n for n in cond.names if n[0] not in "xv"]
+
+    def full(z):
+        vals = dict(zip(e_names, z, strict=True))
+        return tuple(vals.get(n, Fraction(0)) for n in cond.names)
+
+    return _witness_json(Witness(w.kind, full(w.z), None if w.z1 is None else full(w.z1), w.row, w.pieces))
+
+
 def _inconclusive(what: str, seconds: float, method: str) -> dict:
     return {"id": "assumption_2", "statement": _STATEMENT, "status": "inconclusive", "method": method,
             "depends_on": [], "trusted": list(_TRUSTED), "seconds": seconds, "evidence": {},
@@ -97,6 +117,11 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
                   f"python-flint arb ({found.kind} witness)")
         evidence = {"condition": _condition_json(cond), "witness": _witness_json(found),
                     "float_minimum": search}
+        at_rest = _at_rest(cond)
+        if at_rest is not None:
+            evidence["at_rest_witness"] = at_rest
+            method += ("; also refuted at rest (x = 0, v = 0), so no envelope |v| <= s v_max, "
+                       "|x_i| <= s_i D_i exists")
         return {"id": "assumption_2", "statement": _STATEMENT, "status": "failed", "method": method,
                 "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
                 "evidence": evidence, "remaining": None}

@@ -33,6 +33,13 @@ from mrverify.check.verdict import Verdict
 __all__ = ["check", "verify"]
 
 
+def _witness_problem(evaluator, witness: dict, domain) -> str | None:
+    if witness["kind"] == "point":
+        return check_point(evaluator, [Fraction(s) for s in witness["z"]], domain)
+    return check_segment(evaluator, [Fraction(s) for s in witness["z0"]], [Fraction(s) for s in witness["z1"]],
+                         witness["row"], int(witness["pieces"]), domain)
+
+
 def _side(s) -> Fraction | None:
     return None if s is None else Fraction(s)
 
@@ -89,16 +96,22 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     if status == "failed":
         if not witness:
             return False, "failed needs a witness"
-        if witness["kind"] == "point":
-            why = check_point(evaluator, [Fraction(s) for s in witness["z"]], domain)
-        else:
-            why = check_segment(evaluator, [Fraction(s) for s in witness["z0"]],
-                                [Fraction(s) for s in witness["z1"]], witness["row"],
-                                int(witness["pieces"]), domain)
+        why = _witness_problem(evaluator, witness, domain)
         if why:
             return False, f"witness ({witness['kind']}): {why}"
-        return True, f"{witness['kind']} witness verified: the QP is infeasible there"
-    if witness or sos_ok:
+        rest = ev.get("at_rest_witness")
+        if rest is None:
+            return True, f"{witness['kind']} witness verified: the QP is infeasible there"
+        why = _witness_problem(evaluator, rest, domain)
+        zs = [rest["z"]] if rest["kind"] == "point" else [rest["z0"], rest["z1"]]
+        if why is None and any(Fraction(q) != 0 for z in zs for n, q in zip(der.names, z, strict=True)
+                               if n[0] in "xv"):
+            why = "an x or v coordinate is not 0"
+        if why:
+            return False, f"at_rest_witness ({rest['kind']}): {why}"
+        return True, (f"{witness['kind']} witness verified: the QP is infeasible there; also at rest "
+                      "(x = 0, v = 0), so no scaled envelope of D and V exists")
+    if witness or sos_ok or ev.get("at_rest_witness"):
         return False, f"an {status} claim carries a witness or an SOS proof"
     if not claim.get("remaining"):
         return False, "inconclusive needs a remaining text"
