@@ -95,6 +95,7 @@ def test_acc_keeps_h_x_nonnegative_while_it_closes_the_gap(tmp_path):
     np.testing.assert_allclose(run["h_x"], h_x, atol=1e-9)
     assert (v[0], z[0]) == pytest.approx((20.0, 100.0))
     assert np.min(h_x) >= 0
+    assert (np.min(h_x), z[-1]) == pytest.approx((8.79, 34.26), abs=0.01)   # README "Gallery"
     assert z[-1] < 40.0                                  # the gap closed from 100 m to below 40 m
     assert np.all(np.diff(z) < 0)                        # and it closes monotonically
     assert abs(v[-1] - 13.89) < 0.5                      # at about the lead's speed
@@ -152,3 +153,17 @@ def test_fresh_certify_and_check_agree(name, tmp_path):
     status = {c["id"]: c["status"] for c in json.loads(cert.read_text())["claims"]}
     assert code == (0 if status["theorem_1"] == "proved" else 1)
     assert main(["-q", "check", str(cert)]) == code
+
+
+def test_readme_gallery_table_is_the_emitted_certificates():
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Gallery"):]
+    section = section[: section.index("\n## ", 3)]
+    cols = ["S_e_outer", "tube", "terminal_set_rpi", "assumption_1", "assumption_2", "assumption_3",
+            "mpc_initial_feasibility", "property_3", "property_4", "sampled_data", "theorem_1"]
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")[1:]]
+            for line in section.splitlines() if line.startswith("| ") and line.count("|") == 13}
+    for name in ("planar-double-integrator", "cart-pole"):
+        cert = json.loads((ROOT / "certificates" / f"{name}.json").read_text())
+        status = {c["id"]: c["status"] for c in cert["claims"]}
+        assert rows[name] == [status[c] for c in cols], name
