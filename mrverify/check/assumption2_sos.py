@@ -6,7 +6,8 @@ Per row r of the checker's own derivation, with ``sin(x_b) -> s_b`` and ``cos(x_
 
 coefficient by coefficient in rationals (sympy), where every sigma is m' G m for the stated
 monomial basis and rational Gram matrix G, and every G is proved PSD by an exact LDL' in
-python-flint fmpq. The g_j are the checker's own: ``h_e``, ``h_x``, and ``box:<x or v>`` =
+python-flint fmpq. With U = [lo, hi] bounded, ``hi - u`` and ``u - lo`` must have identities
+of the same form (rows ``u_upper``, ``u_lower``). The g_j are the checker's own: ``h_e``, ``h_x``, and ``box:<x or v>`` =
 (z - lo)(hi - z) with the design's bounds, ``box:s_b`` / ``box:c_b`` = 1 - z^2.
 """
 
@@ -97,9 +98,18 @@ def check_sos(der: Derived, sos: dict) -> str | None:
             lo, hi = bounds[name]
             g_defs[f"box:{name}"] = (s - _rat(lo)) * (_rat(hi) - s)
     rows = {r["row"]: r for r in sos["rows"]}
-    if set(rows) != set(der.row_names) or len(rows) != len(sos["rows"]):
-        return "sos.rows must give exactly one identity per row of the condition"
-    for rname, a, psi in zip(der.row_names, der.row_a, der.row_psi, strict=True):
+    names, a_list, psi_list = list(der.row_names), list(der.row_a), list(der.row_psi)
+    if der.u_upper is not None:          # u(z) <= hi as one more identity: (hi) + (-1) u
+        names.append("u_upper")
+        a_list.append(sympy.Integer(-1))
+        psi_list.append(_rat(der.u_upper))
+    if der.u_lower is not None:          # u(z) >= lo: (-lo) + (1) u
+        names.append("u_lower")
+        a_list.append(sympy.Integer(1))
+        psi_list.append(-_rat(der.u_lower))
+    if set(rows) != set(names) or len(rows) != len(sos["rows"]):
+        return "sos.rows must give exactly one identity per row of the condition (and per side of U)"
+    for rname, a, psi in zip(names, a_list, psi_list, strict=True):
         r = rows[rname]
         lhs = sympy.expand((psi + a * u).xreplace(subs))
         try:

@@ -98,7 +98,7 @@ def test_trigonometric_pendulum_is_proved_by_both_methods(di):
     assert ok and "leaves verified; they cover the domain; the SOS identity" in msg
 
 
-EXAMPLES = ["di-positive", "di-negative", "di-negative-bounded", "di-zero", "pendulum"]
+EXAMPLES = ["di-positive", "di-negative", "di-negative-bounded", "di-zero", "pendulum", "di-positive-bounded"]
 
 
 @pytest.mark.parametrize("name", EXAMPLES)
@@ -119,3 +119,17 @@ def test_the_two_methods_agree(di, name):
         assert claim["status"] == "proved" and sos is not None
         assert bnb_proved or name == "di-zero"            # equality on a set: bnb stays open
         assert bnb.witness is None
+
+
+def test_sos_with_bounded_u_proves_u_inside_u(di):
+    """U = [-5, 5]: the SOS certificate carries hi - u and u - lo identities too, and they are checked."""
+    import copy
+
+    design, claim = di("di-positive-bounded")
+    rows = {r["row"] for r in claim["evidence"]["sos"]["rows"]}
+    assert rows == {"h_e", "u_upper", "u_lower"}
+    assert check(claim, design)[0]
+    bad = copy.deepcopy(claim)
+    bad["evidence"]["sos"]["rows"] = [r for r in bad["evidence"]["sos"]["rows"] if r["row"] != "u_upper"]
+    assert check(bad, design) == (False, "sos: sos.rows must give exactly one identity per row of the "
+                                         "condition (and per side of U)")

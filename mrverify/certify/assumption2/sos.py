@@ -1,4 +1,4 @@
-"""Method (b): a sum-of-squares certificate of Assumption 2 (U = R, polynomial after s/c substitution).
+"""Method (b): a sum-of-squares certificate of Assumption 2 (polynomial after s/c substitution).
 
 Each ``sin(x_i)``, ``cos(x_i)`` becomes a variable ``s_i``, ``c_i`` (with ``s_i^2 + c_i^2 = 1`` and
 ``|s_i|, |c_i| <= 1``). When every row is then polynomial, the S-procedure asks for one polynomial
@@ -6,7 +6,8 @@ Each ``sin(x_i)``, ``cos(x_i)`` becomes a variable ``s_i``, ``c_i`` (with ``s_i^
 
     psi_r + a_r u = sigma_0 + sigma_he h_e + sum_j sigma_j g_j + sum_i lambda_i (s_i^2 + c_i^2 - 1)
 
-with SOS ``sigma`` (Gram matrices on monomial bases), ``g_j = (z_j - lo_j)(hi_j - z_j)`` the box of
+(and, when U = [lo, hi] is bounded, ``hi - u`` and ``u - lo`` in the same form, so u(z) is
+in U wherever the constraints hold) with SOS ``sigma`` (Gram matrices on monomial bases), ``g_j = (z_j - lo_j)(hi_j - z_j)`` the box of
 the variables that are not errors, and free polynomials ``lambda_i``. The SDP (cvxpy, Clarabel)
 proposes; then, following Peyrl and Parrilo, u and every multiplier but sigma_0 are rounded to
 rationals, sigma_0's Gram matrix is projected exactly onto the identity's affine space, and
@@ -121,12 +122,18 @@ def _gram_terms(basis: list[Mono], g: dict[Mono, Fraction]):
 
 def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) -> tuple[dict | None, str]:
     """``(evidence, message)``: the exact SOS certificate, or None and why there is none."""
-    if not cond.u_unbounded:
-        return None, "SOS is implemented for U = R only"
     got = polynomial_rows(cond)
     if got is None:
         return None, "a row is not polynomial after the sin/cos substitution (a denominator remains)"
     gens, _, rows, trig = got
+    # U bounded: u(z) inside U is two more identities of the same form, psi + a u with
+    # (psi, a) = (hi, -1) and (-lo, 1), sharing u.
+    if cond.u_upper[0] is not None:
+        rows = rows + [("u_upper", sympy.Rational(cond.u_upper[0].numerator, cond.u_upper[0].denominator),
+                        sympy.Integer(-1))]
+    if cond.u_lower[0] is not None:
+        rows = rows + [("u_lower", -sympy.Rational(cond.u_lower[0].numerator, cond.u_lower[0].denominator),
+                        sympy.Integer(1))]
     n = len(gens)
     idx = {s: i for i, s in enumerate(gens)}
     box = {s: (lo, hi) for s, lo, hi in zip(cond.symbols, cond.lower, cond.upper, strict=True)}
