@@ -146,7 +146,7 @@ def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None 
                         "the low level tightens its CBF rows by nu (low_level.sampled_data_margin); "
                         "mrverify's low level does not do so yet",
                         "v is held between planner updates", "python-flint's arb ball arithmetic is correct"]}
-    if cond is None or cond.u_lower[0] is None or cond.u_upper[0] is None:
+    if cond is None or len(cond.u_lower) != 1 or cond.u_lower[0] is None or cond.u_upper[0] is None:
         return {**base, "status": "inconclusive", "method": "none", "seconds": time.perf_counter() - start,
                 "evidence": {}, "remaining": ("the margin needs a bound on u: U is unbounded and no bound on the "
                                               "QP's solution is proved, so the zero-order hold is not covered")}
