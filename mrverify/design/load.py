@@ -7,6 +7,7 @@ inconsistent timing are :class:`DesignError` naming the file and the key.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import tomllib
@@ -24,6 +25,7 @@ from mrverify.design.reader import Table, exact_of, exact_values, parse_toml
 from mrverify.design.schema import Design, GainSpec, LowLevelSpec, frozen_array
 from mrverify.design.smooth import nonfinite_on_box, singularity_at
 from mrverify.design.symbolic import ExpressionError, affine_form, linearize, make_symbols, parse
+from mrverify.design.toml_text import dumps
 from mrverify.design.uncertainty import read_uncertainty
 from mrverify.errors import excerpt
 
@@ -67,7 +69,7 @@ def load_design_bytes(raw: bytes, file: str) -> Design:
     design = _build(top, file, hashlib.sha256(raw).hexdigest(), exact_values(data))
     read_uncertainty(top, design)   # the optional [uncertainty] table (design/uncertainty.py)
     top.finish()
-    return design
+    return dataclasses.replace(design, toml=dumps(data))
 
 
 def _expr(t: Table, name: str, syms, value=None, where: str = "") -> sympy.Expr:

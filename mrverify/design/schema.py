@@ -195,11 +195,22 @@ class Design:
     h_x_affine: tuple[tuple[Fraction, ...], Fraction] | None = field(default=None, compare=False)
     exact: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}), compare=False)
     extra: dict = field(default_factory=dict, compare=False)
+    toml: str = field(default="", compare=False, repr=False)
 
     # cost_convention: "paper" = sum_{k=0}^{N} (|x_k - x_g|_Q + |v_bar_k|_R) + |x_N - x_g|_{Q_F}
     # (eq. ftocp read literally: R weighs the planner's correction v_bar); "published" =
     # sum_{k=0}^{N-1} (|x_k - x_g|_Q + |v_bar_k + K x_k|_R) + |x_N - x_g|_{Q_F} (the authors'
     # code: R weighs the total planned input).
+
+    def to_toml(self) -> str:
+        """The design as design-file text that loads back to an equal design.
+
+        The canonical form of the tables the design was loaded from (comments and
+        layout are not kept; every number keeps its exact decimal value).
+        """
+        if not self.toml:
+            raise ValueError(f"design {self.name!r} was not built by the loader or mrverify.design.api")
+        return self.toml
 
     @property
     def n(self) -> int:
