@@ -14,7 +14,9 @@ __all__ = ["LIMITS"]
 #: The limits (expression limits are in :data:`mrverify.design.expr.LIMITS`).
 LIMITS = {
     "file_bytes": 1_000_000,          # size of the design file
-    "states": 8,                      # number of states (n = 8: `mrverify sets` ~15 s CPU)
+    # number of states: `mrverify sets` on a coupled stable chain (benchmarks/bench_states.py):
+    # n = 8: 0.6 s CPU, n = 12: 4 s (122 facets of X_F), n = 16: over 200 s (not finished)
+    "states": 12,
     "inputs": 4,                      # number of inputs
     "magnitude": Fraction(10**12),    # |x| of every finite number in the file
     "horizon": 500,                   # planner.horizon

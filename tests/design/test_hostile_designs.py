@@ -179,7 +179,7 @@ REPRODUCTIONS = [
      "distinct"),
     # 6. resource limits
     ('states = ["p_x", "v_x", "theta", "omega"]', 'states = ["p_x", "v_x", "theta", "omega", "a", "b", "c", '
-     '"d", "e_"]', 2, "system.states", "at most 8 names (the limit)"),
+     '"d", "e_", "f_", "g_", "h_", "i_"]', 2, "system.states", "at most 12 names (the limit)"),
     ("horizon = 10", "horizon = 1000000000", 2, "planner.horizon", "<= 500 (the limit)"),
     ("horizon = 10", "horizon = 1000000", 2, "planner.horizon", "<= 500 (the limit)"),
     ('kind = "box"', 'kind = "polytope"\nfacets = 1000000', 2, "sets.S_e_outer.facets", "<= 1024"),
