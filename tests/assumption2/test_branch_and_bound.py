@@ -63,10 +63,7 @@ def test_b_zero_is_never_failed_by_branch_and_bound_and_proved_by_sos(di):
     assert dict((tuple(m), c) for m, c in ev["sos"]["u"])[(1, 0)] == "-2"
     ok, msg = check(claim, design)
     assert ok and msg == "the SOS identity and Gram matrices verified exactly"
-    no_sos = dict(claim, evidence={k: v for k, v in ev.items() if k != "sos"},
-                  status="inconclusive", remaining="the open boxes")
-    ok, msg = check(no_sos, design)
-    assert ok and msg.endswith(f"{ev['counts']['open']} open")
+    assert "tree" not in ev                   # an incomplete tree is not stored next to the proof
 
 
 @pytest.mark.parametrize("b", ["-1.5", "-0.5", "-0.1", "0.1", "0.5", "1.5"])

@@ -122,6 +122,10 @@ def test_status_must_match_the_evidence(di):
     bad = dict(claim, evidence={k: v for k, v in claim["evidence"].items() if k != "sos"})
     assert check(bad, design) == (False, "proved needs a complete tree with no open leaf or an SOS "
                                   "certificate, and no witness")
+    root = claim["evidence"]["condition"]["box"]
+    bad["evidence"] = dict(bad["evidence"], tree=[{"leaf": "open", "box": root}])
+    assert check(bad, design) == (False, "proved needs a complete tree with no open leaf or an SOS "
+                                  "certificate, and no witness")
     design, claim = di("di-negative")
     bad = copy.deepcopy(claim)
     bad["evidence"]["witness"] = None

@@ -151,9 +151,17 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
                      f"limit reached; the first {min(200, len(res.open_boxes))} are listed in "
                      f"evidence.open_region) and SOS gave no certificate ({sos_msg}): on them "
                      "Assumption 2 is neither proved nor refuted")
+    # The tree is kept only where a status rests on it, or small: a refuted or inconclusive
+    # claim does not need it, and a large one would swell the certificate (tens of MB).
+    if not bnb_done or (sos is not None and len(res.nodes) > _TREE_KEEP):
+        del evidence["tree"]
     return {"id": "assumption_2", "statement": _STATEMENT, "status": status, "method": method,
             "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
             "evidence": evidence, "remaining": remaining}
+
+
+#: Largest tree stored next to an SOS proof (for comparison only).
+_TREE_KEEP = 20_000
 
 
 def claims(design, sets=None, *, budget: Budget | None = None, workers: int = 1,

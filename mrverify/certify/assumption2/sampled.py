@@ -165,5 +165,7 @@ def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None 
         remaining = (f"with nu = {ev['nu']}, {res.counts['open']} boxes are open"
                      + (" (a counterexample with the margin exists; the margin may be conservative)"
                         if res.witness is not None else ""))
+        # nothing rests on an incomplete tree: one open leaf (the root) keeps the file small
+        ev["tree"] = [{"leaf": "open", "box": ev["box"]}]
     return {**base, "status": status, "method": method, "seconds": time.perf_counter() - start,
             "evidence": ev, "remaining": remaining}
