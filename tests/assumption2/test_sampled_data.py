@@ -80,3 +80,41 @@ def test_sampled_evidence_matches_the_schema(bounded):
     del bad["evidence"]["M"]
     with pytest.raises(jsonschema.ValidationError):
         validator.validate(bad)
+
+
+def test_pendulum_margin_is_too_conservative_and_says_so():
+    design = load_design(DESIGNS / "pendulum-bounded.toml")
+    a2, sd = claims(design)
+    assert a2["status"] == "proved"
+    nu = Fraction(sd["evidence"]["nu"]["h_e"])
+    assert nu > 1                  # psi = 1 on L_g h_e = 0: no room left for the margin
+    assert sd["status"] == "inconclusive" and "margin may be conservative" in sd["remaining"]
+    assert check(sd, design)[0]
+
+
+@pytest.mark.slow
+def test_margin_against_the_closed_loop():
+    """On a 5 s run the largest drop of psi + a u_k over one hold is far below nu."""
+    import numpy as np
+    import sympy
+
+    from mrverify.certify.assumption2.condition import derive_condition
+    from mrverify.control.registry import build_controller
+    from mrverify.loop.hybrid import simulate
+
+    design = load_design(DESIGNS / "pendulum-bounded.toml")
+    planner, low, _ = build_controller(design, "proposed")
+    run = simulate(design, planner, low, duration=5.0)
+    cond = derive_condition(design)
+    f = sympy.lambdify([cond.symbols], [cond.rows[0].psi, cond.rows[0].a[0]])
+    e = run.x - run.xbar
+    resets = set(run.plan_index.tolist())
+    drops = []
+    for k in range(len(run.t) - 1):
+        if k + 1 in resets:
+            continue
+        (p0, a0), (p1, a1) = f([run.x[k, 0], *e[k]]), f([run.x[k + 1, 0], *e[k + 1]])
+        drops.append((p0 + a0 * run.u[k, 0]) - (p1 + a1 * run.u[k, 0]))
+    nu = float(Fraction(claims(design)[1]["evidence"]["nu"]["h_e"]))
+    assert 0 < max(drops) < nu / 50
+    assert np.min(run.h_e) > 0.9
