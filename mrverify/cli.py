@@ -93,6 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", metavar="FILE",
                    help="write to this file (atomically) instead of stdout; checked before the "
                         "sets are computed")
+    s.add_argument("--export", metavar="FILE.mat|FILE.json",
+                   help="also write every set (S_e_bar, each E_k, the tightened constraints, X_F) "
+                        "as H-representations: .mat for MPT3's Polyhedron('A', A, 'b', b), or .json")
 
     m = sub.add_parser("simulate", help="closed-loop run of a design",
                        description="Closed-loop run: the proposed strategy (tube MPC + CLF-CBF QP) "

@@ -168,11 +168,20 @@ def run_sets(args) -> int:
 
     fmt = output_format(args.format, args.output)
     check_output_file(args.output, "-o")
+    export = getattr(args, "export", None)
+    if export is not None:
+        from mrverify.commands.sets_export import export_format, export_sets
+
+        export_format(export)
+        check_output_file(export, "--export")
     design = load_design(args.design)
     try:
         ds = compute_sets(design)
     except UnsupportedDesign as exc:
         raise UsageError(f"{args.design}: {exc}") from None
+    if export is not None:
+        export_sets(ds, export)
+        logger.info("exported every set to %s", export)
     text = (json.dumps(sets_json(ds), indent=1) + "\n") if fmt == "json" else sets_table(ds)
     if args.output:
         atomic_write_text(args.output, text)

@@ -46,6 +46,15 @@ def read_set(t: Table, name: str, names: tuple[str, ...], default=None
         raise err("expected \"unbounded\" or a table with lower/upper, bounds, or A/b; got "
                   f"{_show(value)}")
     sub = Table(value, t.file, t.key(name))
+    if sub.has("file"):
+        from mrverify.design.set_file import read_set_file
+
+        A, b, exact_A, exact_b = read_set_file(sub, n)
+        sub.finish()
+        hs = HalfSpaces(frozen_array(A), frozen_array(b))
+        if hs.A.shape[0] and hs.to_polytope().is_empty():
+            raise err(f"{name} is empty: no point satisfies A x <= b (an LP finds none; {len(b)} rows)")
+        return hs, ExactHalfSpaces(exact_A, exact_b)
     if sub.has("A") or sub.has("b"):
         A = sub.matrix("A", (-1, n))
         b = sub.vector("b", A.shape[0])
