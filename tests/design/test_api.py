@@ -186,3 +186,14 @@ def test_python_only_bad_input_names_the_key(over, key, match):
                                      (Fraction(1, 1024), "0.0009765625")])
 def test_exact_decimal(q, text):
     assert exact_decimal(q) == text and Fraction(text) == q
+
+
+def test_readme_python_api_example_runs():
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Python API"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    scope: dict = {}
+    exec(compile(code, "README.md", "exec"), scope)   # noqa: S102 (our own README)
+    assert scope["design"].exact["planner.Q"] == (1, Fraction(1, 10))
