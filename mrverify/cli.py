@@ -42,6 +42,7 @@ COMMANDS: dict[str, str] = {
     "certify": "mrverify.commands.certify:run_certify",
     "check": "mrverify.commands.check:run_check",
     "repair": "mrverify.commands.repair:run_repair",
+    "sweep": "mrverify.commands.sweep:run_sweep",
 }
 
 
@@ -127,6 +128,10 @@ def build_parser() -> argparse.ArgumentParser:
     from mrverify.commands.repair import add_parser as add_repair_parser
 
     add_repair_parser(sub)
+
+    from mrverify.commands.sweep import add_parser as add_sweep_parser
+
+    add_sweep_parser(sub, _positive_int)
 
     c = sub.add_parser("check", help="re-verify a certificate with the independent checker",
                        description="Re-verify a certificate (mrverify-certificate/1) against its "

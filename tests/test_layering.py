@@ -33,7 +33,7 @@ FLOORS = {
     "tube": 2,
     "control": 3, "certify": 3, "format": 3,
     "loop": 4, "check": 4,
-    "falsify": 5, "testing": 5, "studies": 5, "plots": 5,
+    "falsify": 5, "testing": 5, "studies": 5, "plots": 5, "sweep": 5,
     "commands": 6, "cli": 6,
 }
 #: Packages whose modules may import each other in a cycle.
