@@ -7,11 +7,13 @@ output behind.
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 
 @contextlib.contextmanager
@@ -57,3 +59,39 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically."""
     with atomic_open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
+
+
+def json_float(x: float) -> float | str:
+    """``x``, or ``"inf"``/``"-inf"``/``"nan"`` when it is not finite (JSON has no infinities).
+
+    Examples
+    --------
+    >>> json_float(1.5), json_float(float("-inf")), json_float(float("nan"))
+    (1.5, '-inf', 'nan')
+    """
+    x = float(x)
+    return x if math.isfinite(x) else ("inf" if x > 0 else "-inf" if x < 0 else "nan")
+
+
+def _strict(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_strict(v) for v in value]
+    if isinstance(value, float):   # numpy float64 is a float subclass
+        return json_float(value)
+    return value
+
+
+def json_text(value: Any, *, indent: int | None = 2) -> str:
+    """Strict JSON text of ``value`` with a final newline: non-finite floats become strings.
+
+    Python's ``json`` writes ``Infinity`` and ``NaN`` by default, which no JSON parser
+    outside Python accepts; every JSON file mrverify writes goes through here.
+
+    Examples
+    --------
+    >>> json_text({"margin": float("-inf"), "t": [0.5]}, indent=None)
+    '{"margin": "-inf", "t": [0.5]}\\n'
+    """
+    return json.dumps(_strict(value), indent=indent, allow_nan=False) + "\n"

@@ -12,13 +12,12 @@ itself never imports the simulator; this command does.
 
 from __future__ import annotations
 
-import json
 import logging
 import sys
 
 from mrverify.check import CheckInputError, check_certificate
 from mrverify.errors import UsageError
-from mrverify.io import atomic_write_text
+from mrverify.io import atomic_write_text, json_float, json_text
 
 logger = logging.getLogger(__name__)
 
@@ -34,7 +33,7 @@ def _simulate(design_file: str) -> tuple[dict, str]:
     text, ok = summarise(traj, design, label)
     props = monitor_properties(traj, design)
     return ({"controller": "proposed", "passed": bool(ok), "note": "evidence, not proof",
-             "properties": {k: {"passed": bool(r.passed), "worst_margin": float(r.worst_margin)}
+             "properties": {k: {"passed": bool(r.passed), "worst_margin": json_float(r.worst_margin)}
                             for k, r in props.items()}}, text)
 
 
@@ -58,6 +57,6 @@ def run_check(args) -> int:
         out["falsification"], code = run_falsify(args, report.design, code)
     out["exit_code"] = code
     if args.json:
-        atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")
+        atomic_write_text(args.json, json_text(out))
         logger.info("wrote %s", args.json)
     return code

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import sys
 from pathlib import Path
 
 from mrverify.commands._outputs import check_output_dir
 from mrverify.design import load_embedded
-from mrverify.io import atomic_write_text
+from mrverify.io import atomic_write_text, json_text
 
 logger = logging.getLogger(__name__)
 
@@ -26,7 +25,7 @@ def run_demo(args) -> int:
     design = load_embedded()
     logger.info("demo: embedded design %s (%s)", design.name, design.description)
     ds = compute_sets(design)
-    atomic_write_text(out / "sets.json", json.dumps(sets_json(ds), indent=1) + "\n")
+    atomic_write_text(out / "sets.json", json_text(sets_json(ds), indent=1))
     sys.stdout.write(sets_table(ds) + "\n")
     cert_files, cert_text = _certify_and_check(design, out)
     sys.stdout.write(cert_text)

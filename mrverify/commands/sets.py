@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import sys
@@ -13,7 +12,7 @@ import numpy as np
 from mrverify.commands._outputs import check_output_file
 from mrverify.design import load_design
 from mrverify.errors import SetResult, UnsupportedDesign, UsageError
-from mrverify.io import atomic_write_text
+from mrverify.io import atomic_write_text, json_text
 
 logger = logging.getLogger(__name__)
 
@@ -182,7 +181,7 @@ def run_sets(args) -> int:
     if export is not None:
         export_sets(ds, export)
         logger.info("exported every set to %s", export)
-    text = (json.dumps(sets_json(ds), indent=1) + "\n") if fmt == "json" else sets_table(ds)
+    text = json_text(sets_json(ds), indent=1) if fmt == "json" else sets_table(ds)
     if args.output:
         atomic_write_text(args.output, text)
         logger.info("wrote %s", args.output)

@@ -37,8 +37,7 @@ from pathlib import Path
 from mrverify.errors import DesignError
 from mrverify.falsify.attack import TrialInput
 from mrverify.falsify.evaluate import Setup, TrialResult
-from mrverify.falsify.robustness import json_float
-from mrverify.io import atomic_write_text
+from mrverify.io import atomic_write_text, json_float, json_text
 
 __all__ = ["SCHEMA", "Counterexample", "read_counterexample", "write_counterexample",
            "write_counterexamples"]
@@ -111,7 +110,7 @@ class Counterexample:
 def write_counterexample(path: str | Path, cex: Counterexample, planner_period: float) -> Path:
     """Write ``cex`` atomically as JSON; returns the path."""
     path = Path(path)
-    atomic_write_text(path, json.dumps(cex.to_json(planner_period), indent=2) + "\n")
+    atomic_write_text(path, json_text(cex.to_json(planner_period)))
     return path
 
 

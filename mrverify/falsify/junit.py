@@ -4,13 +4,11 @@ GitLab's ``artifacts:reports:junit``)."""
 
 from __future__ import annotations
 
-import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from mrverify.falsify.campaign import CampaignReport
-from mrverify.falsify.robustness import json_float
-from mrverify.io import atomic_write_text
+from mrverify.io import atomic_write_text, json_float, json_text
 
 __all__ = ["REPORT_SCHEMA", "report_json", "write_json_report", "write_junit"]
 
@@ -48,7 +46,7 @@ def report_json(report: CampaignReport, counterexamples: dict[str, str] | None =
 
 
 def write_json_report(path: str | Path, data: dict) -> Path:
-    atomic_write_text(Path(path), json.dumps(data, indent=2) + "\n")
+    atomic_write_text(Path(path), json_text(data))
     return Path(path)
 
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrverify.design.schema import Design, HalfSpaces
+from mrverify.io import json_float
 from mrverify.loop.barriers import h_e_function, h_x_function, halfspace_margins
 from mrverify.loop.properties import DEFAULT_TOL, monitor_properties
 from mrverify.loop.trajectory import Trajectory
@@ -68,11 +69,6 @@ class PropertyMargin:
     def to_json(self) -> dict:
         """A JSON-ready dict (non-finite margins as the strings ``"inf"``, ``"-inf"``)."""
         return {k: json_float(v) if isinstance(v, float) else v for k, v in self.__dict__.items()}
-
-
-def json_float(x: float) -> float | str:
-    """``x``, or ``"inf"``/``"-inf"``/``"nan"`` when it is not finite (JSON has no infinities)."""
-    return x if math.isfinite(x) else ("inf" if x > 0 else "-inf" if x < 0 else "nan")
 
 
 @dataclass(frozen=True)

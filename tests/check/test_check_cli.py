@@ -286,12 +286,16 @@ def test_json_report_not_written_on_bad_input(tmp_path, capsys):
     assert not report.exists()
 
 
+def _refuse_non_json(token):
+    raise AssertionError(f"{token} is not JSON (a strict parser refuses it)")
+
+
 def test_simulate_is_reported_separately_as_evidence(case, capsys, tmp_path):
     _, _, path = case
     report = tmp_path / "report.json"
     code, out, _ = run(capsys, path, "--simulate", "--json", report)
     assert code == 1                      # the simulation does not change the verdict
-    data = json.loads(report.read_text())
+    data = json.loads(report.read_text(), parse_constant=_refuse_non_json)
     sim = data["simulation"]
     assert sim["note"] == "evidence, not proof" and sim["passed"] is True
     assert set(sim["properties"]) >= {"property_1", "property_2", "property_3", "property_4"}
