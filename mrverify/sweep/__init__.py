@@ -36,6 +36,7 @@ class SweepRow:
     simulated_safe: bool | None = None
     simulation_note: str = ""
     error: str = ""
+    planner_failures: int | None = None
 
     @property
     def status(self) -> dict[str, str]:
@@ -89,13 +90,13 @@ def sweep_point(toml_text: str, path: str, planner_period: str, low_level_period
         return SweepRow(T, dt, (), None, "", f"not a valid design at this rate: {exc}")
     cert = certify(design, workers=1, design_path=path)
     claims = tuple((c["id"], c["status"]) for c in cert["claims"])
-    safe, note = None, ""
+    safe, note, failures = None, "", None
     if simulate:
-        safe, note = _simulate(design, duration)
-    return SweepRow(T, dt, claims, safe, note)
+        safe, note, failures = _simulate(design, duration)
+    return SweepRow(T, dt, claims, safe, note, planner_failures=failures)
 
 
-def _simulate(design: Design, duration: float | None) -> tuple[bool, str]:
+def _simulate(design: Design, duration: float | None) -> tuple[bool, str, int]:
     from mrverify.loop.properties import all_passed, monitor_properties
     from mrverify.studies import run_one
 
@@ -103,8 +104,11 @@ def _simulate(design: Design, duration: float | None) -> tuple[bool, str]:
     props = monitor_properties(traj, design)
     failed = [name for name, res in props.items() if not res.passed]
     ok = all_passed(props) and not traj.stopped
+    failures = int((~traj.plan_ok).sum())
     note = "Properties 1-4 held" if ok else f"violated: {', '.join(map(str, failed)) or traj.stop_reason}"
-    return ok, note
+    if failures:
+        note += f"; {failures} of {len(traj.plan_ok)} planner solves not optimal (fallback plans)"
+    return ok, note, failures
 
 
 def sweep(design: Design, planner_periods: Sequence[str], low_level_periods: Sequence[str] | None = None,

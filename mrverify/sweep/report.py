@@ -28,7 +28,10 @@ def sweep_table(result: SweepResult) -> str:
         cells = [str(r.planner_period), _rate(r.planner_period), str(r.low_level_period)]
         cells += [r.status.get(c, "-") for c in ids] if not r.error else ["-"] * len(ids)
         if result.simulated:
-            cells.append("-" if r.simulated_safe is None else ("safe" if r.simulated_safe else "violated"))
+            verdict = "-" if r.simulated_safe is None else ("safe" if r.simulated_safe else "violated")
+            if r.planner_failures:
+                verdict += f" ({r.planner_failures} planner fallbacks)"
+            cells.append(verdict)
         lines.append("| " + " | ".join(cells) + " |")
         if r.error:
             lines.append(f"|  | {r.error} |")
@@ -50,6 +53,7 @@ def sweep_json(result: SweepResult) -> dict:
         "claims": list(result.claim_ids),
         "rows": [{"planner_period": str(r.planner_period), "low_level_period": str(r.low_level_period),
                   "claims": r.status, "simulated_safe": r.simulated_safe, "simulation_note": r.simulation_note,
+                  "planner_failures": r.planner_failures,
                   "error": r.error or None} for r in result.rows],
         "slowest_planner_period_theorem_1_proved": None if T is None else str(T),
         "slowest_planner_period_simulated_safe": None if S is None else str(S),
