@@ -88,3 +88,26 @@ def test_bad_arguments_exit_2_in_one_line(argv, match, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert match in err[-1]
+
+
+def test_readme_rate_sweep_table_is_the_stored_sweeps():
+    """The README's summary rows are what examples/sweep/<design>.json say."""
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("## Rate sweep"):]
+    section = section[: section.index("\n## ", 3)]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
+    assert len(rows) == 7
+    for line in rows:
+        name, swept, proved_at, slowest, safe = [c.strip() for c in line.strip("|").split("|")]
+        data = json.loads((ROOT / "examples" / "sweep" / f"{name.strip('`')}.json").read_text())
+        periods = [r["planner_period"] for r in data["rows"]]
+        assert swept == ", ".join(periods)
+        proved = [r["planner_period"] for r in data["rows"] if r["claims"]["theorem_1"] == "proved"]
+        assert proved_at == ("none" if not proved else "all" if proved == periods else ", ".join(proved))
+        assert slowest == (data["slowest_planner_period_theorem_1_proved"] or "none")
+        safe_row = next((r for r in data["rows"]
+                         if r["planner_period"] == data["slowest_planner_period_simulated_safe"]), None)
+        want = "none" if safe_row is None else safe_row["planner_period"]
+        if safe_row is not None and safe_row["planner_failures"]:
+            want += f" ({safe_row['planner_failures']} planner fallbacks)"
+        assert safe == want
