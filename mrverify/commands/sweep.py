@@ -47,7 +47,7 @@ def run_sweep(args) -> int:
     check_output_file(args.plot, "--plot")
     design = load_design(args.design)
     result = sweep(design, periods, lows, simulate=args.simulate, duration=args.duration,
-                   workers=args.workers)
+                   workers=args.workers, dask=args.dask)
     sys.stdout.write(sweep_table(result))
     if args.output:
         atomic_write_text(args.output, json.dumps(sweep_json(result), indent=1) + "\n")
@@ -78,5 +78,8 @@ def add_parser(sub, positive_int) -> None:
                    help="seconds of each simulation (default: the design's)")
     w.add_argument("--workers", type=positive_int, default=1, metavar="W",
                    help="processes, one combination each (default 1)")
+    w.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run the combinations on a Dask cluster (a scheduler address, or local[:N]); "
+                        "extra 'dask'")
     w.add_argument("-o", "--output", metavar="FILE.json", help="write the rows as JSON")
     w.add_argument("--plot", metavar="FILE.png", help="a grid of claims against rates")

@@ -112,16 +112,29 @@ def _simulate(design: Design, duration: float | None) -> tuple[bool, str, int]:
 
 
 def sweep(design: Design, planner_periods: Sequence[str], low_level_periods: Sequence[str] | None = None,
-          *, simulate: bool = False, duration: float | None = None, workers: int = 1) -> SweepResult:
+          *, simulate: bool = False, duration: float | None = None, workers: int = 1,
+          dask: str | None = None) -> SweepResult:
     """Certify ``design`` at every (T, dt); ``workers`` processes (1: in this process).
 
     Periods are decimal strings (kept exact). ``low_level_periods`` defaults to the
-    design's. ``duration`` bounds each simulation (default: the design's).
+    design's. ``duration`` bounds each simulation (default: the design's). ``dask``: a
+    scheduler address, or ``local[:N]`` for a local cluster (as ``check --falsify``), in
+    place of ``workers``; the rows are the same.
     """
     lows = list(low_level_periods) if low_level_periods else [_decimal_of(design)]
     jobs = [(design.to_toml(), design.path, str(T), str(dt), simulate, duration)
             for T in planner_periods for dt in lows]
-    if workers <= 1:
+    if dask is not None:
+        from mrverify.falsify.campaign import _dask_client  # the one place that builds clients
+
+        client, cluster = _dask_client(dask)
+        try:
+            rows = client.gather(client.map(sweep_point, *zip(*jobs, strict=True), pure=False))
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    elif workers <= 1:
         rows = [sweep_point(*job) for job in jobs]
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:

@@ -57,6 +57,13 @@ def test_in_process_sweep_equals_the_parallel_one(di_sweep):
     assert row.status == data["rows"][2]["claims"]
 
 
+def test_dask_local_cluster_gives_the_same_rows(di_sweep):
+    pytest.importorskip("distributed")
+    _, data, _ = di_sweep
+    result = sweep(load_design(DI), ["0.25", "1.5"], dask="local:2")
+    assert [r.status for r in result.rows] == [data["rows"][0]["claims"], data["rows"][2]["claims"]]
+
+
 def test_design_at_keeps_everything_but_the_timing():
     design = load_design(DI)
     other = design_at(design, Decimal("0.25"), Decimal("0.001"))
