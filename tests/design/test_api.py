@@ -197,3 +197,14 @@ def test_readme_python_api_example_runs():
     scope: dict = {}
     exec(compile(code, "README.md", "exec"), scope)   # noqa: S102 (our own README)
     assert scope["design"].exact["planner.Q"] == (1, Fraction(1, 10))
+
+
+def test_python_control_state_space():
+    control = pytest.importorskip("control")
+    plant = control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], np.eye(2), np.zeros((2, 1)))
+    design = make_design(**_python_double_integrator(planning_model=plant))
+    np.testing.assert_array_equal(design.A, [[0.0, 1.0], [0.0, 0.0]])
+    np.testing.assert_array_equal(design.B, [[0.0], [1.0]])
+    with pytest.raises(DesignError) as err:
+        make_design(**_python_double_integrator(planning_model=control.c2d(plant, 0.5)))
+    assert err.value.key == "planning_model" and "dt = 0.5" in str(err.value)
