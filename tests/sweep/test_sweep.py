@@ -118,3 +118,25 @@ def test_readme_rate_sweep_table_is_the_stored_sweeps():
         if safe_row is not None and safe_row["planner_failures"]:
             want += f" ({safe_row['planner_failures']} planner fallbacks)"
         assert safe == want
+
+
+def test_low_level_periods_multiply_the_rows(tmp_path):
+    scalar = ROOT / "examples" / "scalar" / "scalar.toml"
+    out = tmp_path / "s.json"
+    assert main(["-q", "sweep", str(scalar), "--planner-periods", "0.5,1", "--low-level-periods",
+                 "0.001,0.002", "-o", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [(r["planner_period"], r["low_level_period"]) for r in rows] == [
+        ("0.5", "0.001"), ("0.5", "0.002"), ("1", "0.001"), ("1", "0.002")]
+    for r in rows:
+        design = design_at(load_design(scalar), Decimal(r["planner_period"]), Decimal(r["low_level_period"]))
+        assert design.low_level_period == float(r["low_level_period"])
+        cert = tmp_path / "c.json"
+        main(["-q", "certify", str(design_path(tmp_path, design)), "-o", str(cert)])
+        assert r["claims"] == {c["id"]: c["status"] for c in json.loads(cert.read_text())["claims"]}
+
+
+def design_path(tmp_path: Path, design) -> Path:
+    path = tmp_path / "d.toml"
+    path.write_text(design.to_toml())
+    return path
