@@ -67,10 +67,12 @@ def test_internal_error_in_a_real_process_is_exit_4_not_1(tmp_path):
 
 def test_commands_table_dispatches_every_command():
     parser = cli.build_parser()
+    required = {"repair": ["-o", "r.toml"], "sweep": ["--planner-periods", "0.1"]}
     for name, target in cli.COMMANDS.items():
         module, function = target.split(":")
         assert callable(getattr(__import__(module, fromlist=[function]), function))
-        assert parser.parse_args([name, "x.toml"] if name != "demo" else [name]).command == name
+        argv = [name] if name == "demo" else [name, "x.toml", *required.get(name, [])]
+        assert parser.parse_args(argv).command == name
 
 
 def test_long_argparse_error_is_bounded(capsys):
