@@ -145,3 +145,15 @@ def test_acc_export_has_no_bounded_box_but_every_set(tmp_path):
     assert len(js["E"]) == 21 and js["X_F"] is not None
     A, b = _hs(js["E"][20])
     assert A.shape[1] == 2 and np.all(b[:2] > 0)
+
+
+def test_exported_S_e_bar_given_back_reproduces_the_tube(exported, di_sets, tmp_path):
+    """S_e_outer kind 'given' read from the export: the same S_e_bar, hence the same tube."""
+    text = DI.read_text().replace(
+        'kind = "polytope"\nfacets = 8',
+        f'kind = "given"\nset = {{ file = "{exported / "sets.mat"}", set = "S_e_bar" }}')
+    (tmp_path / "given.toml").write_text(text)
+    again = compute_sets(load_design(tmp_path / "given.toml"))
+    np.testing.assert_array_equal(again.S_e_outer.A, di_sets.S_e_outer.A)
+    np.testing.assert_array_equal(again.S_e_outer.b, di_sets.S_e_outer.b)
+    assert again.tube_table() == di_sets.tube_table()
