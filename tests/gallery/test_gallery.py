@@ -141,8 +141,8 @@ def test_emitted_certificate_and_check_agree(name):
 
 
 ACC_TOO_LARGE = pytest.mark.xfail(strict=True, reason=(
-    "the ACC's certificate is 79 MB (assumption_2's cover 29 MB, refuted anyway), beyond the "
-    "format's 64 MB read limit: check exits 2 (issue 11 report)"))
+    "the ACC's certificate is 79 MB (assumption_2's cover tree 29 MB though a point witness "
+    "refutes it, indented JSON), beyond the format's 64 MB read limit: check exits 2"))
 
 
 @pytest.mark.slow
