@@ -27,6 +27,7 @@ DESIGNS = (
     "examples/double-integrator/double-integrator-outside-start.toml",
     "examples/planar-double-integrator/planar-double-integrator.toml",
     "examples/cart-pole/cart-pole.toml",
+    "examples/acc/acc.toml",
 )
 
 
@@ -37,6 +38,9 @@ def certificate_path(root: Path, name: str) -> Path:
 NOTES = {
     "planar-double-integrator": "Two uncoupled copies of the double integrator with two inputs: "
         "the tube floor is proved; Assumption 2 is inconclusive (its methods handle one input).",
+    "acc": "Adaptive cruise control (Ames et al.): the tube floor, a terminal set and a plan "
+        "are proved; Assumption 2 is refuted (at a point of S_x the h_x row needs more braking "
+        "than U allows), so Theorem 1 is not proved.",
     "cart-pole": "Barto, Sutton and Anderson's cart-pole at 20 Hz: the tube floor and a terminal "
         "set are proved; Assumption 2 is refuted (a segment witness), so Theorem 1 is not proved.",
     "segway-example1": "Every claim of the tube floor is proved: S_e ⊆ S_e_bar, the tube, a "

@@ -1,9 +1,9 @@
 """The gallery designs (issue 11) through ``sets``, ``simulate``, ``certify`` and ``check``.
 
 Exit codes must agree: ``certify`` exits 0 exactly when ``theorem_1`` is proved, and
-``check`` on that certificate exits the same. Fresh certification of the ACC (7 min) and
-the cart-pole (1.5 min) is ``slow``; the default run checks the emitted certificates
-(``certificates/``) of the cart-pole and the planar double integrator.
+``check`` on that certificate exits the same. Fresh certification of the ACC and the
+cart-pole (about a minute each) is ``slow``; the default run checks the emitted
+certificates (``certificates/``) of all three and certifies the planar double integrator.
 """
 
 from __future__ import annotations
@@ -131,7 +131,7 @@ def test_planar_double_integrator_certify_and_check_agree(tmp_path):
         assert status[claim] == "proved", claim
 
 
-@pytest.mark.parametrize("name", ["planar-double-integrator", "cart-pole"])
+@pytest.mark.parametrize("name", sorted(GALLERY))
 def test_emitted_certificate_and_check_agree(name):
     path = ROOT / "certificates" / f"{name}.json"
     cert = json.loads(path.read_text())
@@ -140,13 +140,8 @@ def test_emitted_certificate_and_check_agree(name):
     assert main(["-q", "check", str(path), "--design", str(GALLERY[name])]) == (0 if proved else 1)
 
 
-ACC_TOO_LARGE = pytest.mark.xfail(strict=True, reason=(
-    "the ACC's certificate is 79 MB (assumption_2's cover tree 29 MB though a point witness "
-    "refutes it, indented JSON), beyond the format's 64 MB read limit: check exits 2"))
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [pytest.param("acc", marks=ACC_TOO_LARGE), "cart-pole"])
+@pytest.mark.parametrize("name", ["acc", "cart-pole"])
 def test_fresh_certify_and_check_agree(name, tmp_path):
     cert = tmp_path / f"{name}.json"
     code = main(["-q", "certify", str(GALLERY[name]), "-o", str(cert)])
@@ -163,7 +158,7 @@ def test_readme_gallery_table_is_the_emitted_certificates():
             "mpc_initial_feasibility", "property_3", "property_4", "sampled_data", "theorem_1"]
     rows = {line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")[1:]]
             for line in section.splitlines() if line.startswith("| ") and line.count("|") == 13}
-    for name in ("planar-double-integrator", "cart-pole"):
+    for name in GALLERY:
         cert = json.loads((ROOT / "certificates" / f"{name}.json").read_text())
         status = {c["id"]: c["status"] for c in cert["claims"]}
         assert rows[name] == [status[c] for c in cols], name
