@@ -2,10 +2,9 @@
 
     python examples/sweep/run.py [--workers W]
 
-Runs ``mrverify sweep`` (5 s simulations) on the Segway designs and the small and gallery
-designs listed below, writes ``figures/<design>.png`` and ``<design>.json`` next to this
-script, and prints each table. The ACC is left out: one certificate of it takes about
-7 minutes (README, "Gallery").
+Runs ``mrverify sweep`` (5 s simulations; 30 s for the ACC, to close the gap) on the Segway
+designs and the small and gallery designs listed below, writes ``figures/<design>.png`` and
+``<design>.json`` next to this script, and prints each table.
 """
 
 from __future__ import annotations
@@ -26,7 +25,9 @@ SWEEPS = {
     "planar-double-integrator": ("examples/planar-double-integrator/planar-double-integrator.toml",
                                  "0.25,0.5,1,2"),
     "cart-pole": ("examples/cart-pole/cart-pole.toml", "0.02,0.05,0.1,0.2"),
+    "acc": ("examples/acc/acc.toml", "0.1,0.2,0.5,1,2"),
 }
+DURATION = {"acc": "30"}
 
 
 def main() -> None:
@@ -38,7 +39,7 @@ def main() -> None:
         design, periods = SWEEPS[name]
         print(f"\n### {name}\n", flush=True)
         cli(["-q", "sweep", str(ROOT / design), "--planner-periods", periods, "--workers", str(args.workers),
-             "--simulate", "--duration", "5", "-o", str(HERE / f"{name}.json"),
+             "--simulate", "--duration", DURATION.get(name, "5"), "-o", str(HERE / f"{name}.json"),
              "--plot", str(HERE / "figures" / f"{name}.png")])
 
 

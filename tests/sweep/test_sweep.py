@@ -103,7 +103,7 @@ def test_readme_rate_sweep_table_is_the_stored_sweeps():
     section = text[text.index("## Rate sweep"):]
     section = section[: section.index("\n## ", 3)]
     rows = [line for line in section.splitlines() if line.startswith("| `")]
-    assert len(rows) == 7
+    assert len(rows) == 8
     for line in rows:
         name, swept, proved_at, slowest, safe = [c.strip() for c in line.strip("|").split("|")]
         data = json.loads((ROOT / "examples" / "sweep" / f"{name.strip('`')}.json").read_text())
