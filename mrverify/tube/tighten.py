@@ -202,6 +202,15 @@ def _emptiness(kind: str, k: int, A: np.ndarray, b: np.ndarray) -> Emptiness | N
     if bad.size:
         return Emptiness(kind, k, tuple(int(i) for i in bad),
                          f"row(s) {bad.tolist()}: the tube is unbounded along them")
+    zero = ~np.any(A, axis=1)                    # 0'x <= b_i: empty iff b_i < 0, else no row
+    bad = np.flatnonzero(zero & (b < 0))
+    if bad.size:
+        return Emptiness(kind, k, (int(bad[0]),),
+                         f"row {int(bad[0])} reads 0 <= {b[bad[0]]:.6g}: no point satisfies it")
+    keep = np.flatnonzero(~zero)
+    if keep.size == 0:
+        return None
+    A, b = A[keep], b[keep]
     An = A / np.linalg.norm(A, axis=1, keepdims=True)
     for i in range(A.shape[0]):
         opp = np.flatnonzero(np.all(np.abs(An + An[i]) <= 1e-12, axis=1))
@@ -209,8 +218,8 @@ def _emptiness(kind: str, k: int, A: np.ndarray, b: np.ndarray) -> Emptiness | N
             si = b[i] / np.linalg.norm(A[i])
             sj = b[j] / np.linalg.norm(A[j])
             if j > i and si + sj < 0:
-                return Emptiness(kind, k, (i, int(j)),
-                                 f"rows {i} and {int(j)} are opposite and their tightened bounds "
+                return Emptiness(kind, k, (int(keep[i]), int(keep[j])),
+                                 f"rows {int(keep[i])} and {int(keep[j])} are opposite and their tightened bounds "
                                  f"{b[i]:.6g}, {b[j]:.6g} leave a width of {si + sj:.3g} < 0")
     n = A.shape[1]
     # max t s.t. A x + t |a_i| <= b: t* < 0 means empty; the duals name the conflicting rows
@@ -219,7 +228,7 @@ def _emptiness(kind: str, k: int, A: np.ndarray, b: np.ndarray) -> Emptiness | N
                   bounds=[(None, None)] * n + [(None, 1.0)], method="highs")
     if res.status == LINPROG_OPTIMAL and -res.fun < -1e-9 * (1 + np.abs(b).max()):
         y = -np.asarray(res.ineqlin.marginals)
-        rows = tuple(int(i) for i in np.flatnonzero(y > 1e-9 * max(1.0, y.max())))
+        rows = tuple(int(keep[i]) for i in np.flatnonzero(y > 1e-9 * max(1.0, y.max())))
         return Emptiness(kind, k, rows, f"rows {list(rows)} are jointly inconsistent "
                                         f"(Chebyshev radius {-res.fun:.3g} < 0)")
     return None
