@@ -28,7 +28,7 @@ import pytest
 import mrverify
 
 FLOORS = {
-    "mrverify": 0, "errors": 0, "io": 0, "progress": 0, "timing": 0, "data": 0,
+    "mrverify": 0, "errors": 0, "io": 0, "progress": 0, "timing": 0, "parallel": 0, "data": 0,
     "design": 1, "sets": 1,
     "tube": 2,
     "control": 3, "certify": 3, "format": 3,

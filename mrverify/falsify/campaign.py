@@ -42,6 +42,7 @@ import numpy as np
 from mrverify.falsify.attack import AttackSpace
 from mrverify.falsify.evaluate import Setup, TrialResult, default_attacked, evaluate
 from mrverify.loop.properties import DEFAULT_TOL
+from mrverify.parallel import dask_installed, open_dask_client
 
 __all__ = ["CampaignReport", "cma_installed", "dask_installed", "run_campaign"]
 
@@ -81,10 +82,6 @@ class CampaignReport:
         return min(bad, key=lambda t: (t.robustness.properties[prop].margin, t.index)) if bad else None
 
 
-def dask_installed() -> bool:
-    """Whether Dask's distributed scheduler (extra ``dask``) can be imported."""
-    return importlib.util.find_spec("distributed") is not None
-
 
 class _Runner:
     """Evaluates job lists serially, on a process pool or on a Dask cluster, in fixed batches."""
@@ -93,7 +90,7 @@ class _Runner:
         self.setup = setup
         self.pool = self.client = self.cluster = None
         if dask is not None:
-            self.client, self.cluster = _dask_client(dask)
+            self.client, self.cluster = open_dask_client(dask)
         elif workers > 1:
             self.pool = cf.ProcessPoolExecutor(max_workers=workers)
 
@@ -116,23 +113,6 @@ class _Runner:
         if self.cluster is not None:
             self.cluster.close()
 
-
-def _dask_client(address: str):
-    """A client of the scheduler at ``address``; ``"local"`` or ``"local:N"`` starts a local
-    cluster of N worker processes (default 2), one thread each."""
-    if not dask_installed():
-        from mrverify.errors import UnsupportedDesign
-
-        raise UnsupportedDesign("--dask", "Dask's distributed scheduler installed "
-                                "(pip install mrverify[dask])")
-    from distributed import Client, LocalCluster
-
-    if address == "local" or address.startswith("local:"):
-        count = int(address.split(":", 1)[1]) if ":" in address else 2
-        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        return Client(cluster), cluster
-    return Client(address), None
 
 
 def _random_theta(seed: int, index: int, dim: int) -> tuple[float, ...]:

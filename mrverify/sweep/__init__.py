@@ -125,15 +125,10 @@ def sweep(design: Design, planner_periods: Sequence[str], low_level_periods: Seq
     jobs = [(design.to_toml(), design.path, str(T), str(dt), simulate, duration)
             for T in planner_periods for dt in lows]
     if dask is not None:
-        from mrverify.falsify.campaign import _dask_client  # the one place that builds clients
+        from mrverify.parallel import dask_client
 
-        client, cluster = _dask_client(dask)
-        try:
+        with dask_client(dask) as client:
             rows = client.gather(client.map(sweep_point, *zip(*jobs, strict=True), pure=False))
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     elif workers <= 1:
         rows = [sweep_point(*job) for job in jobs]
     else:

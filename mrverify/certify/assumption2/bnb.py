@@ -248,25 +248,11 @@ def _dask_task(cond: Condition, job):
 
 def _run_dask(address: str, cond: Condition, jobs: list) -> list:
     """Run the subtrees on the Dask scheduler at ``address`` (``"local:N"``: a local cluster)."""
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise UnsupportedDesign("--dask", "Dask's distributed scheduler installed (pip install mrverify[dask])") \
-            from None
-    cluster = None
-    if address == "local" or address.startswith("local:"):
-        count = int(address.split(":", 1)[1]) if ":" in address else 2
-        cluster = LocalCluster(n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(address)
-    try:
+    from mrverify.parallel import dask_client
+
+    with dask_client(address) as client:
         remote = client.scatter(cond, broadcast=True)
         return client.gather([client.submit(_dask_task, remote, job, pure=False) for job in jobs])
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 #: Depth of the deterministic prefix whose open boxes become independent subtrees (2^3 = 8 at most).
