@@ -196,7 +196,7 @@ def read_error_sets(st: Table, states: tuple[str, ...]) -> tuple[ErrorSetSpec, O
             raise se.error("h", f"S_e must contain the origin in its interior: h(0) = {r} <= 0")
     se.finish()
     so = st.table("S_e_outer")
-    kind = so.string("kind", choices=("box", "polytope", "given"))
+    kind = so.string("kind", choices=("box", "polytope", "given", "exact"))
     facets, given = None, None
     if kind == "polytope":
         facets = so.integer("facets", minimum=2 * n, maximum=LIMITS["facets"])

@@ -98,7 +98,9 @@ class OuterBoundSpec:
 
     ``kind``: ``"box"`` (bounding box of the ellipsoid), ``"polytope"``
     (``facets`` supporting half-spaces of the ellipsoid) or ``"given"``
-    (``given`` is the polytope itself, as in the published code).
+    (``given`` is the polytope itself, as in the published code) or ``"exact"``
+    (no polytope in the tube: the tightening and the terminal set use the
+    ellipsoid's own support; S_e_bar is then its bounding box, for reports only).
     """
 
     kind: str

@@ -29,7 +29,8 @@ from mrverify.tube.tube import tube_interface
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["DesignSets", "UnsupportedDesign", "compute_sets", "error_set_outer", "resolve_gain"]
+__all__ = ["DesignSets", "UnsupportedDesign", "compute_sets", "disturbance_source", "error_set_outer",
+           "resolve_gain"]
 
 
 @dataclass(frozen=True)
@@ -47,15 +48,17 @@ class DesignSets:
     horizon : int
         N.
     S_e_outer : Polytope
-        S_e_bar, the polytope containing the error set S_e.
+        S_e_bar, the polytope containing the error set S_e (for ``kind = "exact"`` its
+        bounding box, reported only: W is then the image of the ellipsoid S_e itself).
     A_bar, B_bar : ndarray, shapes (n, n), (n, d)
         Zero-order hold of the planning model at ``period``.
     K : ndarray, shape (d, n)
         Tube gain in the paper's convention (given or by LQR, :func:`resolve_gain`).
     A_K, B_K : ndarray
         ``T_reset (A_bar + B_bar K)`` and ``T_reset B_bar``.
-    W : Polytope
-        ``T_reset S_e_bar + p``, the disturbance of the discrete model.
+    W : Polytope or Ellipsoid
+        ``T_reset S_e_bar + p``, the disturbance of the discrete model (``T_reset S_e + p``,
+        an ellipsoid, for ``kind = "exact"``).
     reset_T, reset_p : ndarray
         The reset map ``Delta(x) = T x + p``.
     state_rows, state_rhs : ndarray, shapes (m_x, n), (N + 1, m_x)
@@ -125,12 +128,27 @@ class DesignSets:
 
 
 def error_set_outer(design: Design) -> Polytope:
-    """S_e_bar, a polytope containing S_e (sound outer bound; see :mod:`mrverify.sets`)."""
+    """S_e_bar, a polytope containing S_e (sound outer bound; see :mod:`mrverify.sets`).
+
+    For ``kind = "exact"`` this is the bounding box (as for ``"box"``); the tube does not use it.
+    """
     spec = design.S_e_outer
     if spec.kind == "given":
         return spec.given.to_polytope()
     E = Ellipsoid(design.S_e.Q_e)
     return E.outer_polytope(facets=spec.facets if spec.kind == "polytope" else None)
+
+
+def disturbance_source(design: Design, S_bar: Polytope) -> Polytope | Ellipsoid:
+    """The set whose reset image is W: S_e itself for ``kind = "exact"``, else S_e_bar.
+
+    With the ellipsoid, every support the tube, the tightening and the terminal set's
+    iteration use is the ellipsoid's exact one, ``sqrt(c' M Q_e^{-1} M' c)``, bounded
+    from above soundly by :meth:`mrverify.sets.Ellipsoid.support_bounds`.
+    """
+    if design.S_e_outer.kind == "exact":
+        return Ellipsoid(design.S_e.Q_e)
+    return S_bar
 
 
 def _state_constraints(design: Design) -> HalfSpaces:
@@ -199,7 +217,8 @@ def _compute(design: Design, period: float, N: int, max_iter: int) -> DesignSets
     A_bar, B_bar = discretise(design.A, design.B, period)
     K = resolve_gain(design, A_bar, B_bar)
     identity_reset = np.array_equal(design.reset_T, np.eye(design.n))
-    model = DiscreteModel.build(design.A, design.B, period, K, S_bar,
+    source = disturbance_source(design, S_bar)
+    model = DiscreteModel.build(design.A, design.B, period, K, source,
                                 reset_T=None if identity_reset else design.reset_T,
                                 reset_p=design.reset_p)
     Xh = _state_constraints(design)

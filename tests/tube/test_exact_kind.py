@@ -1,0 +1,93 @@
+"""``[sets.S_e_outer] kind = "exact"``: the tube uses the ellipsoid S_e's own support.
+
+Every tightened bound lies between the exact ellipsoidal support (computed here
+independently, in arb from the float A_K) and the box's; on the paper's Example 2
+the terminal set, empty with the box, exists with the ellipsoid (README, "Exact error set").
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+from flint import arb, fmpq, fmpq_mat
+
+from mrverify.design import load_design, load_design_bytes
+from mrverify.design.errors import DesignError
+from mrverify.sets import Ellipsoid, Polytope
+from mrverify.tube.sets_for_design import compute_sets
+
+SEGWAY = Path(__file__).resolve().parents[2] / "examples" / "segway"
+
+
+def _q(x: float) -> fmpq:
+    f = Fraction(float(x))
+    return fmpq(f.numerator, f.denominator)
+
+
+def _exact_tube(A_K: np.ndarray, Q_e: np.ndarray, C: np.ndarray, N: int) -> np.ndarray:
+    """Enclosures [lo, hi] of Σ_{j<k} sqrt(c' A^j Q^{-1} A^j' c) with A = A_K exactly as stored."""
+    n = A_K.shape[0]
+    A = fmpq_mat(n, n, [_q(v) for v in A_K.ravel()])
+    Qi = fmpq_mat(n, n, [_q(v) for v in Q_e.ravel()]).inv()
+    out = np.zeros((N + 1, C.shape[0], 2))
+    for i, c in enumerate(C):
+        v = fmpq_mat(n, 1, [_q(x) for x in c])
+        total = arb(0)
+        for k in range(1, N + 1):
+            quad = (v.transpose() * Qi * v)[0, 0]
+            total += arb(quad).sqrt()
+            out[k, i] = [float(total.lower()), float(total.upper())]
+            v = A.transpose() * v
+    return out
+
+
+@pytest.fixture(scope="module")
+def example2():
+    box = compute_sets(load_design(SEGWAY / "example2.toml"))
+    exact = compute_sets(load_design(SEGWAY / "example2-exact.toml"))
+    return box, exact
+
+
+def test_exact_kind_uses_the_ellipsoid(example2):
+    box, exact = example2
+    assert isinstance(exact.W, Ellipsoid) and isinstance(box.W, Polytope)
+    # S_e_bar is still reported (the bounding box), but the tube does not use it
+    np.testing.assert_array_equal(np.asarray(exact.S_e_outer.b), np.asarray(box.S_e_outer.b))
+
+
+def test_every_tightened_bound_lies_between_the_exact_support_and_the_box(example2):
+    box, exact = example2
+    Q_e = np.asarray(exact.design.S_e.Q_e, float)
+    N = exact.horizon
+    for rows, hs_exact, hs_box in ((exact.state_rows, exact.state_support, box.state_support),
+                                   (exact.input_rows @ exact.K, exact.input_support,
+                                    box.input_support)):
+        ref = _exact_tube(np.asarray(exact.A_K), Q_e, np.asarray(rows, float), N)
+        assert np.all(hs_exact >= ref[..., 1])                  # sound: at least the exact value
+        assert np.all(hs_exact <= ref[..., 1] * (1 + 1e-9) + 1e-12)   # and tight
+        assert np.all(hs_exact <= hs_box)                       # at most the box's
+    # what it buys after N steps: along theta 0.3712 instead of 0.4401 (the box is 18.6 % larger),
+    # along the input 4.878 instead of 6.990 (43.3 % larger)
+    assert exact.state_support[N, 0] == pytest.approx(0.37122, abs=5e-6)
+    assert box.state_support[N, 0] == pytest.approx(0.44013, abs=5e-6)
+    assert exact.input_support[N, 0] == pytest.approx(4.87815, abs=5e-5)
+    assert box.input_support[N, 0] == pytest.approx(6.98989, abs=5e-5)
+
+
+def test_example2_terminal_set_empty_with_the_box_exists_with_the_ellipsoid(example2):
+    box, exact = example2
+    assert box.terminal_rows is None and box.terminal_status == "empty"
+    assert exact.terminal_status == "converged" and exact.terminal_rows.shape == (30, 4)
+    assert exact.feasible
+
+
+def test_the_loader_refuses_exact_without_an_ellipsoid():
+    text = (SEGWAY / "example2-exact.toml").read_text()
+    bad = text.replace('ellipsoid = { semi_axes = [0.2, 0.1, 0.05, 0.01] }',
+                       'h = "1 - e_p_x**2 - e_v_x**2 - e_theta**2 - e_omega**2"')
+    assert bad != text
+    with pytest.raises(DesignError, match="S_e_outer"):
+        load_design_bytes(bad.encode(), "bad.toml")
