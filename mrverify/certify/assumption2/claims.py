@@ -15,7 +15,7 @@ from fractions import Fraction
 
 from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
-from mrverify.certify.assumption2.condition import Condition, derive_condition
+from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, derive_condition
 from mrverify.certify.assumption2.propose import propose_witness
 from mrverify.certify.assumption2.sampled import sampled_data_claim
 from mrverify.certify.assumption2.sos import sos_certificate
@@ -27,9 +27,8 @@ __all__ = ["claims", "assumption_2_claim"]
 log = logging.getLogger(__name__)
 
 _TRUSTED = [
-    "the design file's f and g model the plant",
-    "the closed loop keeps x in the verification domain D (the claim covers I within D only; "
-    "D is not implied by S_x and its rows are not CBF rows of the QP)",
+    "the design file's f and g model the plant (x_dot = f(x) + g(x) w)",
+    STAYS_IN_DOMAIN,
     "python-flint's arb ball arithmetic is correct",
     "regularity (issue 10 item 7, not proved): the QP's solution is locally Lipschitz in (x, x_bar, v), "
     "as the CBF invariance argument needs; grad h_e != 0 where h_e = 0 holds for the ellipsoid "

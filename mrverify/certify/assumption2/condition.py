@@ -36,6 +36,10 @@ from mrverify.errors import UnsupportedDesign
 
 __all__ = ["Condition", "Row", "derive_condition", "exact", "rationalize"]
 
+#: The side condition every claim restricted to the verification domain D takes on trust.
+STAYS_IN_DOMAIN = ("the closed loop keeps x in the verification domain D (the claim covers I within D "
+                   "only; D is not implied by S_x and its rows are not CBF rows of the QP)")
+
 log = logging.getLogger(__name__)
 
 

@@ -28,7 +28,7 @@ from flint import arb
 
 from mrverify.certify.assumption2.arbeval import Enclosure, ball, point
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
-from mrverify.certify.assumption2.condition import Condition, Row, exact
+from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, Row, exact
 
 __all__ = ["Margin", "sampled_margin", "sampled_data_claim"]
 
@@ -142,7 +142,7 @@ def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None 
     """The ``sampled_data`` claim dict (inconclusive, with the reason, where it cannot be done)."""
     start = time.perf_counter()
     base = {"id": "sampled_data", "statement": _STATEMENT, "depends_on": ["assumption_2"],
-            "trusted": ["the closed loop keeps x in the verification domain D",
+            "trusted": [STAYS_IN_DOMAIN,
                         "the low level tightens its CBF rows by nu (low_level.sampled_data_margin); "
                         "mrverify's low level does not do so yet",
                         "v is held between planner updates", "python-flint's arb ball arithmetic is correct"]}
