@@ -15,6 +15,7 @@ from pathlib import Path
 DESIGNS = (
     "examples/segway/example1.toml",
     "examples/segway/example2.toml",
+    "examples/segway/example2-exact.toml",
     "examples/segway/published-code/example1.toml",
     "examples/segway/published-code/example2.toml",
     "examples/scalar/scalar.toml",
@@ -52,6 +53,10 @@ NOTES = {
         "terminal set exists: the tube along theta grows wider than the 1.56 the constraint "
         "allows (width refutation after about 30 steps), so Assumption 3 fails for every "
         "choice of X_F inside C.",
+    "segway-example2-exact": "Example 2 with S_e_outer.kind = \"exact\" (the ellipsoid's own "
+        "support in the tube): a terminal set X_F (30 facets) is proved robust positive "
+        "invariant, and Assumption 3 and Property 3 with it; Assumption 2 is refuted as for "
+        "the box, so Theorem 1 is not proved.",
     "segway-published-example1": "The published code's terminal sets are provably empty: "
         "A_K keeps the eigenvalue 1 of the position integrator and |p| <= 10 bounds it, while "
         "every step the error box moves l'x (l its left eigenvector) by a fixed amount; after "

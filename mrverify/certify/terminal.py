@@ -21,10 +21,11 @@ import numpy as np
 
 from mrverify.certify.context import bound_json, box_json
 from mrverify.certify.duals import QPoly, box_radius, support_evidence
+from mrverify.certify.ellipsoid_support import EllipsoidSupport
 from mrverify.certify.exact import dyadic, qs
 from mrverify.certify.rational import ZERO, dot, row_times
 from mrverify.certify.record import claim
-from mrverify.certify.tube import _round_ball
+from mrverify.certify.tube import _round_ball, uses_ellipsoid
 
 __all__ = ["claim_assumption_3", "claim_terminal_set_rpi", "mode_refutation",
            "width_refutation"]
@@ -145,10 +146,15 @@ def _facet_evidence(ctx: Any, XF: QPoly, box: list) -> tuple[list, list | None]:
     AKc, R = ctx.model.A_K.centre, ctx.model.A_K.radius
     Tr, p = ctx.model.reset_T, ctx.model.reset_p
     fl, gl = XF.floats(), ctx.S_bar.floats()
+    es = EllipsoidSupport(ctx.Q_e) if uses_ellipsoid(ctx) else None
     facets, bad = [], []
     for i, (Hi, hi) in enumerate(zip(XF.H, XF.b, strict=True)):
         mu = support_evidence(XF, row_times(Hi, AKc), floats=fl)
-        nu = support_evidence(ctx.S_bar, row_times(Hi, Tr), floats=gl)
+        if es is not None:     # h(T_r S_e, H_i) <= w, exactly: W is the ellipsoid itself
+            w = es.exact(row_times(Hi, Tr))
+            nu = _Stated(w)
+        else:
+            nu = support_evidence(ctx.S_bar, row_times(Hi, Tr), floats=gl)
         if mu is None or nu is None:
             bad.append(i)
             continue
@@ -160,14 +166,29 @@ def _facet_evidence(ctx: Any, XF: QPoly, box: list) -> tuple[list, list | None]:
         if mu.value + pert + nu.value + dot(Hi, p) > hi:
             bad.append(i)
             continue
-        facets.append({"mu": [qs(mu.y.get(r, ZERO)) for r in range(XF.m)],
-                       "nu": [qs(nu.y.get(r, ZERO)) for r in range(ctx.S_bar.m)]})
+        entry = {"mu": [qs(mu.y.get(r, ZERO)) for r in range(XF.m)]}
+        if es is not None:
+            entry["w"] = qs(nu.value)
+        else:
+            entry["nu"] = [qs(nu.y.get(r, ZERO)) for r in range(ctx.S_bar.m)]
+        facets.append(entry)
     return facets, bad or None
+
+
+class _Stated:
+    """A stated bound of h(T_r S_e, H_i) (the ellipsoid form has no multipliers)."""
+
+    def __init__(self, value: Fraction):
+        self.value = value
 
 
 def claim_terminal_set_rpi(ctx: Any) -> dict:
     kw = {"words": RPI_WORDS, "symbols": RPI_SYMBOLS, "depends_on": []}
     XF = ctx.X_F
+    if XF is None and uses_ellipsoid(ctx):   # the refutations use points of S_e_bar, not of S_e
+        return claim("terminal_set_rpi", status="inconclusive", method="none", **kw,
+                     remaining=_no_set_reason(ctx) + "; no refutation is attempted for "
+                               "S_e_outer.kind = \"exact\"")
     if XF is None:
         ref = width_refutation(ctx) if ctx.sets is not None else None
         if ref is not None:
@@ -190,8 +211,10 @@ def claim_terminal_set_rpi(ctx: Any) -> dict:
         return claim("terminal_set_rpi", status="inconclusive", method="exact LP duality", **kw,
                      remaining=f"the invariance inequality of facets {bad[:10]} of X_F could "
                                "not be shown with exact multipliers on the stated enclosure")
-    return claim("terminal_set_rpi", status="proved",
-                 evidence={"X_F_box": box_json(box_ev, XF.m), "facets": facets}, **kw,
+    ev = {"X_F_box": box_json(box_ev, XF.m), "facets": facets}
+    if uses_ellipsoid(ctx):
+        ev["Q_e_inverse"] = [[qs(v) for v in r] for r in EllipsoidSupport(ctx.Q_e).Qinv]
+    return claim("terminal_set_rpi", status="proved", evidence=ev, **kw,
                  method="exact LP-duality multipliers per facet (HiGHS duals re-solved exactly "
                         "on their active rows); the enclosure radius charged to the box of X_F")
 

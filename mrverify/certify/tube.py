@@ -21,11 +21,12 @@ import numpy as np
 
 from mrverify.certify.context import box_json
 from mrverify.certify.duals import bound_with
+from mrverify.certify.ellipsoid_support import EllipsoidSupport
 from mrverify.certify.exact import dyadic, qs, up
 from mrverify.certify.rational import ZERO, dot, row_times
 from mrverify.certify.record import claim
 
-__all__ = ["claim_tube", "tube_rows"]
+__all__ = ["claim_tube", "tube_rows", "uses_ellipsoid"]
 
 logger = logging.getLogger(__name__)
 
@@ -95,6 +96,8 @@ def claim_tube(ctx: Any) -> tuple[dict, dict]:
     if ctx.sets is None:
         return claim("tube", status="inconclusive", method="none", trusted=[], **base,
                      remaining=f"the tube floor cannot tighten this design: {ctx.sets_error}"), {}
+    if uses_ellipsoid(ctx):
+        return _claim_tube_ellipsoid(ctx, base)
     if any(b is None for b in ctx.S_box):
         return claim("tube", status="inconclusive", method="none", trusted=[], **base,
                      remaining="S_e_bar is unbounded, so the tube is unbounded"), {}
@@ -115,6 +118,39 @@ def claim_tube(ctx: Any) -> tuple[dict, dict]:
                  method="exact ball arithmetic on the stated enclosure of A_K; LP duals "
                         "(HiGHS) rounded to dyadic rationals, residuals charged to the box of "
                         "S_e_bar; sums rounded up"), supports
+
+
+def uses_ellipsoid(ctx: Any) -> bool:
+    """``S_e_outer.kind = "exact"``: W = T_r S_e + p, the ellipsoid itself (SPEC.md, ``tube``)."""
+    return ctx.design.S_e_outer.kind == "exact" and ctx.Q_e is not None
+
+
+def _claim_tube_ellipsoid(ctx: Any, base: dict) -> tuple[dict, dict]:
+    """The ``ellipsoid`` form: u_j >= sqrt(d_j' Q_e^{-1} d_j) for d_j = T_r' (A_K^j)' c over
+    the enclosure, s_k = Σ_{j<k} (u_j + c' A_K^j p) rounded up."""
+    es = EllipsoidSupport(ctx.Q_e)
+    N, AK, Tr, p = ctx.N, ctx.model.A_K, ctx.model.reset_T, ctx.model.reset_p
+    absTr = [[abs(v) for v in row] for row in Tr]
+    directions, supports = [], {}
+    for source, c in tube_rows(ctx):
+        mid, rad = list(c), [ZERO] * len(c)
+        total, s, us = Fraction(0), [Fraction(0)], []
+        for _ in range(N):
+            u = es.ball(row_times(mid, Tr), row_times(rad, absTr))
+            us.append(u)
+            total += u + dot(mid, p) + dot(rad, [abs(v) for v in p])
+            s.append(up(total) if total > 0 else total)
+            mid, rad = _round_ball(*AK.row_image(mid, rad))
+        supports[(source["set"], source["row"])] = s
+        directions.append({"source": source, "c": [qs(v) for v in c],
+                           "support": [qs(v) for v in s],
+                           "ellipsoid_support": [qs(v) for v in us]})
+    ev = {"Q_e_inverse": [[qs(v) for v in r] for r in es.Qinv], "directions": directions}
+    base = {**base, "symbols": SYMBOLS.replace("Δ(S_e_bar)", "Δ(S_e)")}   # W = T_r S_e + p
+    return claim("tube", status="proved", evidence=ev, trusted=_trusted(ctx, supports), **base,
+                 method="S_e_outer.kind = \"exact\": the ellipsoid's support, exact rational "
+                        "square-root bounds on the stated enclosure of A_K (triangle "
+                        "inequality for its radius); sums rounded up"), supports
 
 
 def _trusted(ctx: Any, supports: dict) -> list:

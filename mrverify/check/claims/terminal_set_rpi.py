@@ -1,7 +1,8 @@
 """``terminal_set_rpi``: A_K X_F ⊕ W ⊆ X_F for every A_K in ``data.A_K`` (center A~, radius R).
 
 Per facet (H_i, h_i): mu >= 0 with H' mu = A~' H_i and nu >= 0 with G' nu = T_r' H_i
-(exactly); then mu'h + pert_i + nu'g + H_i'p <= h_i, where
+(exactly); then mu'h + pert_i + nu'g + H_i'p <= h_i (the ellipsoid form, W = T_r S_e + p:
+w >= 0 with w^2 >= d' Q_e^{-1} d, d = T_r' H_i, in place of nu'g), where
 pert_i = Σ_j (Σ_l |H_il| R_lj) M_j and M bounds |x_j| on X_F (a certified box).
 ``failed``: a refutation (no nonempty RPI set inside C). See SPEC.md.
 """
@@ -10,9 +11,19 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from mrverify.check._exact import CheckFailure, dot, dual_value, fmt, transpose, verify_box
+from mrverify.check._exact import (
+    CheckFailure,
+    dot,
+    dual_value,
+    fmt,
+    matvec,
+    q,
+    transpose,
+    verify_box,
+)
 from mrverify.check.claims._common import run
 from mrverify.check.claims.refutation import verify_refutation
+from mrverify.check.claims.tube import q_e_inverse
 from mrverify.check.verdict import Verdict
 
 __all__ = ["verify"]
@@ -28,11 +39,24 @@ def _proved(evidence: dict, ctx) -> str:
     if not isinstance(facets, list) or len(facets) != len(H):
         raise CheckFailure(f"evidence.facets: expected one entry per row of X_F ({len(H)})")
     AcT, TrT, R = transpose(d.AK_center), transpose(d.reset_T), d.AK_radius
+    Pinv = q_e_inverse(evidence, ctx) if "Q_e_inverse" in evidence else None
     least = None
     for i, (Hi, hi) in enumerate(zip(H, h, strict=True)):
         what = f"facet {i}"
         mu_h = dual_value(H, h, [dot(r, Hi) for r in AcT], facets[i]["mu"], f"{what}.mu")
-        nu_g = dual_value(d.G, d.g, [dot(r, Hi) for r in TrT], facets[i]["nu"], f"{what}.nu")
+        dT = [dot(r, Hi) for r in TrT]
+        if Pinv is not None:     # W = T_r S_e + p: h(T_r S_e, H_i) = sqrt(d' Q_e^-1 d) <= w
+            if "w" not in facets[i]:
+                raise CheckFailure(f"{what}: w is missing (the ellipsoid form)")
+            nu_g = q(facets[i]["w"], f"{what}.w")
+            quad = dot(dT, matvec(Pinv, dT))
+            if nu_g < 0 or nu_g * nu_g < quad:
+                raise CheckFailure(f"{what}: w = {fmt(nu_g)} is not an upper bound of "
+                                   f"sqrt(d' Q_e^-1 d) = sqrt({fmt(quad)})")
+        else:
+            if "nu" not in facets[i]:
+                raise CheckFailure(f"{what}: nu is missing")
+            nu_g = dual_value(d.G, d.g, dT, facets[i]["nu"], f"{what}.nu")
         pert = Fraction(0)
         for j in range(n):
             coef = sum((abs(Hi[l_]) * R[l_][j] for l_ in range(n)), Fraction(0))

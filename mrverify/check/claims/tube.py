@@ -3,7 +3,9 @@
 h(E_k, c) = Σ_{j<k} h(W, (A_K^j)' c), W = T_r S_e_bar + p. For each j the
 evidence gives lambda_j >= 0; with d_j = T_r' (A_K^j)' c enclosed in arb and
 r_j = d_j - G' lambda_j, h(S_e_bar, d_j) <= lambda_j' g + Σ_i |r_j,i| M_i,
-where M bounds |e_i| on S_e_bar (a certified box). See SPEC.md, ``tube``.
+where M bounds |e_i| on S_e_bar (a certified box). The ``ellipsoid`` form
+(``S_e_outer.kind = "exact"``, W = T_r S_e + p): u_j >= 0 and u_j^2 >= the arb upper end of
+d_j' Q_e^{-1} d_j. See SPEC.md, ``tube``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from mrverify.check._exact import (
     dot,
     entries,
     fmt,
+    matmul,
     qmat,
     qvec,
     to_arb,
@@ -27,7 +30,8 @@ from mrverify.check._exact import (
 from mrverify.check.claims._common import run
 from mrverify.check.verdict import Verdict
 
-__all__ = ["verify", "stated_supports", "required_rows"]
+Mat = tuple
+__all__ = ["q_e_inverse", "required_rows", "stated_supports", "verify"]
 
 
 def required_rows(ctx) -> list[tuple[str, int]]:
@@ -60,8 +64,64 @@ def stated_supports(evidence: dict, ctx) -> dict[tuple[str, int], tuple[Fraction
     return out
 
 
+def q_e_inverse(evidence: dict, ctx) -> Mat:
+    """``evidence.Q_e_inverse``, verified: Q_e times it is the identity, exactly."""
+    d = ctx.data
+    if d.Q_e is None:
+        raise CheckFailure("the ellipsoid form needs data.Q_e (S_e is given by an expression)")
+    if "Q_e_inverse" not in evidence:
+        raise CheckFailure("evidence.Q_e_inverse is missing (the ellipsoid form needs it)")
+    P = qmat(evidence["Q_e_inverse"], "evidence.Q_e_inverse", (d.n, d.n))
+    eye = tuple(tuple(Fraction(int(i == j)) for j in range(d.n)) for i in range(d.n))
+    if matmul(d.Q_e, P) != eye:
+        raise CheckFailure("evidence.Q_e_inverse: Q_e times it is not the identity")
+    return P
+
+
+def _proved_ellipsoid(evidence: dict, ctx) -> str:
+    """W = T_r S_e + p: u_j >= 0 with u_j^2 >= upper(d_j' Q_e^{-1} d_j), d_j = T_r' (A_K^j)' c in
+    arb; s_k >= Σ_{j<k} (u_j + c' A_K^j p)."""
+    d = ctx.data
+    n, N = d.n, d.N
+    Pinv = arb_matrix(q_e_inverse(evidence, ctx))
+    supports = stated_supports(evidence, ctx)
+    powers = ctx.A_K_powers(max(N - 1, 0))
+    TrT = arb_matrix(transpose(d.reset_T))
+    p = column(d.reset_p)
+    worst = None
+    for t, entry in enumerate(evidence["directions"]):
+        what = f"directions[{t}] ({entry['source']['set']}[{entry['source']['row']}])"
+        if "ellipsoid_support" not in entry:
+            raise CheckFailure(f"{what}: expected ellipsoid_support in the ellipsoid form")
+        c = column(qvec(entry["c"], what, n))
+        us = qvec(entry["ellipsoid_support"], f"{what}.ellipsoid_support", N)
+        s = supports[(entry["source"]["set"], entry["source"]["row"])]
+        if s[0] < 0:
+            raise CheckFailure(f"{what}: s_0 = {fmt(s[0])} < 0 = h(E_0, c)")
+        exact, balls = Fraction(0), to_arb(0)
+        for j in range(N):
+            v = powers[j].transpose() * c                   # (A_K^j)' c
+            dj = TrT * v
+            quad = upper(entries(dj.transpose() * Pinv * dj)[0])
+            if us[j] < 0 or us[j] * us[j] < quad:
+                raise CheckFailure(f"{what}, j = {j}: ellipsoid_support {fmt(us[j])} is not an upper "
+                                   f"bound of sqrt(d' Q_e^-1 d) (d' Q_e^-1 d <= {float(quad):.6g})")
+            exact += us[j]
+            balls += entries(p.transpose() * v)[0]
+            bound = upper(balls)
+            if exact + bound > s[j + 1]:
+                raise CheckFailure(f"{what}, k = {j + 1}: stated support {fmt(s[j + 1])} is below "
+                                   f"the certified bound {float(exact + bound):.6g}")
+            slack = float(s[j + 1] - exact - bound)
+            worst = slack if worst is None else min(worst, slack)
+    return (f"{len(supports)} directions x {N} steps bounded by the ellipsoid's support; least "
+            f"slack {worst if worst is not None else 0:.3g}")
+
+
 def _proved(evidence: dict, ctx) -> str:
     d = ctx.data
+    if "Q_e_inverse" in evidence:
+        return _proved_ellipsoid(evidence, ctx)
     n, N, m = d.n, d.N, len(d.G)
     M = verify_box(d.G, d.g, evidence.get("S_e_outer_box"), n, "evidence.S_e_outer_box",
                    complete=True)
@@ -73,6 +133,8 @@ def _proved(evidence: dict, ctx) -> str:
     worst = None
     for t, entry in enumerate(evidence["directions"]):
         what = f"directions[{t}] ({entry['source']['set']}[{entry['source']['row']}])"
+        if "multipliers" not in entry:
+            raise CheckFailure(f"{what}: multipliers are missing")
         c = column(qvec(entry["c"], what, n))
         lam = qmat(entry["multipliers"], f"{what}.multipliers", (N, m))
         s = supports[(entry["source"]["set"], entry["source"]["row"])]
