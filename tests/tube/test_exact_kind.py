@@ -18,6 +18,7 @@ from mrverify.design import load_design, load_design_bytes
 from mrverify.design.errors import DesignError
 from mrverify.sets import Ellipsoid, Polytope
 from mrverify.tube.sets_for_design import compute_sets
+from mrverify.tube.tube import tube_support
 
 SEGWAY = Path(__file__).resolve().parents[2] / "examples" / "segway"
 
@@ -81,7 +82,12 @@ def test_example2_terminal_set_empty_with_the_box_exists_with_the_ellipsoid(exam
     box, exact = example2
     assert box.terminal_rows is None and box.terminal_status == "empty"
     assert exact.terminal_status == "converged" and exact.terminal_rows.shape == (30, 4)
+    assert exact.terminal.iterations == 13
     assert exact.feasible
+    # h(F_400, e_theta), the minimal RPI set's half-width along theta (README): 0.630 < 0.78
+    theta = [0.0, 0.0, 1.0, 0.0]
+    assert tube_support(exact.A_K, exact.W, theta, 400)[-1, 0] == pytest.approx(0.6302, abs=5e-5)
+    assert tube_support(box.A_K, box.W, theta, 400)[-1, 0] == pytest.approx(0.7900, abs=5e-5)
 
 
 def test_the_loader_refuses_exact_without_an_ellipsoid():
