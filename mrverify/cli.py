@@ -97,6 +97,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--export", metavar="FILE.mat|FILE.json",
                    help="also write every set (S_e_bar, each E_k, the tightened constraints, X_F) "
                         "as H-representations: .mat for MPT3's Polyhedron('A', A, 'b', b), or .json")
+    s.add_argument("--export-minkowski", action="store_true",
+                   help="with --export: E_k as exact Minkowski sums (vertex enumeration; slow for "
+                        "a large N) instead of template outer polytopes")
 
     m = sub.add_parser("simulate", help="closed-loop run of a design",
                        description="Closed-loop run: the proposed strategy (tube MPC + CLF-CBF QP) "

@@ -168,18 +168,24 @@ def run_sets(args) -> int:
     fmt = output_format(args.format, args.output)
     check_output_file(args.output, "-o")
     export = getattr(args, "export", None)
+    minkowski = bool(getattr(args, "export_minkowski", False))
+    if minkowski and export is None:
+        raise UsageError("--export-minkowski: expected it with --export FILE.mat|FILE.json")
     if export is not None:
         from mrverify.commands.sets_export import export_format, export_sets
 
         export_format(export)
         check_output_file(export, "--export")
     design = load_design(args.design)
+    if minkowski and design.S_e_outer.kind == "exact":
+        raise UsageError(f"{args.design}: --export-minkowski needs a polytopic S_e_outer; "
+                         "expected kind box, polytope or given, got \"exact\"")
     try:
         ds = compute_sets(design)
     except UnsupportedDesign as exc:
         raise UsageError(f"{args.design}: {exc}") from None
     if export is not None:
-        export_sets(ds, export)
+        export_sets(ds, export, minkowski=minkowski)
         logger.info("exported every set to %s", export)
     text = json_text(sets_json(ds), indent=1) if fmt == "json" else sets_table(ds)
     if args.output:

@@ -13,7 +13,8 @@ constraints for each k, and X_F, each as ``{A, b}`` with ``{x : A x <= b}``:
 
 E_k is the outer polytope of its support in template directions (the coordinate axes
 both ways, the facets of S_e_bar and the state-constraint rows) with certified upper
-bounds (``tube_support(..., sound=True)``): it contains E_k by construction. The
+bounds (``tube_support(..., sound=True)``): it contains E_k by construction
+(``--export-minkowski``: the exact Minkowski sums instead, for a polytopic S_e_bar). The
 tightened input constraints bound the applied input v_k + K x_k (README,
 "Conventions"). X_F is written only when its invariance was proved; otherwise
 ``X_F`` is absent (``.mat``) or null (``.json``) and ``X_F_status`` says why.
@@ -57,21 +58,36 @@ def template_directions(ds) -> np.ndarray:
     return C[np.sort(keep)]
 
 
-def export_tables(ds) -> dict:
-    """Every set of ``ds`` (a :class:`~mrverify.tube.sets_for_design.DesignSets`) as {A, b}."""
-    from mrverify.tube.tube import tube_support
+def export_tables(ds, *, minkowski: bool = False) -> dict:
+    """Every set of ``ds`` (a :class:`~mrverify.tube.sets_for_design.DesignSets`) as {A, b}.
+
+    ``minkowski=True``: E_k by exact Minkowski sums ``A_K E_{k-1} ⊕ W`` (vertex sums pruned
+    by a hull, facet normals of the hull, certified support right-hand sides), as asked
+    with ``--export-minkowski``; its cost grows with the vertex count (README, Performance).
+    It needs a polytopic W (not ``S_e_outer.kind = "exact"``).
+    """
+    from mrverify.sets import Polytope
+    from mrverify.tube.tube import tube_polytopes, tube_support
 
     d = ds.design
-    C = template_directions(ds)
-    H = tube_support(ds.A_K, ds.W, C, ds.horizon, sound=True)
     hs = lambda A, b: {"A": np.asarray(A, dtype=float), "b": np.asarray(b, dtype=float)}  # noqa: E731
+    if minkowski:
+        if not isinstance(ds.W, Polytope):
+            raise UsageError("--export-minkowski: E_k as exact Minkowski sums needs a polytopic "
+                             "S_e_outer; this design has kind = \"exact\" (an ellipsoid)")
+        E = [hs(P.A, P.b) for P in tube_polytopes(ds.A_K, ds.W, ds.horizon,
+                                                  count_vertices=False)]
+    else:
+        C = template_directions(ds)
+        H = tube_support(ds.A_K, ds.W, C, ds.horizon, sound=True)
+        E = [hs(C, H[k]) for k in range(ds.horizon + 1)]
     rpi = ds.terminal
     proved = rpi.set is not None and rpi.result is SetResult.CONVERGED
     return {
         "design": d.name, "sha256": d.sha256, "states": list(d.states), "inputs": list(d.inputs),
         "planner_period": ds.period, "horizon": ds.horizon,
         "S_e_bar": hs(ds.S_e_outer.A, ds.S_e_outer.b),
-        "E": [hs(C, H[k]) for k in range(ds.horizon + 1)],
+        "E": E,
         "X_tightened": [hs(ds.state_rows, ds.state_rhs[k]) for k in range(ds.horizon + 1)],
         "V_tightened": [hs(ds.input_rows, ds.input_rhs[k]) for k in range(ds.horizon + 1)],
         "X_F": hs(rpi.set.A, rpi.set.b) if proved else None,
@@ -104,10 +120,10 @@ def _mat_ready(tables: dict) -> dict:
     return out
 
 
-def export_sets(ds, path: str) -> Path:
+def export_sets(ds, path: str, *, minkowski: bool = False) -> Path:
     """Write every set of ``ds`` to ``path`` (``.mat`` or ``.json``), atomically."""
     ext = export_format(path)
-    tables = export_tables(ds)
+    tables = export_tables(ds, minkowski=minkowski)
     if ext == ".json":
         atomic_write_text(path, json.dumps({"schema": SCHEMA, **_json_ready(tables)}) + "\n")
         return Path(path)
