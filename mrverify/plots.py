@@ -133,3 +133,25 @@ def design_figures(runs: Mapping[str, object], design, directory: str | Path, *,
             out.append(constraint_figure(runs, name, bound, directory / f"{stem}_{name}.png",
                                          title=design.name))
     return out
+
+
+def tube_sections_figure(sections: Mapping[str, list], axes: tuple[str, str], path: str | Path, *,
+                         bounds: Mapping[str, float] | None = None, title: str = "") -> Path:
+    """Planar projections of the tube sets E_1..E_N (:func:`mrverify.tube.sections.tube_sections`),
+    one colour per label, E_N drawn solid; ``bounds`` draws ``|x| <= b`` for either axis."""
+    fig, ax = plt.subplots(figsize=(6.0, 5.0))
+    for (label, polys), colour in zip(sections.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"],
+                                      strict=False):
+        for k, V in enumerate(polys[1:], start=1):
+            closed = np.vstack([V, V[:1]])
+            last = k == len(polys) - 1
+            ax.plot(closed[:, 0], closed[:, 1], color=colour, lw=1.6 if last else 0.5,
+                    alpha=1.0 if last else 0.5, label=f"{label}: E_{k}" if last else None)
+    for name, b in (bounds or {}).items():
+        if name == axes[0]:
+            ax.axvline(b, color="k", ls=":"), ax.axvline(-b, color="k", ls=":")
+        elif name == axes[1]:
+            ax.axhline(b, color="k", ls=":"), ax.axhline(-b, color="k", ls=":")
+    ax.set_xlabel(axes[0]), ax.set_ylabel(axes[1]), ax.legend(loc="best", fontsize=8)
+    ax.set_title(title, fontsize=9)
+    return _save(fig, path)

@@ -17,6 +17,7 @@ from flint import arb, fmpq, fmpq_mat
 from mrverify.design import load_design, load_design_bytes
 from mrverify.design.errors import DesignError
 from mrverify.sets import Ellipsoid, Polytope
+from mrverify.tube.sections import tube_sections
 from mrverify.tube.sets_for_design import compute_sets
 from mrverify.tube.tube import tube_support
 
@@ -97,3 +98,34 @@ def test_the_loader_refuses_exact_without_an_ellipsoid():
     assert bad != text
     with pytest.raises(DesignError, match="S_e_outer"):
         load_design_bytes(bad.encode(), "bad.toml")
+
+
+def _area(V: np.ndarray) -> float:
+    x, y = V[:, 0], V[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def test_planar_sections_of_the_exact_tube_lie_inside_the_box_ones(example2):
+    """The figure's polygons (examples/segway/figure_exact_tube.py): E_N on (theta, omega)."""
+    box, exact = example2
+    Pb, Pe = (tube_sections(ds.A_K, ds.W, ds.horizon, (2, 3)) for ds in (box, exact))
+    t = 2 * np.pi * np.arange(64) / 64
+    U = np.c_[np.cos(t), np.sin(t)]
+    hb = np.max(Pb[-1] @ U.T, axis=0)                  # the box polygon's own supports
+    assert np.all(Pe[-1] @ U.T <= hb + 1e-12)          # every exact vertex inside it
+    # outer: each polygon contains the projection's supports along its directions
+    C = np.zeros((64, 4))
+    C[:, 2:] = U
+    h = tube_support(exact.A_K, exact.W, C, exact.horizon)[-1]
+    assert np.all(np.max(Pe[-1] @ U.T, axis=0) >= h - 1e-12)
+    assert _area(Pb[-1]) / _area(Pe[-1]) == pytest.approx(1.629, abs=5e-3)
+
+
+def test_sections_figure_is_written(example2, tmp_path):
+    from mrverify import plots
+
+    secs = {label: tube_sections(ds.A_K, ds.W, ds.horizon, (2, 3))
+            for label, ds in zip(("box", "exact"), example2, strict=True)}
+    out = plots.tube_sections_figure(secs, ("theta", "omega"), tmp_path / "t.png",
+                                     bounds={"theta": 0.78})
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
