@@ -114,6 +114,9 @@ def verify_refutation(evidence: dict, ctx, *, allow_point: bool) -> str:
     if kind in ("mode", "width") and ctx.data.XF_A is not None:
         raise CheckFailure(f"a '{kind}' refutation shows that no nonempty RPI set lies in C; it "
                            "refutes the existence of a terminal set, so data.X_F must be null")
+    if kind in ("mode", "width") and getattr(ctx.design.S_e_outer, "kind", None) == "exact":
+        raise CheckFailure(f"a '{kind}' refutation takes its points in S_e_bar, but with "
+                           "S_e_outer.kind = \"exact\" the disturbance is W = T_r S_e + p")
     if kind == "mode":
         return _mode(ref, ctx)
     if kind == "width":
