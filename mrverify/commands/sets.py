@@ -117,7 +117,9 @@ def sets_table(ds) -> str:
     lines += _matrix("K", ds.K) + [f"      (paper convention, v = v_bar + K x; {d.gain.source})"]
     lines += _matrix("A_K", ds.A_K)
     lines += [f"  spectral radius of A_K = {ds.spectral_radius:.6g}",
-              f"  S_e: {d.S_e.kind}; S_e_bar: {d.S_e_outer.kind} with {ds.S_e_outer.n_facets} facets"]
+              f"  S_e: {d.S_e.kind}; S_e_bar: {d.S_e_outer.kind} with {ds.S_e_outer.n_facets} facets"
+              + (" (its bounding box, not used: the tube uses the ellipsoid S_e itself)"
+                 if d.S_e_outer.kind == "exact" else "")]
     tube = ds.tube_table()
     names = states + [f"K.{u}" for u in inputs]
     lines.append("")

@@ -129,3 +129,12 @@ def test_sections_figure_is_written(example2, tmp_path):
     out = plots.tube_sections_figure(secs, ("theta", "omega"), tmp_path / "t.png",
                                      bounds={"theta": 0.78})
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+
+
+def test_sets_command_says_the_box_is_not_used(capsys):
+    from mrverify.cli import main
+
+    assert main(["sets", str(SEGWAY / "example2-exact.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "S_e_bar: exact with 8 facets (its bounding box, not used" in out
+    assert "terminal set X_F: converged after 13 iterations, 30 facets" in out
