@@ -19,8 +19,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from fractions import Fraction
 
-from mrverify.sets.core.rational import inverse_pd_fractions
-
 __all__ = ["inverse_pd", "is_psd", "is_symmetric", "dot", "quad"]
 
 Matrix = Sequence[Sequence[Fraction]]
@@ -45,11 +43,26 @@ def is_symmetric(M: Matrix) -> bool:
 def inverse_pd(M: Matrix) -> tuple[tuple[Fraction, ...], ...] | None:
     """Exact inverse of a symmetric ``M``, or None when ``M`` is not positive definite.
 
-    The soundness core's :func:`mrverify.sets.core.rational.inverse_pd_fractions`
-    (one copy of the elimination), returned as tuples.
+    Gauss-Jordan without pivoting: for a symmetric matrix, every pivot
+    positive is equivalent to positive definiteness.
+
+    This is a deliberate second copy of the soundness core's
+    ``mrverify.sets.core.rational.exact_inverse``: the design floor is shared
+    with the independent checker, which must load a design without importing
+    the generator's set library (``tests/check/test_runtime_independence.py``).
     """
-    inv = inverse_pd_fractions([[Fraction(x) for x in row] for row in M])
-    return None if inv is None else tuple(tuple(row) for row in inv)
+    n = len(M)
+    W = [[Fraction(x) for x in M[i]] + [Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+    for k in range(n):
+        piv = W[k][k]
+        if piv <= 0:
+            return None
+        W[k] = [x / piv for x in W[k]]
+        for i in range(n):
+            if i != k and W[i][k] != 0:
+                f = W[i][k]
+                W[i] = [x - f * y for x, y in zip(W[i], W[k], strict=True)]
+    return tuple(tuple(row[n:]) for row in W)
 
 
 def is_psd(M: Matrix) -> bool:

@@ -25,7 +25,7 @@ import numpy as np
 from mrverify.errors import SetError
 
 __all__ = ["FracMatrix", "to_fraction", "to_fractions", "dot", "solve_exact", "is_pd_exact",
-           "exact_inverse", "inverse_pd_fractions"]
+           "exact_inverse"]
 
 FracMatrix = list[list[Fraction]]
 
@@ -129,26 +129,10 @@ def exact_inverse(Q: np.ndarray) -> FracMatrix | None:
     >>> exact_inverse(np.array([[1.0, 2.0], [2.0, 1.0]])) is None
     True
     """
-    return inverse_pd_fractions(to_fractions(Q))
-
-
-def inverse_pd_fractions(F: FracMatrix) -> FracMatrix | None:
-    """Exact inverse of the symmetric part of a rational ``F``; None unless it is positive definite.
-
-    Gauss-Jordan without pivoting: for a symmetric matrix, every pivot positive is
-    equivalent to positive definiteness. :func:`exact_inverse` is this on a float matrix.
-
-    Examples
-    --------
-    >>> F = Fraction
-    >>> inverse_pd_fractions([[F(4), F(0)], [F(0), F(1, 3)]])
-    [[Fraction(1, 4), Fraction(0, 1)], [Fraction(0, 1), Fraction(3, 1)]]
-    >>> inverse_pd_fractions([[F(0)]]) is None
-    True
-    """
+    F = to_fractions(Q)
     n = len(F)
-    M = [[(Fraction(F[i][j]) + Fraction(F[j][i])) / 2 for j in range(n)]
-         + [Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+    M = [[(F[i][j] + F[j][i]) / 2 for j in range(n)] + [Fraction(int(i == j)) for j in range(n)]
+         for i in range(n)]
     for k in range(n):
         piv = M[k][k]
         if piv <= 0:
