@@ -27,5 +27,6 @@ LIMITS = {
     "steps_per_period": 100_000,      # planner_period / low_level_period
     "simulation_steps": 10_000_000,   # simulation.duration / low_level_period
     "semi_axes": (Fraction(1, 10**9), Fraction(10**9)),
+    "sampled_data_margin": 10**6,     # low_level.sampled_data_margin (a CBF row offset)
     "growth": Fraction(10**8),        # exp(max Re eig(A) * planner_period), see load.py
 }

@@ -192,6 +192,21 @@ def _gain(pl: Table, states, n: int, d: int) -> GainSpec:
     return gain
 
 
+def _margin(ll) -> float | str:
+    """``low_level.sampled_data_margin``: a number in [0, the limit] or ``"auto"`` (default 0)."""
+    if ll.raw("sampled_data_margin", 0) == "auto":
+        return "auto"
+    try:
+        value = ll.number("sampled_data_margin", 0, nonnegative=True)
+    except DesignError:
+        raise ll.error("sampled_data_margin", f"expected a number in [0, {LIMITS['sampled_data_margin']}] "
+                                              f"or \"auto\", got {excerpt(ll.raw('sampled_data_margin'))}") from None
+    if value > LIMITS["sampled_data_margin"]:
+        raise ll.error("sampled_data_margin", f"expected a number in [0, {LIMITS['sampled_data_margin']}] "
+                                              f"(the limit) or \"auto\", got {excerpt(value)}")
+    return value
+
+
 def _domain_checks(top: Table, f, g, x_syms, h_x, lo, hi) -> None:
     """f, g and h_x finite and real on a sample of the verification domain."""
     for label, exprs in (("system.f", list(f)), ("system.g", list(g)), ("sets.h_x", [h_x])):
@@ -249,6 +264,7 @@ def _build(top: Table, file: str, sha: str, exact) -> Design:
         Q_v=weight(ll, "Q_v", n, definite=True)[0],
         alpha_x=ll.number("alpha_x", 1.0, positive=True),
         alpha_e=ll.number("alpha_e", 1.0, positive=True),
+        sampled_data_margin=_margin(ll),
     )
     ll.finish()
 

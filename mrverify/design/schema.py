@@ -133,6 +133,9 @@ class LowLevelSpec:
     Q_v: np.ndarray
     alpha_x: float
     alpha_e: float
+    #: Every CBF row is enforced as ``L_f h + L_g h u + alpha h >= sampled_data_margin``
+    #: (zero-order hold, issue 10 item 6): a number >= 0 or ``"auto"`` (the certified nu).
+    sampled_data_margin: float | str = 0.0
 
 
 @dataclass(frozen=True)

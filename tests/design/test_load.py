@@ -102,6 +102,10 @@ BAD = [
     ("gain = [[0.0, -7.3989, -10.435, -3.7039]]", "gain = [[0.0, -7.3989, -10.435]]", "planner.K.gain",
      "row 0"),
     ("c1 = 0.01", "c1 = 0", "low_level.c1", "positive"),
+    ("c1 = 0.01", "c1 = 0.01\nsampled_data_margin = -0.1", "low_level.sampled_data_margin", '[0, 1000000] or "auto"'),
+    ("c1 = 0.01", 'c1 = 0.01\nsampled_data_margin = "max"', "low_level.sampled_data_margin", '[0, 1000000] or "auto"'),
+    ("c1 = 0.01", "c1 = 0.01\nsampled_data_margin = 1e7", "low_level.sampled_data_margin", "(the limit)"),
+    ("c1 = 0.01", "c1 = 0.01\nsampled_data_margin = nan", "low_level.sampled_data_margin", '[0, 1000000] or "auto"'),
     ("Q_v = [10.0, 1000.0, 10.0, 1000.0]", "Q_v = [10.0, 0.0, 10.0, 1000.0]", "low_level.Q_v",
      "positive definite"),
     ("initial_state = [-1.0, 0.0, 0.0, 0.0]", "initial_state = [-1.0, 0.0, nan, 0.0]",
@@ -122,6 +126,13 @@ def test_bad_design_names_key(old, new, key, message):
         load_design_bytes(_mutate(old, new), "bad.toml")
     assert info.value.key == key
     assert str(info.value).startswith("bad.toml: key '")
+
+
+@pytest.mark.parametrize(("line", "value"), [("", 0.0), ("sampled_data_margin = 0.25", 0.25),
+                                              ('sampled_data_margin = "auto"', "auto")])
+def test_sampled_data_margin_is_read(line, value):
+    design = load_design_bytes(_mutate("c1 = 0.01", "c1 = 0.01\n" + line), "ok.toml")
+    assert design.low_level.sampled_data_margin == value
 
 
 def test_not_toml_and_not_utf8():
