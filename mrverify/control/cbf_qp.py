@@ -7,7 +7,9 @@ With ``z = (x, x_bar)``, ``e = x - x_bar`` and ``V(z) = e' Q_v e``:
           dh_x/dx   (f + g (v + u))     >= -alpha_x h_x        (if the design has h_x)
           dh_e/dz   (f^a + g^a (v + u)) >= -alpha_e h_e
 
-(the class-K functions are linear, ``alpha(h) = alpha h``). The Lie
+(the class-K functions are linear, ``alpha(h) = alpha h``). With the design's
+``low_level.sampled_data_margin`` nu every CBF row's right-hand side is
+``-alpha h + nu`` (the zero-order hold; :func:`mrverify.control.lie.derive_rows`). The Lie
 derivatives are derived once (:mod:`mrverify.control.lie`) and compiled into
 one scalar evaluator. With one input the QP is solved exactly in closed form
 (:mod:`mrverify.control.cbf_closed_form`); with several, by OSQP set up once
@@ -34,6 +36,7 @@ from mrverify.control.cbf_closed_form import interval, least_violation, solve_1d
 from mrverify.control.cbf_osqp import OsqpCbf
 from mrverify.control.lie import QpRows, compile_rows, derive_rows
 from mrverify.design.schema import Design
+from mrverify.errors import UnsupportedDesign
 
 __all__ = ["CbfQp", "QpData", "STATUSES"]
 
@@ -91,6 +94,7 @@ class CbfQp:
         self.A_U = np.array(A_U, dtype=float).reshape(-1, self.d)
         self.b_U = np.array(b_U, dtype=float).reshape(-1)
         self.solver = solver
+        self.margin = rows.margin   # the sampled-data margin nu of the CBF rows
         self._eval = evaluator
         if solver == "closed_form":
             if self.d != 1:
@@ -109,20 +113,28 @@ class CbfQp:
             raise ValueError(f"solver must be 'auto', 'closed_form' or 'osqp', got {solver!r}")
 
     @classmethod
-    def from_design(cls, design: Design, *, solver: str = "auto") -> CbfQp:
+    def from_design(cls, design: Design, *, solver: str = "auto", margin: float | None = None) -> CbfQp:
         """Derive, compile and set up the QP of ``design``.
 
         ``solver="auto"`` is the closed form for one input and OSQP otherwise.
+        ``margin`` is the sampled-data margin nu of the CBF rows; None takes the
+        design's ``low_level.sampled_data_margin``. For ``"auto"`` the caller passes
+        the certified nu (the control floor does not import the certificate code).
         """
         if solver == "auto":
             solver = "closed_form" if design.d == 1 else "osqp"
-        rows = derive_rows(design)
+        if margin is None:
+            margin = design.low_level.sampled_data_margin
+            if margin == "auto":
+                raise UnsupportedDesign("low_level.sampled_data_margin",
+                                        '"auto" needs the certified margin nu passed in (margin=...)')
+        rows = derive_rows(design, float(margin))
         return cls(rows, compile_rows(rows), c1=design.low_level.c1,
                    A_U=design.U.A, b_U=design.U.b, solver=solver)
 
     def __repr__(self) -> str:
         return (f"CbfQp(n={self.n}, d={self.d}, hard rows={list(self.rows.names)}, "
-                f"U rows={self.A_U.shape[0]}, solver={self.solver!r})")
+                f"U rows={self.A_U.shape[0]}, solver={self.solver!r}, margin={self.margin:g})")
 
     # -- numeric data -------------------------------------------------------------------------
     def data(self, x: np.ndarray, xbar: np.ndarray, v: np.ndarray) -> QpData:

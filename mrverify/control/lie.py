@@ -18,6 +18,10 @@ as ``a(z, v) . u <= b(z, v)``:
 * CBF on S_e: ``h_e(x - x_bar)``, so ``dh_e/dx = grad h_e(e)`` and
   ``dh_e/dx_bar = -grad h_e(e)``; ``h_e_dot >= -alpha_e h_e`` reads
   ``-dh_e/dz G . u <= dh_e/dz F + alpha_e h_e``.
+* Sampled data (issue 10, item 6): every CBF row is tightened by the margin nu of
+  the zero-order hold, ``L_f h + L_g h u + alpha h >= nu``, i.e. ``nu`` is
+  subtracted from the row's right-hand side (here, the one place the offsets are
+  set; nu = 0 is the paper's continuous-time QP).
 
 :func:`compile_rows` turns the rows into one plain-Python function of scalars
 (``math`` module, common subexpressions eliminated) returning a flat tuple.
@@ -72,6 +76,8 @@ class QpRows:
     V, h_e : sympy.Expr
         The CLF and the error barrier ``h_e(x - x_bar)``.
     h_x : sympy.Expr or None
+    margin : float
+        The sampled-data margin nu already subtracted from every ``hard_b``.
     """
 
     x: tuple[sympy.Symbol, ...]
@@ -85,6 +91,7 @@ class QpRows:
     V: sympy.Expr
     h_e: sympy.Expr
     h_x: sympy.Expr | None
+    margin: float = 0.0
 
     @property
     def layout(self) -> tuple[str, ...]:
@@ -97,8 +104,10 @@ class QpRows:
         return tuple(out)
 
 
-def derive_rows(design: Design) -> QpRows:
+def derive_rows(design: Design, margin: float = 0.0) -> QpRows:
     """Derive the CLF-CBF QP rows of ``design`` symbolically.
+
+    ``margin`` (>= 0) is the sampled-data margin nu every CBF row is tightened by.
 
     Examples
     --------
@@ -107,6 +116,9 @@ def derive_rows(design: Design) -> QpRows:
     >>> rows.names, len(rows.layout)
     (('h_e',), 6)
     """
+    if not (margin >= 0.0 and margin < float("inf")):
+        raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
+    nu = sympy.Float(float(margin))
     n, d = design.n, design.d
     x = make_symbols(design.states)
     xbar = tuple(sympy.Dummy(f"xbar_{s}", real=True) for s in design.states)
@@ -136,15 +148,16 @@ def derive_rows(design: Design) -> QpRows:
         ax, Lfx = along(design.h_x)
         names.append("h_x")
         hard_a.append(tuple(-a for a in ax))
-        hard_b.append(Lfx + sympy.Float(ll.alpha_x) * design.h_x)
+        hard_b.append(Lfx + sympy.Float(ll.alpha_x) * design.h_x - nu)
     e_syms = make_symbols([f"e_{s}" for s in design.states])
     h_e = design.S_e.h_e.subs(dict(zip(e_syms, list(e), strict=True)), simultaneous=True)
     ae, Lfe = along(h_e)
     names.append("h_e")
     hard_a.append(tuple(-a for a in ae))
-    hard_b.append(Lfe + sympy.Float(ll.alpha_e) * h_e)
+    hard_b.append(Lfe + sympy.Float(ll.alpha_e) * h_e - nu)
     return QpRows(x=x, xbar=xbar, v=v, clf_a=aV, clf_b=clf_b, names=tuple(names),
-                  hard_a=tuple(hard_a), hard_b=tuple(hard_b), V=V, h_e=h_e, h_x=design.h_x)
+                  hard_a=tuple(hard_a), hard_b=tuple(hard_b), V=V, h_e=h_e, h_x=design.h_x,
+                  margin=float(margin))
 
 
 class ScalarPrinter(PythonCodePrinter):

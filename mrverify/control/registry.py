@@ -49,7 +49,8 @@ def planner_period(design: Any, rate_hz: float | None) -> float:
 
 
 def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
-                     horizon: int | None = None, weights: str = "per-time"):
+                     horizon: int | None = None, weights: str = "per-time",
+                     sampled_data_margin: float | None = None):
     """(planner, low level or None, label) for the strategy ``name``.
 
     Parameters
@@ -87,7 +88,8 @@ def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
         if sets.terminal_rows is None:
             logger.warning("proposed planner without a terminal constraint: X_F is %s (%s)",
                            sets.terminal_status, sets.terminal.reason)
-        return TubeMpc.from_design(design, sets), CbfQp.from_design(design), f"proposed ({rate})"
+        return TubeMpc.from_design(design, sets), CbfQp.from_design(design, margin=sampled_data_margin), \
+            f"proposed ({rate})"
     if name == "linear-mpc":
         from mrverify.control.baselines import LinearMpc
 

@@ -283,3 +283,46 @@ def test_qp_data_is_immutable():
     qd = QPS["example1.toml"].data(np.zeros(4), np.zeros(4), np.zeros(1))
     with pytest.raises(dataclasses.FrozenInstanceError):
         qd.b_V = 1.0  # type: ignore[misc]
+
+
+DI = load_design(REPO / "examples" / "assumption2" / "di-positive-bounded.toml")
+
+
+@pytest.mark.parametrize(("name", "solver", "tol"), [("di", "closed_form", 1e-9), ("di", "osqp", 1e-4),
+                                                     ("two", "osqp", 1e-4)])
+def test_sampled_data_margin_tightens_every_cbf_row(name, solver, tol):
+    """With margin nu, L_f h + L_g h u + alpha h >= nu on every CBF row the solution meets."""
+    design, nu = (DI, 0.2) if name == "di" else (TWO, 0.3)
+    plain = CbfQp.from_design(design, solver=solver)
+    tight = CbfQp.from_design(design, solver=solver, margin=nu)
+    assert (plain.margin, tight.margin) == (0.0, nu)
+    rng = np.random.default_rng(1)
+    n = design.n
+    feasible = binding = 0
+    for _ in range(200):
+        x = rng.uniform(design.domain_lower, design.domain_upper) * 0.9
+        direction = rng.normal(size=n)
+        e = direction / np.sqrt(direction @ np.array([[4.0, 1.0], [1.0, 2.0]]) @ direction) * rng.uniform(0.85, 1.0) \
+            if name == "di" else rng.uniform(-1, 1, size=n) * [0.1, 0.2]
+        v = rng.uniform(-1.0, 1.0, size=design.d)
+        p, t = plain.data(x, x - e, v), tight.data(x, x - e, v)
+        assert np.array_equal(t.A_hard, p.A_hard)
+        assert np.allclose(t.b_hard, p.b_hard - nu, rtol=0, atol=1e-12)   # the one offset
+        res = tight.solve(x, x - e, v)
+        if not res.ok:
+            continue
+        feasible += 1
+        assert np.all(p.b_hard - p.A_hard @ res.u >= nu - tol)           # the tightened rows hold
+        u0 = plain.solve(x, x - e, v).u
+        binding += bool(np.any(p.b_hard - p.A_hard @ u0 < nu - tol))      # ... and matter here
+    assert feasible >= 100 and binding >= 10, (feasible, binding)
+
+
+def test_auto_margin_needs_the_number_passed_in():
+    from mrverify.errors import UnsupportedDesign
+
+    text = (REPO / "examples" / "assumption2" / "di-positive-bounded.toml").read_text()
+    auto = load_design_bytes(text.replace("c1 = 0.01", 'c1 = 0.01\nsampled_data_margin = "auto"').encode(), "a.toml")
+    with pytest.raises(UnsupportedDesign, match="sampled_data_margin"):
+        CbfQp.from_design(auto)
+    assert CbfQp.from_design(auto, margin=0.125).margin == 0.125
