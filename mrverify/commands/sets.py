@@ -98,7 +98,7 @@ def _row_label(a: np.ndarray, names: list[str]) -> str:
 def _rhs_table(title: str, rows: np.ndarray, rhs: np.ndarray, names: list[str]) -> list[str]:
     """One line per constraint row: its label, then b_k for k = 0..N."""
     if rows.shape[0] == 0:
-        return [f"  {title}: none"]
+        return [f"  {title.rstrip(':')}: none"]
     labels = [_row_label(a, names) + " <=" for a in rows]
     width = max(len(lb) for lb in labels)
     head = " " * (width + 2) + "".join(f"{'k=' + str(k):>10}" for k in range(rhs.shape[0]))

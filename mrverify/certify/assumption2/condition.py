@@ -230,7 +230,7 @@ def derive_condition(design: Design) -> Condition:
         syms.append(s)
         lower.append(lo)
         upper.append(hi)
-    log.info("Assumption 2: %d variables kept, dropped %s", len(names), dropped or "none")
+    log.debug("Assumption 2: %d variables kept, dropped %s", len(names), dropped or "none")
     u = sympy.Matrix([sympy.Symbol(f"u_{s}", real=True) for s in design.inputs])
     x_dot = f + g * (u + Vv)
     e_dot = x_dot - A * (X - E) - B * Vv
