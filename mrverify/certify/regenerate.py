@@ -29,6 +29,7 @@ DESIGNS = (
     "examples/planar-double-integrator/planar-double-integrator.toml",
     "examples/cart-pole/cart-pole.toml",
     "examples/acc/acc.toml",
+    "examples/assumption2/di-positive-bounded-margin.toml",
 )
 
 

@@ -100,3 +100,25 @@ def test_sampled_data_is_verified_and_a_tampered_margin_exits_3(certs, tmp_path,
     assert main(["check", str(path)]) == 3
     out, err = capsys.readouterr()
     assert "claim 'sampled_data'" in out + err
+
+
+def test_design_margin_proves_sampled_data_and_a_lowered_margin_exits_3(tmp_path, capsys, monkeypatch):
+    """With low_level.sampled_data_margin = 0.2 >= nu the tightening is checked, not trusted."""
+    monkeypatch.chdir(ROOT)
+    path = tmp_path / "margin.json"
+    assert main(["certify", str(ROOT / "examples" / "assumption2" / "di-positive-bounded-margin.toml"),
+                 "-o", str(path)]) in (0, 1)
+    cert = json.loads(path.read_text())
+    sd = next(c for c in cert["claims"] if c["id"] == "sampled_data")
+    assert sd["status"] == "proved" and sd["evidence"]["low_level_margin"] == "1/5"
+    assert not any("low_level.sampled_data_margin" in t for t in sd["trusted"])
+    report = tmp_path / "report.json"
+    assert main(["check", str(path), "--json", str(report)]) in (0, 1)
+    verdicts = {c["id"]: (c["status"], c["verdict"]) for c in json.loads(report.read_text())["claims"]}
+    assert verdicts["sampled_data"] == ("proved", "verified")
+    capsys.readouterr()
+    sd["evidence"]["low_level_margin"] = "1/10"          # below nu = 0.1742...
+    write_certificate(path, cert)
+    assert main(["check", str(path)]) == 3
+    out, err = capsys.readouterr()
+    assert "claim 'sampled_data'" in out + err

@@ -118,3 +118,50 @@ def test_margin_against_the_closed_loop():
     nu = float(Fraction(claims(design)[1]["evidence"]["nu"]["h_e"]))
     assert 0 < max(drops) < nu / 50
     assert np.min(run.h_e) > 0.9
+
+
+@pytest.fixture(scope="module")
+def margined():
+    design = load_design(DESIGNS / "di-positive-bounded-margin.toml")
+    return design, claims(design)[1]
+
+
+def test_design_margin_above_nu_is_used_and_checked(margined, bounded):
+    design, claim = margined
+    ev = claim["evidence"]
+    nu = Fraction(ev["nu"]["h_e"])
+    assert ev["nu"] == bounded[1]["evidence"]["nu"]       # the same certified margin as without it
+    assert Fraction(ev["low_level_margin"]) == Fraction(1, 5) == design.exact["low_level.sampled_data_margin"]
+    assert nu < Fraction(1, 5) and claim["status"] == "proved"
+    assert not any("low_level.sampled_data_margin" in t for t in claim["trusted"])
+    assert any("low_level.sampled_data_margin" in t for t in bounded[1]["trusted"])
+    assert check(claim, design)[0]
+
+
+@pytest.mark.parametrize(("tamper", "match"), [
+    (lambda c: c["evidence"].__setitem__("low_level_margin", "1/10"), "not the design's"),
+    (lambda c: c["evidence"].__setitem__("low_level_margin", "1/4"), "not the design's"),
+    (lambda c: c["evidence"]["nu"].__setitem__("h_e", "1/4"), "low_level_margin is below nu\\[h_e\\]"),
+    (lambda c: c["evidence"].pop("low_level_margin"), "must be listed as trusted"),
+])
+def test_tampered_low_level_margin_is_rejected(margined, tamper, match):
+    import re
+
+    design, claim = margined
+    bad = copy.deepcopy(claim)
+    tamper(bad)
+    ok, msg = check(bad, design)
+    assert not ok and re.search(match, msg), msg
+
+
+def test_design_margin_below_nu_keeps_the_tightening_trusted(margined):
+    from mrverify.design import load_design_bytes
+
+    text = (DESIGNS / "di-positive-bounded-margin.toml").read_text().replace("margin = 0.2", "margin = 0.1")
+    design = load_design_bytes(text.encode(), "low.toml")
+    claim = claims(design)[1]
+    assert "low_level_margin" not in claim["evidence"]
+    assert any("low_level.sampled_data_margin" in t for t in claim["trusted"])
+    # the certificate of the 0.2 design does not check against the 0.1 design
+    ok, msg = check(margined[1], design)
+    assert not ok and "not the design's" in msg, msg

@@ -13,6 +13,12 @@ for e (the error may leave S_e's box within a period only by that much). Bounds 
 arb enclosures maximised over a uniform grid of cells. Then branch and bound proves
 ``psi - nu + a u >= 0`` on I within D (needs U bounded: with U = R the QP's input has
 no bound and the margin is infinite).
+
+The low level enforces the rows with the design's ``low_level.sampled_data_margin``
+m. When m is a number >= every nu, the tree is of ``psi - m + a u >= 0`` (what the
+low level enforces), the evidence says ``low_level_margin = m`` and the low level's
+tightening is no longer trusted; otherwise (m below nu, or ``"auto"``, a float the
+controller computes) the tightening by nu stays a trusted condition.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ from mrverify.certify.assumption2.arbeval import Enclosure, ball, point
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
 from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, Row, exact
 
-__all__ = ["Margin", "sampled_margin", "sampled_data_claim"]
+__all__ = ["Margin", "auto_margin", "design_margin", "sampled_margin", "sampled_data_claim"]
 
 
 def _up(x: arb) -> Fraction:
@@ -123,12 +129,43 @@ def sampled_margin(cond: Condition, dt: Fraction, *, max_cells: int = 4096) -> M
                   nu)
 
 
+def design_margin(design) -> Fraction | None:
+    """The design's ``low_level.sampled_data_margin`` exactly as written (None for ``"auto"``)."""
+    if design.low_level.sampled_data_margin == "auto":
+        return None
+    return Fraction(design.exact.get("low_level.sampled_data_margin", 0))
+
+
+def auto_margin(design) -> float:
+    """The low level's margin for ``"auto"``: the largest certified nu, rounded up to a float.
+
+    Raises
+    ------
+    UnsupportedDesign
+        When the condition cannot be derived or U is unbounded (no finite margin).
+    """
+    from mrverify.certify.assumption2.condition import derive_condition
+    from mrverify.errors import UnsupportedDesign
+
+    cond = derive_condition(design)
+    if len(cond.u_lower) != 1 or cond.u_lower[0] is None or cond.u_upper[0] is None:
+        raise UnsupportedDesign("low_level.sampled_data_margin",
+                                'a number: "auto" needs U bounded (one input) for a finite margin')
+    nu = max(sampled_margin(cond, exact(design.low_level_period)).nu.values())
+    up = float(nu)
+    return up if Fraction(up) >= nu else math.nextafter(up, math.inf)
+
+
 def with_margin(cond: Condition, nu: dict) -> Condition:
     """``cond`` with every row's psi lowered by its margin."""
     rows = tuple(Row(r.name, r.a, r.psi - sympy.Rational(nu[r.name].numerator, nu[r.name].denominator))
                  for r in cond.rows)
     return dataclasses.replace(cond, rows=rows)
 
+
+#: Trusted unless the design's margin is a number >= every nu (then the evidence says so).
+TIGHTENING = ("the low level tightens its CBF rows by nu (low_level.sampled_data_margin): the design's margin "
+              "is \"auto\" (a float the controller computes) or below nu")
 
 _STATEMENT = {
     "words": ("with u computed at the samples of period dt and held (zero-order hold), and every CBF row "
@@ -142,27 +179,33 @@ def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None 
     """The ``sampled_data`` claim dict (inconclusive, with the reason, where it cannot be done)."""
     start = time.perf_counter()
     base = {"id": "sampled_data", "statement": _STATEMENT, "depends_on": ["assumption_2"],
-            "trusted": [STAYS_IN_DOMAIN,
-                        "the low level tightens its CBF rows by nu (low_level.sampled_data_margin); "
-                        "mrverify's low level does not do so yet",
+            "trusted": [STAYS_IN_DOMAIN, TIGHTENING,
                         "v is held between planner updates", "python-flint's arb ball arithmetic is correct"]}
     if cond is None or len(cond.u_lower) != 1 or cond.u_lower[0] is None or cond.u_upper[0] is None:
         return {**base, "status": "inconclusive", "method": "none", "seconds": time.perf_counter() - start,
                 "evidence": {}, "remaining": ("the margin needs a bound on u: U is unbounded and no bound on the "
                                               "QP's solution is proved, so the zero-order hold is not covered")}
     mg = sampled_margin(cond, exact(design.low_level_period))
-    res = branch_and_bound(with_margin(cond, mg.nu), budget or Budget(boxes=50_000, seconds=30))
+    m = design_margin(design)
+    used = m is not None and all(m >= v for v in mg.nu.values())
+    shift = {r: m for r in mg.nu} if used else mg.nu
+    res = branch_and_bound(with_margin(cond, shift), budget or Budget(boxes=50_000, seconds=30))
     ev = {"box": [[_q(a), _q(b)] for a, b in zip(cond.lower, cond.upper, strict=True)],
           "dt": _q(mg.dt), "u_max": _q(mg.u_max), "cells": mg.cells, "delta": [_q(d) for d in mg.delta],
           "M": [_q(x) for x in mg.M], "L": {k: [_q(x) for x in v] for k, v in mg.L.items()},
           "nu": {k: _q(v) for k, v in mg.nu.items()}, "tree": list(res.nodes), "counts": dict(res.counts)}
+    if used:
+        # the low level enforces psi + a u >= m >= nu at the samples (mrverify.control.lie)
+        ev["low_level_margin"] = _q(m)
+        base["trusted"] = [t for t in base["trusted"] if t != TIGHTENING]
     method = ("Lipschitz margin of the zero-order hold (arb bounds over a grid), then interval branch and "
               "bound on the tightened rows")
     if res.witness is None and res.counts["open"] == 0:
         status, remaining = "proved", None
     else:
         status = "inconclusive"
-        remaining = (f"with nu = {ev['nu']}, {res.counts['open']} boxes are open"
+        remaining = (f"with nu = {ev['nu']}" + (f" and the low level's margin {ev['low_level_margin']}" if used else "")
+                     + f", {res.counts['open']} boxes are open"
                      + (" (a counterexample with the margin exists; the margin may be conservative)"
                         if res.witness is not None else ""))
         # nothing rests on an incomplete tree: one open leaf (the root) keeps the file small

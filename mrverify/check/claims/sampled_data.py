@@ -6,7 +6,11 @@ of the stated uniform grid over the region (the root box, errors widened by
 delta), ``|d/dt z_i| <= M_i`` and ``|d psi_r/d z_i| + u_max |d a_r/d z_i| <= L_ri``
 (arb, natural extension); ``delta_i >= M_i dt`` for errors and
 ``nu_r >= dt sum_i L_ri M_i`` exactly. Then the tree of the tightened rows
-``psi_r - nu_r + a_r u >= 0`` is walked like an ``assumption_2`` tree.
+``psi_r - nu_r + a_r u >= 0`` is walked like an ``assumption_2`` tree. With
+``low_level_margin`` m (the low level's tightening, no longer trusted), m must be
+the design's ``low_level.sampled_data_margin`` exactly, ``m >= nu_r`` for every row,
+and the tree is of ``psi_r - m + a_r u >= 0``; without it, the tightening must be
+listed as trusted.
 """
 
 from __future__ import annotations
@@ -74,6 +78,23 @@ def _grid_problem(der, ev, region, M, L, u_max) -> str | None:
     return None
 
 
+def _shift(claim: dict, design, nu: dict) -> tuple[dict, str | None]:
+    """The offsets of the tree's rows: the low level's margin when the evidence states it, else nu."""
+    ev = claim["evidence"]
+    if "low_level_margin" not in ev:
+        if not any("low_level.sampled_data_margin" in str(t) for t in claim.get("trusted", [])):
+            return nu, "without low_level_margin the low level's tightening by nu must be listed as trusted"
+        return nu, None
+    m = Fraction(ev["low_level_margin"])
+    written = design.exact.get("low_level.sampled_data_margin")
+    if design.low_level.sampled_data_margin == "auto" or written is None or Fraction(written) != m:
+        return nu, "low_level_margin is not the design's low_level.sampled_data_margin"
+    for r, v in nu.items():
+        if m < v:
+            return nu, f"low_level_margin is below nu[{r}]: the low level does not tighten its rows enough"
+    return {r: m for r in nu}, None
+
+
 def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     """``(ok, message)`` for a ``sampled_data`` claim against ``design``."""
     status, ev = claim.get("status"), claim.get("evidence", {})
@@ -114,14 +135,18 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     for r in der.row_names:
         if nu[r] < dt * sum((li * mi for li, mi in zip(L[r], M, strict=True)), Fraction(0)):
             return False, f"nu[{r}] is below dt sum_i L_i M_i"
+    shift, why = _shift(claim, design, nu)
+    if why:
+        return False, why
     region = [(lo - d, hi + d) for (lo, hi), d in zip(root, delta, strict=True)]
     why = _grid_problem(der, ev, region, M, L, u_max)
     if why:
         return False, why
     shifted = dataclasses.replace(der, row_psi=tuple(
-        p - sympy.Rational(nu[r].numerator, nu[r].denominator) for r, p in zip(der.row_names, der.row_psi, strict=True)))
+        p - sympy.Rational(shift[r].numerator, shift[r].denominator)
+        for r, p in zip(der.row_names, der.row_psi, strict=True)))
     why, leaves, opened = walk_tree(Evaluator(shifted), ev["tree"], root, workers=workers, design=design,
-                                    shift=nu)
+                                    shift=shift)
     if why:
         return False, why
     if status == "proved":
