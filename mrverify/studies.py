@@ -46,8 +46,14 @@ def run_one(design: Design, controller: str, *, rate_hz: float | None = None,
     from mrverify.loop.hybrid import simulate
     from mrverify.progress import Progress
 
+    margin = None
+    if controller == "proposed" and design.low_level.sampled_data_margin == "auto":
+        from mrverify.certify.assumption2.sampled import auto_margin
+
+        margin = auto_margin(design)      # the certified nu (control does not import certify)
+        logger.info("low level: sampled-data margin \"auto\" = %.17g", margin)
     planner, low, label = build_controller(design, controller, rate_hz=rate_hz, horizon=horizon,
-                                           weights=weights)
+                                           weights=weights, sampled_data_margin=margin)
     logger.info("simulating %s for %g s: %s", design.name, duration or design.duration, label)
     traj = simulate(design, planner, low, duration=duration, integrator=integrator,
                     progress=Progress(label, logger=logger))

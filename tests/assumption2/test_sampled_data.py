@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 from fractions import Fraction
 
+import numpy as np
 import pytest
 
 from mrverify.certify.assumption2 import claims
@@ -165,3 +166,25 @@ def test_design_margin_below_nu_keeps_the_tightening_trusted(margined):
     # the certificate of the 0.2 design does not check against the 0.1 design
     ok, msg = check(margined[1], design)
     assert not ok and "not the design's" in msg, msg
+
+
+def test_auto_margin_is_the_certified_nu_rounded_up(bounded):
+    from mrverify.certify.assumption2.sampled import auto_margin
+    from mrverify.design import load_design_bytes
+    from mrverify.studies import run_one
+
+    nu = Fraction(bounded[1]["evidence"]["nu"]["h_e"])
+    up = auto_margin(bounded[0])
+    assert nu <= Fraction(up) < nu + Fraction(1, 10**12)
+    text = (DESIGNS / "di-positive-bounded.toml").read_text().replace("c1 = 0.01", 'c1 = 0.01\nsampled_data_margin = "auto"')
+    auto = load_design_bytes(text.encode(), "auto.toml")
+    claim = claims(auto)[1]
+    assert "low_level_margin" not in claim["evidence"] and check(claim, auto)[0]   # a float: still trusted
+    traj, _ = run_one(auto, "proposed", duration=0.05)   # "auto" resolved by the caller
+    assert len(traj.t) == 50 and float(traj.h_e.min()) > 0
+    from mrverify.control.cbf_qp import CbfQp
+
+    qp = CbfQp.from_design(auto, margin=up)
+    plain = CbfQp.from_design(bounded[0])
+    z = (np.array([1.0, 0.2]), np.array([0.9, 0.0]), np.array([0.5]))
+    assert qp.margin == up and qp.data(*z).b_hard[0] == pytest.approx(plain.data(*z).b_hard[0] - up, abs=1e-12)
