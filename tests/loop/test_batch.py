@@ -120,3 +120,21 @@ def test_input_disturbance_enters_the_plant_only(ex1):
     _assert_same(none[0], push[0], tol=0.0)
     assert np.abs(push[1].x - none[1].x).max() > 1e-3
     np.testing.assert_array_equal(push[1].w, push[1].u + push[1].v)   # w logged without d
+
+
+
+def test_batch_agrees_with_single_trial_with_a_sampled_data_margin():
+    """The margin is in the compiled rows, so the batched QP tightens exactly as the scalar one."""
+    path = PUB.parents[1] / "assumption2"
+    design = load_design(path / "di-positive-bounded-margin.toml")          # sampled_data_margin = 0.2
+    low, plain = CbfQp.from_design(design), CbfQp.from_design(load_design(path / "di-positive-bounded.toml"))
+    assert (low.margin, plain.margin) == (0.2, 0.0)
+    offset = np.array([0.0, 0.66])                                            # h_e = 0.129 after each reset
+    x0 = np.array([[1.0, 0.0], [0.5, 0.1], [-0.5, 0.2], [0.0, -0.1]])
+    runs = simulate_batch(design, [FixedPlanner(0.1, [0.3], offset=offset) for _ in range(4)], low, x0,
+                          duration=0.5, vector_min=4)
+    for b in (0, 2):
+        ref = simulate(design, FixedPlanner(0.1, [0.3], offset=offset), low, duration=0.5, x0=x0[b])
+        _assert_same(ref, runs[b])
+    other = simulate(design, FixedPlanner(0.1, [0.3], offset=offset), plain, duration=0.5, x0=x0[2])
+    assert np.max(np.abs(other.u - ref.u)) > 1e-3                             # the margin binds here
