@@ -42,16 +42,12 @@ def run_one(design: Design, controller: str, *, rate_hz: float | None = None,
 
     Returns ``(trajectory, label)``; progress is reported on stderr or the log.
     """
+    from mrverify.certify.assumption2.sampled import controller_margin
     from mrverify.control.registry import build_controller
     from mrverify.loop.hybrid import simulate
     from mrverify.progress import Progress
 
-    margin = None
-    if controller == "proposed" and design.low_level.sampled_data_margin == "auto":
-        from mrverify.certify.assumption2.sampled import auto_margin
-
-        margin = auto_margin(design)      # the certified nu (control does not import certify)
-        logger.info("low level: sampled-data margin \"auto\" = %.17g", margin)
+    margin = controller_margin(design, controller)   # "auto": the certified nu (control cannot import certify)
     planner, low, label = build_controller(design, controller, rate_hz=rate_hz, horizon=horizon,
                                            weights=weights, sampled_data_margin=margin)
     logger.info("simulating %s for %g s: %s", design.name, duration or design.duration, label)

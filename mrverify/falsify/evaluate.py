@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mrverify.certify.assumption2.sampled import controller_margin
 from mrverify.control.registry import build_controller
 from mrverify.design import load_design
 from mrverify.falsify.attack import AttackSpace, TrialInput
@@ -91,7 +92,8 @@ class Evaluator:
     def __init__(self, setup: Setup) -> None:
         self.setup = setup
         self.design = design = load_design(setup.design_path)
-        planner, self.low_level, self.label = build_controller(design, setup.controller)
+        planner, self.low_level, self.label = build_controller(
+            design, setup.controller, sampled_data_margin=controller_margin(design, setup.controller))
         self.planners = [planner] + [_clone(planner, design, setup.controller)
                                      for _ in range(max(1, setup.lanes) - 1)]
         self._space: AttackSpace | None = None
@@ -171,7 +173,7 @@ def _clone(planner, design, controller: str):
         return tube(planner)
     if type(planner) is LinearMpc:
         return LinearMpc(tube(planner._mpc), tightening=planner.tightening)
-    return build_controller(design, controller)[0]
+    return build_controller(design, controller, sampled_data_margin=controller_margin(design, controller))[0]
 
 
 @contextlib.contextmanager

@@ -36,7 +36,7 @@ from mrverify.certify.assumption2.arbeval import Enclosure, ball, point
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
 from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, Row, exact
 
-__all__ = ["Margin", "auto_margin", "design_margin", "sampled_margin", "sampled_data_claim"]
+__all__ = ["Margin", "auto_margin", "controller_margin", "design_margin", "sampled_margin", "sampled_data_claim"]
 
 
 def _up(x: arb) -> Fraction:
@@ -154,6 +154,13 @@ def auto_margin(design) -> float:
     nu = max(sampled_margin(cond, exact(design.low_level_period)).nu.values())
     up = float(nu)
     return up if Fraction(up) >= nu else math.nextafter(up, math.inf)
+
+
+def controller_margin(design, controller: str) -> float | None:
+    """The ``sampled_data_margin`` to pass to ``build_controller``: nu for ``"auto"``, else None."""
+    if controller != "proposed" or design.low_level.sampled_data_margin != "auto":
+        return None
+    return auto_margin(design)
 
 
 def with_margin(cond: Condition, nu: dict) -> Condition:
