@@ -29,7 +29,14 @@ DESIGNS = (
     "examples/planar-double-integrator/planar-double-integrator.toml",
     "examples/cart-pole/cart-pole.toml",
     "examples/acc/acc.toml",
+    "examples/assumption2/di-positive.toml",
+    "examples/assumption2/di-negative.toml",
+    "examples/assumption2/di-negative-bounded.toml",
+    "examples/assumption2/di-zero.toml",
+    "examples/assumption2/di-positive-bounded.toml",
     "examples/assumption2/di-positive-bounded-margin.toml",
+    "examples/assumption2/pendulum.toml",
+    "examples/assumption2/pendulum-bounded.toml",
 )
 
 
@@ -37,7 +44,23 @@ def certificate_path(root: Path, name: str) -> Path:
     return root / "certificates" / f"{name}.json"
 
 
+_A2 = ("A test design of Assumption 2's methods (README, section \"Assumption 2\"): only its "
+       "`assumption_2` and `sampled_data` claims are what the design is about; its planner part "
+       "is not tuned for Theorem 1. ")
+
 NOTES = {
+    "di-positive": _A2 + "b/c > 0: Assumption 2 is proved by both methods.",
+    "di-negative": _A2 + "b/c < 0, U = R: Assumption 2 is refuted by a segment witness.",
+    "di-negative-bounded": _A2 + "b/c < 0, bounded U: Assumption 2 is refuted by a point witness.",
+    "di-zero": _A2 + "b = 0: the condition holds with equality on a set; SOS proves Assumption 2, "
+        "branch and bound leaves boxes open and never says failed.",
+    "di-positive-bounded": _A2 + "Bounded U: Assumption 2 and the sampled-data margin are proved, "
+        "with the low level's tightening by nu taken on trust.",
+    "di-positive-bounded-margin": _A2 + "The low level's margin 0.2 >= nu is stated in the design, so "
+        "`sampled_data` is proved without that trust.",
+    "pendulum": _A2 + "A trigonometric system: Assumption 2 is proved by both methods.",
+    "pendulum-bounded": _A2 + "Bounded U: Assumption 2 is proved; the sampled-data margin exceeds "
+        "the room available, so `sampled_data` is inconclusive.",
     "planar-double-integrator": "Two uncoupled copies of the double integrator with two inputs: "
         "the tube floor is proved; Assumption 2 is inconclusive (its methods handle one input).",
     "acc": "Adaptive cruise control (Ames et al.): the tube floor, a terminal set and a plan "

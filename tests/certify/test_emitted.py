@@ -20,6 +20,11 @@ def test_every_example_design_has_a_certificate():
     assert set(DESIGNS) <= names
 
 
+def test_every_example_design_file_is_regenerated():
+    files = {p.relative_to(ROOT).as_posix() for p in (ROOT / "examples").rglob("*.toml")}
+    assert files == set(DESIGNS), f"not in regenerate.DESIGNS: {sorted(files - set(DESIGNS))}"
+
+
 @pytest.mark.parametrize("path", CERTS, ids=lambda p: p.stem)
 def test_certificate_is_current(path):
     cert = json.loads(path.read_text())
