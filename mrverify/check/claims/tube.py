@@ -78,6 +78,33 @@ def q_e_inverse(evidence: dict, ctx) -> Mat:
     return P
 
 
+def _least_slack(worst: float | None, slack: float | None) -> float | None:
+    if slack is None:
+        return worst
+    return slack if worst is None else min(worst, slack)
+
+
+def _sums_bounded(what: str, c, s, powers, N: int, step) -> float | None:
+    """Check s_0 >= 0 and s_k >= Σ_{j<k} h(W, (A_K^j)' c) for k = 1..N; returns the least slack.
+
+    ``step(j, v)`` with v = (A_K^j)' c (arb) returns the bound of h(W, v) as a rational part,
+    kept exact, and a ball part, whose upper end is taken on the running sum.
+    """
+    if s[0] < 0:
+        raise CheckFailure(f"{what}: s_0 = {fmt(s[0])} < 0 = h(E_0, c)")
+    exact, balls, worst = Fraction(0), to_arb(0), None
+    for j in range(N):
+        q, ball = step(j, powers[j].transpose() * c)
+        exact += q
+        balls += ball
+        bound = upper(balls)
+        if exact + bound > s[j + 1]:
+            raise CheckFailure(f"{what}, k = {j + 1}: stated support {fmt(s[j + 1])} is below "
+                               f"the certified bound {float(exact + bound):.6g}")
+        worst = _least_slack(worst, float(s[j + 1] - exact - bound))
+    return worst
+
+
 def _proved_ellipsoid(evidence: dict, ctx) -> str:
     """W = T_r S_e + p: u_j >= 0 with u_j^2 >= upper(d_j' Q_e^{-1} d_j), d_j = T_r' (A_K^j)' c in
     arb; s_k >= Σ_{j<k} (u_j + c' A_K^j p)."""
@@ -96,24 +123,16 @@ def _proved_ellipsoid(evidence: dict, ctx) -> str:
         c = column(qvec(entry["c"], what, n))
         us = qvec(entry["ellipsoid_support"], f"{what}.ellipsoid_support", N)
         s = supports[(entry["source"]["set"], entry["source"]["row"])]
-        if s[0] < 0:
-            raise CheckFailure(f"{what}: s_0 = {fmt(s[0])} < 0 = h(E_0, c)")
-        exact, balls = Fraction(0), to_arb(0)
-        for j in range(N):
-            v = powers[j].transpose() * c                   # (A_K^j)' c
+
+        def step(j, v, us=us, what=what):
             dj = TrT * v
             quad = upper(entries(dj.transpose() * Pinv * dj)[0])
             if us[j] < 0 or us[j] * us[j] < quad:
                 raise CheckFailure(f"{what}, j = {j}: ellipsoid_support {fmt(us[j])} is not an upper "
                                    f"bound of sqrt(d' Q_e^-1 d) (d' Q_e^-1 d <= {float(quad):.6g})")
-            exact += us[j]
-            balls += entries(p.transpose() * v)[0]
-            bound = upper(balls)
-            if exact + bound > s[j + 1]:
-                raise CheckFailure(f"{what}, k = {j + 1}: stated support {fmt(s[j + 1])} is below "
-                                   f"the certified bound {float(exact + bound):.6g}")
-            slack = float(s[j + 1] - exact - bound)
-            worst = slack if worst is None else min(worst, slack)
+            return us[j], entries(p.transpose() * v)[0]
+
+        worst = _least_slack(worst, _sums_bounded(what, c, s, powers, N, step))
     return (f"{len(supports)} directions x {N} steps bounded by the ellipsoid's support; least "
             f"slack {worst if worst is not None else 0:.3g}")
 
@@ -138,22 +157,15 @@ def _proved(evidence: dict, ctx) -> str:
         c = column(qvec(entry["c"], what, n))
         lam = qmat(entry["multipliers"], f"{what}.multipliers", (N, m))
         s = supports[(entry["source"]["set"], entry["source"]["row"])]
-        if s[0] < 0:
-            raise CheckFailure(f"{what}: s_0 = {fmt(s[0])} < 0 = h(E_0, c)")
-        exact, balls = Fraction(0), to_arb(0)   # the rational part stays exact
-        for j in range(N):
-            v = powers[j].transpose() * c                   # (A_K^j)' c
+
+        def step(j, v, lam=lam):
             r = entries(TrT * v - GT * column(lam[j]))
-            exact += dot(lam[j], d.g)
-            balls += entries(p.transpose() * v)[0]
+            ball = entries(p.transpose() * v)[0]
             for ri, Mi in zip(r, M, strict=True):
-                balls += abs(ri) * to_arb(Mi)
-            bound = upper(balls)
-            if exact + bound > s[j + 1]:
-                raise CheckFailure(f"{what}, k = {j + 1}: stated support {fmt(s[j + 1])} is below "
-                                   f"the certified bound {float(exact + bound):.6g}")
-            slack = float(s[j + 1] - exact - bound)
-            worst = slack if worst is None else min(worst, slack)
+                ball += abs(ri) * to_arb(Mi)
+            return dot(lam[j], d.g), ball
+
+        worst = _least_slack(worst, _sums_bounded(what, c, s, powers, N, step))
     return (f"{len(supports)} directions x {N} steps bounded; least slack "
             f"{worst if worst is not None else 0:.3g}")
 
