@@ -156,6 +156,9 @@ def _proved(evidence: dict, ctx) -> str:
             raise CheckFailure(f"{what}: multipliers are missing")
         c = column(qvec(entry["c"], what, n))
         lam = qmat(entry["multipliers"], f"{what}.multipliers", (N, m))
+        neg = next(((j, i) for j, row in enumerate(lam) for i, t in enumerate(row) if t < 0), None)
+        if neg is not None:      # weak duality needs lambda >= 0; checked here, not left to the schema
+            raise CheckFailure(f"{what}: multiplier [{neg[0]}][{neg[1]}] is negative")
         s = supports[(entry["source"]["set"], entry["source"]["row"])]
 
         def step(j, v, lam=lam):
