@@ -1,0 +1,308 @@
+"""The low-level flow compiled with numba: one planner period of B trials per call.
+
+Between planner times the closed loop is, per 1 ms sample, the one-input
+CLF-CBF QP in closed form, a log entry and the RK4 (or Euler) steps of the
+plant. In CPython that is most of a trial's time (Example 1: about 85x real
+time). Here the same arithmetic is generated as source from the design's sympy
+expressions (:mod:`mrverify.loop._kernel_source`: the controller's own
+:class:`~mrverify.control.lie.QpRows`, the scalar simulator's integrator
+text, the closed form statement for statement), written to a cache directory
+under its SHA-256 and imported, so that numba's ``cache=True`` compiles it once
+per design and machine, not once per process or worker.
+
+Scope (:func:`available` says why when it does not apply):
+
+* the low level is a :class:`~mrverify.control.cbf_qp.CbfQp` with
+  ``solver == "closed_form"`` (one input, d = 1), or None (u = 0, the
+  baselines); the OSQP path (d > 1) and other low levels are not compiled;
+* integrators ``"rk4"`` (any sub-steps) and ``"euler10"``;
+* numba must be importable (the ``fast`` extra).
+
+Agreement with the Python path (``tests/loop/test_compiled.py``): the step is
+the same text; the rows are the same expressions printed by the same printer,
+but with renamed arguments sympy may order sums differently, and ``sin``/``cos``
+may differ from the C library in the last bit, so runs agree to about 1e-12,
+not bit for bit (asserted to 1e-9 on every logged signal). Where Python
+*raises* (``ZeroDivisionError``, a math domain or overflow error) numba yields
+inf or NaN (``error_model="numpy"``); both paths then see a non-finite value
+and give the same status code or stop, except for a value that turns finite
+again (``1 / (1 / 0)``), where Python stops and the kernel does not. The
+state after a non-finite step is recomputed with the Python step, so
+``x_end`` is the scalar loop's exactly.
+
+Cache: ``$MRVERIFY_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/mrverify`` or
+``~/.cache/mrverify``; kernels in its ``kernels/`` folder (``k_<sha256>.py``
+and numba's ``__pycache__``). A file is written once, atomically, and never
+rewritten, so numba's index (keyed on the file's time stamp) stays valid.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import logging
+import math
+import os
+import sys
+import time
+import weakref
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import sympy
+
+from mrverify.control.cbf_qp import STATUSES, CbfQp
+from mrverify.design.schema import Design
+from mrverify.io import atomic_write_text
+from mrverify.loop._kernel_source import kernel_source
+from mrverify.loop.integrate import INTEGRATORS, make_step
+
+__all__ = ["FlowLog", "Kernel", "available", "batch_flow", "cache_dir", "kernel"]
+
+logger = logging.getLogger(__name__)
+
+
+def cache_dir() -> Path:
+    """The kernel cache folder (see the module docstring); not created here.
+
+    Examples
+    --------
+    >>> cache_dir().name
+    'kernels'
+    """
+    root = os.environ.get("MRVERIFY_CACHE_DIR")
+    if not root:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        root = str(Path(xdg) / "mrverify") if xdg else str(Path.home() / ".cache" / "mrverify")
+    return Path(root) / "kernels"
+
+
+def _numba_reason() -> str:
+    try:
+        import numba  # noqa: F401
+    except ImportError as exc:
+        return f"numba is not installed (pip install 'mrverify[fast]'): {exc}"
+    return ""
+
+
+def available(design: Design, low_level, integrator: str = "rk4") -> tuple[bool, str]:
+    """Whether the compiled flow applies to ``design`` with ``low_level``, and why not.
+
+    Returns
+    -------
+    (bool, str)
+        ``(True, "")`` or ``(False, reason)``; compilation itself may still fail
+        (:func:`kernel` raises then).
+
+    Examples
+    --------
+    >>> from mrverify.design import load_embedded
+    >>> available(load_embedded(), object())
+    (False, 'low level object is not a closed-form CbfQp (the kernel compiles only that and None)')
+    """
+    if not (low_level is None or isinstance(low_level, CbfQp)):
+        return False, (f"low level {type(low_level).__name__} is not a closed-form CbfQp "
+                       "(the kernel compiles only that and None)")
+    if isinstance(low_level, CbfQp) and low_level.solver != "closed_form":
+        return False, (f"low level solver {low_level.solver!r} (d = {low_level.d}): only the "
+                       "one-input closed form is compiled")
+    if integrator not in INTEGRATORS:
+        return False, f"integrator {integrator!r} is not one of {', '.join(INTEGRATORS)}"
+    reason = _numba_reason()
+    return (not reason), reason
+
+
+@dataclass(frozen=True)
+class FlowLog:
+    """What :meth:`Kernel.batch_flow` logs for B trials over ``steps`` samples.
+
+    Attributes
+    ----------
+    x : ndarray, shape (B, steps, n)
+        The state at each sample, before its step.
+    u : ndarray, shape (B, steps, d)
+        The low-level input (0 without a low level).
+    gamma : ndarray, shape (B, steps)
+        The CLF slack (NaN without a low level or on a non-finite QP).
+    code : ndarray of int, shape (B, steps)
+        Index into :attr:`Kernel.table` (for a CbfQp: :data:`~mrverify.control.cbf_qp.STATUSES`).
+    stop : ndarray of int, shape (B,)
+        Samples logged per trial: ``steps``, or ``j + 1`` when the step from
+        sample j gave a non-finite state (entries beyond are NaN / 0).
+    x_end : ndarray, shape (B, n)
+        The state after the last step taken (non-finite for a stopped trial,
+        as the scalar loop computes it).
+    wall : float
+        Seconds in the compiled call.
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    gamma: np.ndarray
+    code: np.ndarray
+    stop: np.ndarray
+    x_end: np.ndarray
+    wall: float
+
+
+class Kernel:
+    """The compiled flow of one design, low level and integrator (build with :func:`kernel`)."""
+
+    def __init__(self, module: ModuleType, design: Design, low_level: CbfQp | None,
+                 integrator: str, substeps: int, path: Path) -> None:
+        self.module, self.path = module, path
+        self.n, self.d = design.n, design.d
+        #: (status, ok) per code, as :func:`mrverify.loop.hybrid` tables them.
+        self.table = ([("none", True)] if low_level is None
+                      else [(s, s == "optimal") for s in STATUSES])
+        self._step = make_step(design, integrator=integrator, substeps=substeps)
+        self._qp = low_level is not None
+
+    def batch_flow(self, X0: np.ndarray, XBAR: np.ndarray, V: np.ndarray,
+                   D: np.ndarray | None = None, *, steps: int | None = None) -> FlowLog:
+        """Samples ``0 .. steps - 1`` of one planner period for B trials.
+
+        Parameters
+        ----------
+        X0 : array_like, shape (B, n)
+            The state at the period's first sample (after the reset).
+        XBAR : array_like, shape (B, m + 1, n)
+            The planner's state at every sample of the period (``PlanningFlow.sequence``).
+        V : array_like, shape (B, d)
+            The planner's input, held over the period (it enters the QP and the plant).
+        D : array_like, shape (B, d), optional
+            A constant input disturbance per trial: the plant gets ``u + (v + d)``;
+            the QP sees only v. None is no disturbance (``u + v``).
+        steps : int, optional
+            Samples to run, 1 to m (default m; fewer for a run's last period).
+
+        Returns
+        -------
+        FlowLog
+        """
+        n, d = self.n, self.d
+        X0 = np.ascontiguousarray(X0, dtype=float).reshape(-1, n)
+        B = X0.shape[0]
+        XBAR = np.ascontiguousarray(XBAR, dtype=float).reshape(B, -1, n)
+        V = np.ascontiguousarray(V, dtype=float).reshape(B, d)
+        VD = V if D is None else V + np.asarray(D, dtype=float).reshape(B, d)
+        m = XBAR.shape[1] - 1
+        steps = m if steps is None else int(steps)
+        if not 1 <= steps <= m:
+            raise ValueError(f"steps must be 1 to {m} (the samples XBAR covers), got {steps}")
+        X = np.full((B, steps, n), math.nan)
+        U = np.full((B, steps, d), math.nan)
+        G = np.full((B, steps), math.nan)
+        C = np.zeros((B, steps), dtype=np.int64)
+        stop = np.zeros(B, dtype=np.int64)
+        XE = np.empty((B, n))
+        tic = time.perf_counter()
+        self.module.flow(X0, XBAR, V, VD, steps, X, U, G, C, stop, XE)
+        wall = time.perf_counter() - tic
+        for b in np.flatnonzero(stop < steps):     # redo the last step as the scalar loop does
+            j = int(stop[b]) - 1
+            w = tuple((U[b, j] + VD[b]).tolist())
+            try:
+                XE[b] = self._step(tuple(X[b, j].tolist()), w)
+            except (ArithmeticError, ValueError):
+                XE[b] = math.nan
+        return FlowLog(x=X, u=U, gamma=G, code=C, stop=stop, x_end=XE, wall=wall)
+
+
+_KERNELS: dict[str, Kernel] = {}
+_NO_LOW_LEVEL: dict[tuple, Kernel] = {}
+_BY_LOW_LEVEL: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _design_key(design: Design, integrator: str, substeps: int) -> tuple:
+    """What the kernel's text depends on besides the low level (as make_step's cache key)."""
+    return (sympy.ImmutableMatrix(design.f), sympy.ImmutableMatrix(design.g), tuple(design.states),
+            tuple(design.inputs), float(design.low_level_period), design.A.tobytes(),
+            design.B.tobytes(), integrator, substeps)
+
+
+def _source_for(design: Design, low_level: CbfQp | None, integrator: str, substeps: int) -> str:
+    if low_level is None:
+        return kernel_source(design, None, c1=0.0, ulo=-math.inf, uhi=math.inf,
+                             integrator=integrator, substeps=substeps)
+    return kernel_source(design, low_level.rows, c1=low_level.c1, ulo=low_level._ulo,
+                         uhi=low_level._uhi, integrator=integrator, substeps=substeps)
+
+
+def _import(source: str) -> tuple[ModuleType, Path]:
+    digest = hashlib.sha256(source.encode()).hexdigest()
+    folder = cache_dir()
+    path = folder / f"k_{digest}.py"
+    if not path.is_file() or path.read_text(encoding="utf-8") != source:
+        atomic_write_text(path, source)
+    name = f"mrverify_kernel_{digest[:24]}"
+    module = sys.modules.get(name)
+    if module is None:
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        sys.modules[name] = module
+    return module, path
+
+
+def kernel(design: Design, low_level: CbfQp | None, integrator: str = "rk4",
+           substeps: int = 2) -> Kernel:
+    """The compiled flow for ``design`` and ``low_level`` (generated, cached, compiled once).
+
+    Raises
+    ------
+    ValueError
+        When :func:`available` is False (the message gives its reason).
+    OSError
+        When the cache folder cannot be written.
+    """
+    ok, reason = available(design, low_level, integrator)
+    if not ok:
+        raise ValueError(f"compiled flow not available: {reason}")
+    substeps = substeps if integrator == "rk4" else 10
+    memo = _BY_LOW_LEVEL.setdefault(low_level, {}) if low_level is not None else _NO_LOW_LEVEL
+    dkey = _design_key(design, integrator, substeps)
+    k = memo.get(dkey)
+    if k is not None:
+        return k
+    source = _source_for(design, low_level, integrator, substeps)
+    k = _KERNELS.get(source)
+    if k is None:
+        tic = time.perf_counter()
+        module, path = _import(source)
+        k = Kernel(module, design, low_level, integrator, substeps, path)
+        warm = np.zeros((1, design.n))          # compile now (or load numba's cache)
+        k.batch_flow(warm, np.zeros((1, 2, design.n)), np.zeros((1, design.d)), steps=1)
+        logger.debug("compiled flow %s ready in %.3f s", path.name, time.perf_counter() - tic)
+        if len(_KERNELS) >= 32:
+            _KERNELS.pop(next(iter(_KERNELS)))
+        _KERNELS[source] = k
+    if len(memo) >= 32:
+        memo.pop(next(iter(memo)))
+    memo[dkey] = k
+    return k
+
+
+def batch_flow(design: Design, low_level: CbfQp | None, X0: np.ndarray, XBAR: np.ndarray,
+               V: np.ndarray, D: np.ndarray | None = None, *, steps: int | None = None,
+               integrator: str = "rk4", substeps: int = 2) -> FlowLog:
+    """One planner period of B trials, compiled: ``kernel(...).batch_flow(X0, XBAR, V, D)``.
+
+    See :meth:`Kernel.batch_flow` for the arrays. Keep the :class:`Kernel` of
+    :func:`kernel` when calling per period: this function regenerates the
+    source (sympy's cse, some tens of ms) to find it.
+
+    Examples
+    --------
+    >>> from mrverify.design import load_embedded
+    >>> from mrverify.loop.integrate import PlanningFlow
+    >>> design = load_embedded()
+    >>> low = CbfQp.from_design(design)
+    >>> seq = PlanningFlow(design.A, design.B, 0.001, 500).sequence(np.zeros(4), np.zeros(1))
+    >>> log = batch_flow(design, low, np.zeros((2, 4)), np.stack([seq, seq]), np.zeros((2, 1)))
+    >>> log.x.shape, log.stop.tolist(), int(log.code.max())
+    ((2, 500, 4), [500, 500], 0)
+    """
+    return kernel(design, low_level, integrator, substeps).batch_flow(X0, XBAR, V, D, steps=steps)
