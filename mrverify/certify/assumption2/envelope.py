@@ -4,14 +4,19 @@
 planner at rest at the equilibrium). A counterexample proved there lies in every
 envelope of the form ``|v| <= s v_max``, ``|theta| <= theta*`` (each contains 0), so
 no such envelope exists: :func:`equilibrium_witness` certifies that. When there is
-none, :func:`envelope` bisects the scaling of V and of the domain, each step decided
-by the same proofs (SOS or branch and bound) or refuted by a proved witness.
+none, :func:`envelope` bisects the scaling s of chosen x and v variables (each range
+shrunk by s towards its centre, the point of the range nearest 0), each step decided
+by the same proofs (SOS or branch and bound) or refuted by a proved witness
+(:func:`decide_step`). The scaled boxes are nested, so a proof at s covers every
+smaller s and a witness at s lies in every larger one.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
+import time
+from collections.abc import Callable, Iterable
 from fractions import Fraction
 
 import numpy as np
@@ -19,13 +24,14 @@ import scipy.linalg
 import sympy
 
 from mrverify.certify.assumption2.arbeval import Enclosure
-from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
+from mrverify.certify.assumption2.bnb import Budget, SearchResult, branch_and_bound, layout
 from mrverify.certify.assumption2.condition import Condition, Row
 from mrverify.certify.assumption2.propose import propose_witness
 from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.witness import Witness
 
-__all__ = ["decide", "envelope", "equilibrium_witness", "linear_margin", "restrict", "scaled"]
+__all__ = ["Bisection", "Step", "centre", "decide", "decide_step", "envelope", "equilibrium_witness",
+           "linear_margin", "restrict", "scaled", "scaled_box"]
 
 log = logging.getLogger(__name__)
 
@@ -52,10 +58,38 @@ def restrict(cond: Condition, bounds: dict[str, tuple[Fraction, Fraction]]) -> C
         dropped=cond.dropped + tuple(f"{s.name}={fixed[s]}" for s in fixed))
 
 
-def scaled(cond: Condition, s: Fraction, *, prefix: str) -> Condition:
-    """The variables starting with ``prefix`` (``"v_"``, ``"x_theta"``...) scaled by s about 0."""
-    return restrict(cond, {n: (lo * s, hi * s) for n, lo, hi in zip(cond.names, cond.lower, cond.upper, strict=True)
-                           if n.startswith(prefix if isinstance(prefix, str) else tuple(prefix))})
+def centre(lo: Fraction, hi: Fraction) -> Fraction:
+    """The point of [lo, hi] nearest 0: the centre the envelope's ranges shrink towards."""
+    return min(max(Fraction(0), lo), hi)
+
+
+def scaled_box(lo: Fraction, hi: Fraction, s: Fraction) -> tuple[Fraction, Fraction]:
+    """``[c + s (lo - c), c + s (hi - c)]`` with c = :func:`centre` (``s lo, s hi`` when 0 is inside)."""
+    c = centre(lo, hi)
+    return c + s * (lo - c), c + s * (hi - c)
+
+
+def _names(cond: Condition, prefix: str | Iterable[str]) -> list[str]:
+    pre = (prefix,) if isinstance(prefix, str) else tuple(prefix)
+    return [n for n in cond.names if n.startswith(pre)]
+
+
+def scaled(cond: Condition, s: Fraction, *, prefix: str | Iterable[str] = (), names: Iterable[str] = ()) -> Condition:
+    """The variables named (or starting with ``prefix``: ``"v_"``, ``("x_", "v_")``) scaled by s.
+
+    Each range shrinks towards its :func:`centre`; at s = 0 the variables are substituted
+    by their centres and removed (:func:`restrict`), for s > 0 they are kept, so the
+    condition has the same variables as ``cond``.
+    """
+    chosen = set(_names(cond, prefix) if prefix else ()) | set(names)
+    bounds = {n: scaled_box(lo, hi, Fraction(s)) for n, lo, hi in zip(cond.names, cond.lower, cond.upper, strict=True)
+              if n in chosen}
+    if s == 0:
+        return restrict(cond, bounds)
+    lo = tuple(bounds.get(n, (a, b))[0] for n, a, b in zip(cond.names, cond.lower, cond.upper, strict=True))
+    hi = tuple(bounds.get(n, (a, b))[1] for n, a, b in zip(cond.names, cond.lower, cond.upper, strict=True))
+    domain = {**cond.domain, **bounds}
+    return dataclasses.replace(cond, lower=lo, upper=hi, domain=domain)
 
 
 def equilibrium_witness(cond: Condition) -> Witness | None:
@@ -78,37 +112,112 @@ def linear_margin(design) -> float:
     return float(np.max(scipy.linalg.eigh(N.T @ (Q @ A + A.T @ Q) @ N, N.T @ Q @ N, eigvals_only=True)))
 
 
+@dataclasses.dataclass(frozen=True)
+class Step:
+    """One decided condition: its status and the evidence the status rests on.
+
+    ``status`` is ``"proved"`` (``sos`` or a closed ``tree`` in ``search``), ``"failed"``
+    (``witness``, in the condition's variables) or ``"inconclusive"``.
+    """
+
+    s: Fraction
+    status: str
+    method: str
+    seconds: float
+    sos: dict | None = None
+    search: SearchResult | None = None
+    witness: Witness | None = None
+
+
+def decide_step(cond: Condition, budget: Budget, *, s: Fraction = Fraction(1), workers: int = 1,
+                dask: str | None = None) -> Step:
+    """Decide ``cond``: a proved witness (float search, then arb), else SOS, else branch and bound."""
+    start = time.perf_counter()
+    enc = Enclosure(cond.symbols, layout(cond))
+    found = next((p.witness for p in propose_witness(cond, enc) if p.witness is not None), None)
+    if found is not None:
+        return Step(s, "failed", f"{found.kind} witness", time.perf_counter() - start, witness=found)
+    sos, _ = sos_certificate(cond)
+    if sos is not None:
+        return Step(s, "proved", "sum of squares", time.perf_counter() - start, sos=sos)
+    res = branch_and_bound(cond, budget, workers=workers, dask=dask)
+    secs = time.perf_counter() - start
+    if res.witness is not None:
+        return Step(s, "failed", f"{res.witness.kind} witness (branch and bound)", secs, witness=res.witness)
+    leaves = sum(v for k, v in res.counts.items() if k != "split")
+    if res.counts["open"] == 0:
+        return Step(s, "proved", f"branch and bound ({leaves} leaves closed)", secs, search=res)
+    return Step(s, "inconclusive", f"branch and bound: {res.counts['open']} of {leaves} leaves open", secs,
+                search=res)
+
+
 def decide(cond: Condition, budget: Budget) -> str:
     """``"proved"``, ``"failed"`` or ``"inconclusive"`` for one condition (each status proved)."""
-    enc = Enclosure(cond.symbols, layout(cond))
-    if any(p.witness is not None for p in propose_witness(cond, enc)):
-        return "failed"
-    if sos_certificate(cond)[0] is not None:
-        return "proved"
-    res = branch_and_bound(cond, budget)
-    if res.witness is not None:
-        return "failed"
-    return "proved" if res.counts["open"] == 0 else "inconclusive"
+    return decide_step(cond, budget).status
 
 
 _STEP_BUDGET = Budget(boxes=20_000, seconds=20)
 
 
-def envelope(cond: Condition, *, prefix: str, steps: int = 6, budget: Budget = _STEP_BUDGET):
-    """Largest scaling s in [0, 1] (to ``1/2**steps``) of the ``prefix`` variables with Assumption 2 proved.
+@dataclasses.dataclass(frozen=True)
+class Bisection:
+    """The outcome of :func:`envelope`.
 
-    Returns ``(s_proved, s_failed)``: proved at ``s_proved`` (0 when not even there), failed or
-    not proved at ``s_failed``; ``(None, 0)`` when it fails with those variables at 0.
+    ``proved``: the step at the largest scaling proved (None when none is);
+    ``above``: the step at the least scaling not proved above it (None when s = 1 is proved);
+    ``steps``: every step in the order decided.
     """
-    if decide(scaled(cond, Fraction(0), prefix=prefix), budget) != "proved":
-        return None, Fraction(0)
-    lo, hi = Fraction(0), Fraction(1)
-    if decide(cond, budget) == "proved":
-        return hi, None
+
+    names: tuple[str, ...]
+    proved: Step | None
+    above: Step | None
+    steps: tuple[Step, ...]
+
+
+def envelope(cond: Condition, *, prefix: str | Iterable[str] = (), names: Iterable[str] = (), steps: int = 6,
+             budget: Budget = _STEP_BUDGET, seconds: float = 60.0, workers: int = 1, dask: str | None = None,
+             progress: Callable[[Step], None] | None = None) -> Bisection:
+    """Bisect the scaling s in [0, 1] (to ``1/2**steps``) of the chosen variables with Assumption 2 proved.
+
+    First s = 0 (the chosen variables at their centres): a witness there refutes every
+    envelope of this form (``proved = None``, ``above`` the failed step at 0); not proved
+    there, the bisection stops (``above`` that step). Then s = 1, then the bisection. It
+    also stops when fewer than ``budget.seconds`` of the ``seconds`` allowed are left, so
+    the resolution may be coarser than ``1/2**steps``.
+    """
+    chosen = tuple(dict.fromkeys(list(_names(cond, prefix) if prefix else []) + list(names)))
+    start = time.perf_counter()
+    done: list[Step] = []
+
+    def run(s: Fraction) -> Step:
+        left = max(1.0, seconds - (time.perf_counter() - start))
+        bud = dataclasses.replace(budget, seconds=min(budget.seconds, left))
+        step = decide_step(scaled(cond, s, names=chosen), bud, s=s, workers=workers, dask=dask)
+        log.info("envelope: s = %s: %s (%s, %.1f s)", s, step.status, step.method, step.seconds)
+        done.append(step)
+        if progress is not None:
+            progress(step)
+        return step
+
+    def result(proved: Step | None, above: Step | None) -> Bisection:
+        return Bisection(chosen, proved, above, tuple(done))
+
+    rest = run(Fraction(0))
+    if rest.status != "proved":
+        return result(None, rest)
+    full = run(Fraction(1))
+    if full.status == "proved":
+        return result(full, None)
+    lo, hi = None, full
+    lo_s, hi_s = Fraction(0), Fraction(1)
     for _ in range(steps):
-        mid = (lo + hi) / 2
-        if decide(scaled(cond, mid, prefix=prefix), budget) == "proved":
-            lo = mid
+        if seconds - (time.perf_counter() - start) < budget.seconds:
+            log.info("envelope: time budget (%.0f s) reached; resolution %s", seconds, hi_s - lo_s)
+            break
+        mid = (lo_s + hi_s) / 2
+        step = run(mid)
+        if step.status == "proved":
+            lo, lo_s = step, mid
         else:
-            hi = mid
-    return lo, hi
+            hi, hi_s = step, mid
+    return result(lo, hi)
