@@ -28,6 +28,7 @@ REGISTRY: dict[str, str] = {
     "sampled_data": "sampled_data",
     "theorem_1": "derived",
     "theorem_1_sampled_data": "derived",
+    "assumption_2_envelope": "assumption_2_envelope",     # only with certify --envelope
 }
 _OPTIONAL = ("assumption_2", "sampled_data")
 

@@ -1,0 +1,167 @@
+"""Checker of the ``assumption_2_envelope`` claim (SPEC.md, section assumption_2_envelope).
+
+The condition is re-derived from the design (:mod:`mrverify.check.assumption2_derive`)
+and compared with the stated one. The scaling is applied here, in exact rationals: each
+scaled variable's range [lo, hi] of D or V becomes [c + s (lo - c), c + s (hi - c)], c the
+point of [lo, hi] nearest 0. Then, with the checker's own functions of ``assumption_2``:
+
+* ``proved``: the proof at s_proved (0 < s_proved <= 1) verifies for the scaled condition: its
+  root box contains D_s x (box of S_e) x V_s and its tree has every leaf closed and verified,
+  or its SOS identity verifies with the scaled box constraints; below 1, s_failed lies in
+  (s_proved, 1], and a witness there, if given, is proved within D_{s_failed} x V_{s_failed};
+* ``failed``: s_failed = 0 and the witness is proved with every scaled variable at its centre;
+* ``inconclusive``: a ``remaining`` text, no proof, and a witness (if any) proved at s_failed > 0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from fractions import Fraction
+
+import sympy
+
+from mrverify.check.assumption2_condition import condition_problem
+from mrverify.check.assumption2_derive import Derived, derive
+from mrverify.check.assumption2_leaves import (
+    Evaluator,
+    check_point,
+    check_segment,
+    root_problem,
+    walk_tree,
+)
+from mrverify.check.assumption2_sos import check_sos
+from mrverify.check.verdict import Verdict
+
+__all__ = ["check", "scale", "verify"]
+
+
+def _centre(lo: Fraction, hi: Fraction) -> Fraction:
+    return min(max(Fraction(0), lo), hi)
+
+
+def scale(der: Derived, names: list[str], s: Fraction) -> Derived:
+    """``der`` with the named x and v ranges shrunk by s towards their centres (exactly)."""
+    lower, upper = list(der.lower), list(der.upper)
+    for n in names:
+        i = der.names.index(n)
+        c = _centre(lower[i], upper[i])
+        lower[i], upper[i] = c + s * (lower[i] - c), c + s * (upper[i] - c)
+    return dataclasses.replace(der, lower=tuple(lower), upper=tuple(upper))
+
+
+def _q(x: Fraction) -> str:
+    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+
+
+def _opt(s) -> Fraction | None:
+    return None if s is None else Fraction(s)
+
+
+def _witness_problem(der: Derived, witness: dict) -> str | None:
+    ev, domain = Evaluator(der), list(zip(der.lower, der.upper, strict=True))
+    if witness["kind"] == "point":
+        return check_point(ev, [Fraction(q) for q in witness["z"]], domain)
+    return check_segment(ev, [Fraction(q) for q in witness["z0"]], [Fraction(q) for q in witness["z1"]],
+                         witness["row"], int(witness["pieces"]), domain)
+
+
+def _proof_problem(der: Derived, proof: dict, design, workers: int) -> tuple[str | None, str]:
+    root = [(Fraction(lo), Fraction(hi)) for lo, hi in proof["box"]]
+    why = root_problem(der, root)
+    if why:
+        return f"proof.box: {why}", ""
+    said = []
+    if "tree" in proof:
+        why, leaves, opened = walk_tree(Evaluator(der), proof["tree"], root, workers=workers, design=design)
+        if why:
+            return f"proof.tree: {why}", ""
+        if opened:
+            return f"proof.tree: {opened} leaves are open", ""
+        said.append(f"{leaves} leaves verified; they cover the scaled domain")
+    if "sos" in proof:
+        why = check_sos(der, proof["sos"])
+        if why:
+            return f"proof.sos: {why}", ""
+        said.append("the SOS identity and Gram matrices verified exactly")
+    if not said:
+        return "proof needs a tree or an SOS certificate", ""
+    return None, "; ".join(said)
+
+
+def _scaled_names(ev: dict, der: Derived) -> tuple[str | None, list[str]]:
+    names = list(ev["scaled"])
+    if not names or len(set(names)) != len(names):
+        return "scaled must name distinct variables", names
+    for n in names:
+        if n not in der.names or n[0] not in "xv":
+            return f"scaled: {n!r} is not an x or v variable of the condition", names
+    centres = [_q(_centre(der.lower[der.names.index(n)], der.upper[der.names.index(n)])) for n in names]
+    if [_q(Fraction(c)) for c in ev["centre"]] != centres:
+        return f"centre {ev['centre']} is not the points nearest 0 of the ranges ({centres})", names
+    return None, names
+
+
+def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
+    """``(ok, message)`` for an ``assumption_2_envelope`` claim against ``design``."""
+    status, ev = claim.get("status"), claim.get("evidence", {})
+    if status == "inconclusive" and not ev:
+        return bool(claim.get("remaining")), "inconclusive with no evidence"
+    if "condition" not in ev:
+        return False, f"a {status} claim needs evidence.condition"
+    try:
+        der = derive(design)
+    except (ValueError, ZeroDivisionError, TypeError) as exc:
+        return False, f"the checker cannot re-derive the condition: {exc}"
+    why = condition_problem(ev["condition"], der)
+    if why:
+        return False, why
+    why, names = _scaled_names(ev, der)
+    if why:
+        return False, why
+    s_p, s_f, witness, proof = _opt(ev["s_proved"]), _opt(ev["s_failed"]), ev["witness"], ev.get("proof")
+    if status == "proved":
+        if s_p is None or not 0 < s_p <= 1 or proof is None:
+            return False, "proved needs 0 < s_proved <= 1 and its proof"
+        if s_p == 1 and (s_f is not None or witness is not None):
+            return False, "s_proved = 1 leaves no s_failed and no witness"
+        if s_p < 1 and (s_f is None or not s_p < s_f <= 1):
+            return False, "s_failed must lie in (s_proved, 1]"
+    elif proof is not None or ev.get("ranges") is not None or s_p is not None:
+        return False, f"a {status} claim carries no s_proved, ranges or proof"
+    elif status == "failed" and (s_f != 0 or witness is None):
+        return False, "failed needs s_failed = 0 and a witness there (the scaled variables at their centres)"
+    elif status == "inconclusive" and witness is not None and not (s_f is not None and 0 < s_f <= 1):
+        return False, "a witness of an inconclusive claim must be at 0 < s_failed <= 1"
+    said = []
+    if proof is not None:
+        scaled = scale(der, names, s_p)
+        want = {n: [_q(scaled.lower[der.names.index(n)]), _q(scaled.upper[der.names.index(n)])] for n in names}
+        got = {n: [_q(Fraction(a)), _q(Fraction(b))] for n, (a, b) in ev["ranges"].items()}
+        if got != want:
+            return False, f"ranges {ev['ranges']} are not the ranges at s_proved = {_q(s_p)} ({want})"
+        why, msg = _proof_problem(scaled, proof, design, workers)
+        if why:
+            return False, f"at s_proved = {_q(s_p)}: {why}"
+        said.append(f"at s = {_q(s_p)}: {msg}")
+    if witness is not None:
+        why = _witness_problem(scale(der, names, s_f), witness)
+        if why:
+            return False, f"witness ({witness['kind']}) at s_failed = {_q(s_f)}: {why}"
+        said.append(f"at s = {_q(s_f)}: {witness['kind']} witness verified (the QP is infeasible there)")
+    if status == "inconclusive":
+        if not claim.get("remaining"):
+            return False, "inconclusive needs a remaining text"
+        said.append("not proved: " + claim["remaining"][:80])
+    return True, "; ".join(said)
+
+
+def verify(claim: dict, ctx) -> Verdict:
+    """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
+    start = time.perf_counter()
+    try:
+        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1))
+    except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
+        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
+    status = claim.get("status", "inconclusive")
+    return Verdict(ok, status if ok else "inconclusive", msg, time.perf_counter() - start)
