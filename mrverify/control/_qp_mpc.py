@@ -62,8 +62,8 @@ from scipy import sparse
 from mrverify.control.mpc_sets import MpcSets
 from mrverify.errors import SolverError, SolverStatus
 
-__all__ = ["CONVENTIONS", "ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpSolution",
-           "build_cvxpy_problem", "check_convention", "make_qp", "project_onto_polytope"]
+__all__ = ["CONVENTIONS", "ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpData", "QpSolution",
+           "assemble_qp", "build_cvxpy_problem", "check_convention", "make_qp", "project_onto_polytope"]
 
 BACKENDS = ("clarabel", "cvxpy")
 CONVENTIONS = ("paper", "published")
@@ -143,8 +143,10 @@ class MpcWeights:
 class QpSolution:
     """One solve: ``x`` (N + 1, n) and ``v`` (N + 1, d) only when ``ok``.
 
-    ``solve_time``: seconds of the data update and solve (direct Clarabel), or
-    the solver time cvxpy reports (without its canonicalisation).
+    ``solve_time``: seconds of the data update and solve (direct Clarabel, DAQP),
+    or the solver time cvxpy reports (without its canonicalisation). ``solver``
+    names the solver whose result this is (``"clarabel"``, ``"daqp"``,
+    ``"cvxpy"``); ``note`` says why another solver's answer was not used.
     """
 
     status: str
@@ -153,51 +155,86 @@ class QpSolution:
     v: np.ndarray | None
     objective: float
     solve_time: float
+    solver: str = "clarabel"
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class QpData:
+    """The FTOCP's matrices, assembled once (the one copy both direct backends read).
+
+    ``min 0.5 z' P z + q' z + const`` subject to ``A[:n_eq] z = b[:n_eq]`` and
+    ``A[n_eq:] z <= b[n_eq:]``, ``z = [x_0..x_N, v_0..v_N]``; ``P`` is the full
+    symmetric matrix (sparse CSC). The state ``x`` enters ``b[:n]`` only (``x_0 = x``),
+    and :attr:`b` holds zeros there.
+    """
+
+    P: sparse.csc_matrix
+    q: np.ndarray
+    A: sparse.csc_matrix
+    b: np.ndarray
+    n_eq: int
+    const: float
+    shape: tuple[int, int, int]  # (N + 1, n, d)
+
+
+def assemble_qp(sets: MpcSets, weights: MpcWeights) -> QpData:
+    """The sparse ``P, q, A, b`` of the FTOCP (module docstring) for ``sets`` and ``weights``."""
+    s, w = sets, weights
+    n, d, N1 = s.n, s.d, s.horizon + 1
+    nx = N1 * n
+    I_N1 = sparse.identity(N1, format="csc")
+    last = sparse.csc_matrix(([1.0], ([N1 - 1], [N1 - 1])), shape=(N1, N1))
+    stage = np.zeros(N1)
+    stage[list(w.stage_steps(s.horizon))] = 1.0
+    Px = sparse.kron(sparse.diags(stage), w.Q) + sparse.kron(last, w.Q_F)
+    # input term sum_k ||v_k + Kc x_k||_R, Kc = K (applied input) or 0 (v alone)
+    Kc = s.K if w.charges_applied_input() else np.zeros_like(s.K)
+    RK = w.R @ Kc
+    P = 2.0 * sparse.bmat([[Px + sparse.kron(I_N1, Kc.T @ RK), sparse.kron(I_N1, RK.T)],
+                           [sparse.kron(I_N1, RK), sparse.kron(I_N1, w.R)]])
+    qx = np.kron(stage, w.Q @ w.goal)
+    qx[-n:] += w.Q_F @ w.goal
+    q = np.concatenate([-2.0 * qx, np.zeros(N1 * d)])
+    const = float(stage.sum() * w.goal @ w.Q @ w.goal + w.goal @ w.Q_F @ w.goal)
+    sub = sparse.eye(N1, N1, k=-1, format="csc")
+    Aeq = sparse.hstack([sparse.kron(I_N1, sparse.identity(n)) - sparse.kron(sub, s.A_K),
+                         -sparse.kron(sub, s.B_K)])
+    GK = s.input_rows @ s.K
+    blocks = [sparse.hstack([sparse.kron(I_N1, s.state_rows),
+                             sparse.csc_matrix((N1 * s.state_rows.shape[0], N1 * d))]),
+              sparse.hstack([sparse.kron(I_N1, GK), sparse.kron(I_N1, s.input_rows)])]
+    rhs = [s.state_rhs.ravel(), s.input_rhs.ravel()]
+    if s.terminal_rows is not None:
+        m_f = s.terminal_rows.shape[0]
+        blocks.append(sparse.hstack([sparse.csc_matrix((m_f, nx - n)), s.terminal_rows,
+                                     sparse.csc_matrix((m_f, N1 * d))]))
+        rhs.append(s.terminal_rhs)
+    A = sparse.vstack([Aeq, *blocks], format="csc")
+    b = np.concatenate([np.zeros(nx)] + rhs)
+    for arr in (q, b):
+        arr.flags.writeable = False
+    return QpData(sparse.csc_matrix(P), q, A, b, nx, const, (N1, n, d))
 
 
 class ClarabelMpcQp:
     """The FTOCP assembled once as a sparse QP and solved by Clarabel directly."""
 
-    def __init__(self, sets: MpcSets, weights: MpcWeights, *, settings: dict | None = None):
-        s, w = sets, weights
-        n, d, N1 = s.n, s.d, s.horizon + 1
-        self._shape = (N1, n, d)
-        nx = N1 * n
-        I_N1 = sparse.identity(N1, format="csc")
-        last = sparse.csc_matrix(([1.0], ([N1 - 1], [N1 - 1])), shape=(N1, N1))
-        stage = np.zeros(N1)
-        stage[list(w.stage_steps(s.horizon))] = 1.0
-        Px = sparse.kron(sparse.diags(stage), w.Q) + sparse.kron(last, w.Q_F)
-        # input term sum_k ||v_k + Kc x_k||_R, Kc = K (applied input) or 0 (v alone)
-        Kc = s.K if w.charges_applied_input() else np.zeros_like(s.K)
-        RK = w.R @ Kc
-        P = 2.0 * sparse.bmat([[Px + sparse.kron(I_N1, Kc.T @ RK), sparse.kron(I_N1, RK.T)],
-                               [sparse.kron(I_N1, RK), sparse.kron(I_N1, w.R)]])
-        qx = np.kron(stage, w.Q @ w.goal)
-        qx[-n:] += w.Q_F @ w.goal
-        self._q = np.concatenate([-2.0 * qx, np.zeros(N1 * d)])
-        self._const = float(stage.sum() * w.goal @ w.Q @ w.goal + w.goal @ w.Q_F @ w.goal)
-        sub = sparse.eye(N1, N1, k=-1, format="csc")
-        Aeq = sparse.hstack([sparse.kron(I_N1, sparse.identity(n)) - sparse.kron(sub, s.A_K),
-                             -sparse.kron(sub, s.B_K)])
-        GK = s.input_rows @ s.K
-        blocks = [sparse.hstack([sparse.kron(I_N1, s.state_rows),
-                                 sparse.csc_matrix((N1 * s.state_rows.shape[0], N1 * d))]),
-                  sparse.hstack([sparse.kron(I_N1, GK), sparse.kron(I_N1, s.input_rows)])]
-        rhs = [s.state_rhs.ravel(), s.input_rhs.ravel()]
-        if s.terminal_rows is not None:
-            m_f = s.terminal_rows.shape[0]
-            Tx = sparse.hstack([sparse.csc_matrix((m_f, nx - n)), s.terminal_rows,
-                                sparse.csc_matrix((m_f, N1 * d))])
-            blocks.append(Tx)
-            rhs.append(s.terminal_rhs)
-        Ain = sparse.vstack(blocks)
-        self._P = sparse.triu(P, format="csc")
-        self._A = sparse.vstack([Aeq, Ain], format="csc")
-        self._b = np.concatenate([np.zeros(nx)] + rhs)
+    solver = "clarabel"
+
+    def __init__(self, sets: MpcSets, weights: MpcWeights, *, settings: dict | None = None,
+                 data: QpData | None = None):
+        self.data = data = assemble_qp(sets, weights) if data is None else data
+        self._shape = data.shape
+        nx = data.n_eq
+        self._P = sparse.triu(data.P, format="csc")
+        self._q = np.array(data.q)
+        self._const = data.const
+        self._A = data.A
+        self._b = np.array(data.b)
         self._cones = [clarabel.ZeroConeT(nx)]
-        if Ain.shape[0]:
-            self._cones.append(clarabel.NonnegativeConeT(Ain.shape[0]))
+        if data.A.shape[0] > nx:
+            self._cones.append(clarabel.NonnegativeConeT(data.A.shape[0] - nx))
         self._settings = clarabel.DefaultSettings()
         self._settings.verbose = False
         self._settings.presolve_enable = False
@@ -215,7 +252,7 @@ class ClarabelMpcQp:
     @property
     def size(self) -> tuple[int, int, int]:
         """(variables, equality rows, inequality rows)."""
-        nx = self._shape[0] * self._shape[1]
+        nx = self.data.n_eq
         return self._A.shape[1], nx, self._A.shape[0] - nx
 
     def solve(self, x0: np.ndarray) -> QpSolution:
@@ -282,6 +319,8 @@ def build_cvxpy_problem(sets: MpcSets, weights: MpcWeights
 class CvxpyMpcQp:
     """The FTOCP as a cvxpy problem built once (``x0`` a parameter), Clarabel inside."""
 
+    solver = "cvxpy"
+
     def __init__(self, sets: MpcSets, weights: MpcWeights):
         self._problem, self._x0, self._x, self._v = build_cvxpy_problem(sets, weights)
         if not self._problem.is_dpp():
@@ -297,13 +336,14 @@ def solve_cvxpy(problem: cp.Problem, x: cp.Variable, v: cp.Variable) -> QpSoluti
     try:
         problem.solve(solver=cp.CLARABEL)
     except cp.SolverError as exc:
-        return QpSolution(f"solver_error: {exc}", False, None, None, float("nan"), float("nan"))
+        return QpSolution(f"solver_error: {exc}", False, None, None, float("nan"), float("nan"),
+                          "cvxpy")
     stats = problem.solver_stats
     t = float(stats.solve_time) if stats is not None and stats.solve_time is not None else float("nan")
     if not SolverStatus.parse(problem.status).ok:
-        return QpSolution(str(problem.status), False, None, None, float("nan"), t)
+        return QpSolution(str(problem.status), False, None, None, float("nan"), t, "cvxpy")
     return QpSolution(str(problem.status), True, np.array(x.value), np.array(v.value),
-                      float(problem.value), t)
+                      float(problem.value), t, "cvxpy")
 
 
 def make_qp(backend: str, sets: MpcSets, weights: MpcWeights) -> ClarabelMpcQp | CvxpyMpcQp:

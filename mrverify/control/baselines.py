@@ -81,7 +81,7 @@ class LinearMpc:
     def from_design(cls, design: Any, *, rate_hz: float, horizon: int,
                     tightening: bool | str = True, prestabilised: bool = True,
                     sets: Any = None, backend: str = "clarabel",
-                    weights: str = "per-time") -> LinearMpc:
+                    weights: str = "per-time", solver: str = "auto") -> LinearMpc:
         """Linear MPC of ``design`` at ``rate_hz`` with ``horizon`` steps.
 
         Parameters
@@ -103,6 +103,8 @@ class LinearMpc:
         sets : optional
             Precomputed sets at this period and horizon (skips ``compute_sets``).
         backend : {"clarabel", "cvxpy"}
+        solver : {"auto", "clarabel", "daqp"}
+            The QP solver with the direct backend (see :class:`TubeMpc`).
         weights : {"per-time", "per-step"}
             Stage weights scaled by the period ratio (default, as the CLI's), or as
             given at every step (see :func:`~mrverify.control.mpc_sets.stage_weights`).
@@ -120,7 +122,7 @@ class LinearMpc:
         name = f"linear-mpc-{float(rate_hz):g}Hz"
         mpc = TubeMpc(sets, Q=Q, R=R, Q_F=design.Q_F, goal=design.goal,
                       period=period, backend=backend, convention=design.cost_convention,
-                      name=name)
+                      name=name, solver=solver)
         return cls(mpc, tightening=tightening)
 
     @property
@@ -134,6 +136,11 @@ class LinearMpc:
     @property
     def K(self) -> np.ndarray:
         return self._mpc.K
+
+    @property
+    def solver(self) -> str:
+        """The QP solver chosen (``"daqp"``, ``"clarabel"`` or ``"cvxpy"``)."""
+        return self._mpc.solver
 
     def plan(self, x: Any, t: float) -> PlanResult:
         """Plan from the measured state ``x`` at ``t``: ``v*_0 + K x*_0``."""
@@ -149,4 +156,4 @@ class LinearMpc:
 
     def __repr__(self) -> str:
         return (f"LinearMpc(T={self.period:g}, N={self.horizon}, tightening={self.tightening}, "
-                f"backend={self._mpc.backend!r})")
+                f"backend={self._mpc.backend!r}, solver={self._mpc.solver!r})")

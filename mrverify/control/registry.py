@@ -50,7 +50,7 @@ def planner_period(design: Any, rate_hz: float | None) -> float:
 
 def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
                      horizon: int | None = None, weights: str = "per-time",
-                     sampled_data_margin: float | None = None):
+                     sampled_data_margin: float | None = None, solver: str = "auto"):
     """(planner, low level or None, label) for the strategy ``name``.
 
     Parameters
@@ -65,17 +65,26 @@ def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
     weights : str
         Baselines' stage weights, ``"per-time"`` (default, as the library's
         baselines) or ``"per-step"``; see :func:`mrverify.control.mpc_sets.stage_weights`.
+    solver : {"auto", "clarabel", "daqp"}
+        The QP solver of the tube MPC and of the linear MPC
+        (:func:`mrverify.control.qp_dense.make_planner_qp`); ``"auto"`` is DAQP
+        when it is installed and the QP fits. The nonlinear MPC ignores it.
 
     Baselines use the tube of the design's planner period at the same times.
 
     Raises
     ------
     BadInput
-        On an unknown ``name`` or a rate that is not a whole multiple of the
-        low-level period.
+        On an unknown ``name`` or ``solver``, or a rate that is not a whole
+        multiple of the low-level period.
     UnsupportedDesign
-        When the strategy needs an optional dependency that is not installed.
+        When the strategy needs an optional dependency that is not installed
+        (casadi, or daqp for ``solver="daqp"``) or ``solver="daqp"`` does not fit the QP.
     """
+    from mrverify.control.qp_dense import SOLVERS
+
+    if solver not in SOLVERS:
+        raise BadInput(f"solver {solver!r}: expected one of {', '.join(SOLVERS)}")
     period = planner_period(design, rate_hz)
     N = design.horizon if horizon is None else horizon
     rate = f"{1 / period:g} Hz, N = {N}"
@@ -88,16 +97,17 @@ def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
         if sets.terminal_rows is None:
             logger.warning("proposed planner without a terminal constraint: X_F is %s (%s)",
                            sets.terminal_status, sets.terminal.reason)
-        return TubeMpc.from_design(design, sets), CbfQp.from_design(design, margin=sampled_data_margin), \
-            f"proposed ({rate})"
+        planner = _with_solver(lambda: TubeMpc.from_design(design, sets, solver=solver), solver)
+        return planner, CbfQp.from_design(design, margin=sampled_data_margin), f"proposed ({rate})"
     if name == "linear-mpc":
         from mrverify.control.baselines import LinearMpc
 
         # the tube E_j of the design's planner period, applied at the same times (a tube
         # rebuilt at a faster rate would add all of S_e_bar every step: see README)
-        return (LinearMpc.from_design(design, rate_hz=1 / period, horizon=N,
-                                      tightening="design-time", weights=weights), None,
-                f"linear MPC ({rate})")
+        planner = _with_solver(lambda: LinearMpc.from_design(
+            design, rate_hz=1 / period, horizon=N, tightening="design-time", weights=weights,
+            solver=solver), solver)
+        return planner, None, f"linear MPC ({rate})"
     if name == "nonlinear-mpc":
         from mrverify.control.baselines import NonlinearMpc
 
@@ -108,3 +118,18 @@ def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
             raise UnsupportedDesign("controller", f"nonlinear-mpc needs casadi ({exc})") from None
         return planner, None, f"nonlinear MPC ({rate})"
     raise BadInput(f"controller {name!r}: expected one of {', '.join(CONTROLLERS)}")
+
+
+def _with_solver(build, solver: str):
+    """``build()``; an explicit ``solver="daqp"`` that cannot be used is UnsupportedDesign."""
+    from mrverify.control.qp_dense import DaqpUnsuitable
+
+    try:
+        return build()
+    except ImportError as exc:
+        if solver != "daqp":
+            raise
+        raise UnsupportedDesign("solver", f"daqp needs the package (pip install "
+                                          f"'mrverify[fast]'): {exc}") from None
+    except DaqpUnsuitable as exc:
+        raise UnsupportedDesign("solver", f"daqp takes small well-conditioned QPs: {exc}") from None

@@ -46,8 +46,9 @@ leave ``V``; as Proposition 1 needs ``v in V``, a fallback input outside ``V``
 replaced by its Euclidean projection onto ``V`` and the note says so.
 
 Status strings are the solver's own: direct Clarabel ``"Solved"``,
-``"PrimalInfeasible"``, ...; the cvxpy backend ``"optimal"``, ``"infeasible"``, ...
-Test ``ok``, not the string.
+``"PrimalInfeasible"``, ...; DAQP ``"optimal"`` (every other DAQP outcome is
+handed to Clarabel, whose status is reported); the cvxpy backend ``"optimal"``,
+``"infeasible"``, ... Test ``ok``, not the string.
 
 ``reset()`` forgets the previous plan (call it between simulations).
 """
@@ -61,9 +62,10 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.control._qp_mpc import MpcWeights, QpSolution, make_qp, project_onto_polytope
+from mrverify.control._qp_mpc import MpcWeights, QpSolution, project_onto_polytope
 from mrverify.control.base import PlanResult
 from mrverify.control.mpc_sets import MpcSets, compute_mpc_sets
+from mrverify.control.qp_dense import make_planner_qp
 
 __all__ = ["TubeMpc"]
 
@@ -89,8 +91,15 @@ class TubeMpc:
     period : float
         Planner period ``T`` in seconds.
     backend : {"clarabel", "cvxpy"}
-        Direct Clarabel on matrices built once (default) or a cvxpy problem
-        built once with the state as a parameter.
+        The QP on matrices built once (default) or a cvxpy problem built once
+        with the state as a parameter (Clarabel through cvxpy).
+    solver : {"auto", "clarabel", "daqp"}
+        With the direct backend: the sparse QP on Clarabel, or the condensed QP
+        on DAQP with Clarabel whenever DAQP's answer is not used
+        (:mod:`mrverify.control.qp_dense`); ``"auto"`` (default) is DAQP when it
+        is installed and the QP fits. :attr:`solver` names the one chosen; a
+        plan's ``status`` is ``"optimal"`` with ``note`` ``"solver: daqp"`` when
+        DAQP produced it, Clarabel's own status otherwise.
     convention : {"paper", "published"}
         The cost (module docstring); :meth:`from_design` takes the design's.
     name : str
@@ -108,7 +117,8 @@ class TubeMpc:
     """
 
     def __init__(self, sets: Any, *, Q: Any, R: Any, Q_F: Any, goal: Any, period: float,
-                 backend: str = "clarabel", convention: str = "paper", name: str = "tube-mpc"):
+                 backend: str = "clarabel", convention: str = "paper", name: str = "tube-mpc",
+                 solver: str = "auto"):
         self.sets = MpcSets.coerce(sets)
         self.weights = MpcWeights.checked(Q, R, Q_F, goal, n=self.sets.n, d=self.sets.d,
                                           convention=convention)
@@ -118,11 +128,13 @@ class TubeMpc:
         self.period = period
         self.backend = backend
         self.name = name
-        self._qp = make_qp(backend, self.sets, self.weights)
+        self._qp = make_planner_qp(backend, solver, self.sets, self.weights)
+        self.solver = self._qp.solver
         self._last: _Plan | None = None
 
     @classmethod
-    def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel") -> TubeMpc:
+    def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel",
+                    solver: str = "auto") -> TubeMpc:
         """The planner of ``design`` at its planner period and horizon.
 
         ``sets`` defaults to ``mrverify.tube.sets_for_design.compute_sets(design)``; the
@@ -136,7 +148,7 @@ class TubeMpc:
                         design.name, sets.horizon, design.horizon)
         return cls(sets, Q=design.Q, R=design.R, Q_F=design.Q_F, goal=design.goal,
                    period=design.planner_period, backend=backend,
-                   convention=design.cost_convention)
+                   convention=design.cost_convention, solver=solver)
 
     @property
     def horizon(self) -> int:
@@ -147,11 +159,14 @@ class TubeMpc:
         return self.sets.K
 
     def reset(self) -> None:
-        """Forget the previous plan (used by the fallback)."""
+        """Forget the previous plan (used by the fallback) and the QP's warm start."""
         self._last = None
+        cold = getattr(self._qp, "cold", None)
+        if cold is not None:
+            cold()
 
     def solve(self, x: Any) -> QpSolution:
-        """Solve the FTOCP from ``x`` without touching the planner's state."""
+        """Solve the FTOCP from ``x`` without touching the planner's previous plan."""
         return self._qp.solve(self._state(x))
 
     def plan(self, x: Any, t: float) -> PlanResult:
@@ -163,9 +178,10 @@ class TubeMpc:
             return self._fallback(x, float(t), sol, start)
         self._last = _Plan(float(t), sol.v.copy())
         v = sol.v[0] + self.K @ sol.x[0]
+        note = "solver: daqp" if sol.solver == "daqp" else sol.note
         return PlanResult(v=v, xbar=x.copy(), status=sol.status, ok=True,
                           solve_time=sol.solve_time, wall_time=time.perf_counter() - start,
-                          predicted=sol.x)
+                          predicted=sol.x, note=note)
 
     def rollout(self, x: Any, v_bar: np.ndarray) -> np.ndarray:
         """Nominal states ``x_{k+1} = A_K x_k + B_K v_bar_k`` from ``x``, shape (N + 1, n)."""
@@ -212,4 +228,4 @@ class TubeMpc:
 
     def __repr__(self) -> str:
         return (f"TubeMpc(name={self.name!r}, T={self.period:g}, N={self.horizon}, "
-                f"backend={self.backend!r}, cost={self.weights.convention!r}, {self.sets!r})")
+                f"backend={self.backend!r}, solver={self.solver!r}, cost={self.weights.convention!r}, {self.sets!r})")

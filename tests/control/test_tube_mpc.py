@@ -91,7 +91,7 @@ def test_goal_is_an_equilibrium(name, backend):
 @pytest.mark.parametrize("name", ["example1", "example2"])
 def test_first_plan_feasible_and_tightened(name):
     d = load_design(EXAMPLES / f"{name}.toml")
-    mpc = TubeMpc.from_design(d, box_tube_sets(d))
+    mpc = TubeMpc.from_design(d, box_tube_sets(d), solver="clarabel")
     x0 = np.array([-1.0, 0.0, 0.0, 0.0])
     r = mpc.plan(x0, 0.0)
     assert r.ok and r.status == "Solved"

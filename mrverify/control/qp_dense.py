@@ -1,0 +1,319 @@
+"""The FTOCP condensed to a small dense QP in the inputs, solved by DAQP.
+
+The equality constraints of :func:`~mrverify.control._qp_mpc.assemble_qp`
+(``x_0 = x``, ``x_{k+1} = A_K x_k + B_K v_k``) are eliminated with the
+prediction matrices, built once::
+
+    z = [x_0..x_N, v_0..v_N] = M V + C x,     M = [S_u; I],  C = [S_x; 0],
+
+so the variables are the ``(N + 1) d`` inputs ``V`` alone (the tube MPC here has
+no free ``x_bar_0``: the paper resets ``x_bar^+ = x^+``). With ``P, q, A_in, b_in``
+of the sparse QP, the condensed problem is
+
+    min 0.5 V' H V + (F x + f_0)' V     s.t.  G V <= b_in - E x,
+    H = M' P M,  F = M' P C,  f_0 = M' q,  G = A_in M,  E = A_in C,
+
+where ``H`` and ``G`` are constant and only the linear term and the bounds move
+with ``x(t_k)``. DAQP (Arnström, Bemporad & Axehill, a dual active-set solver
+for small dense QPs) is set up once; a solve passes the two vectors.
+
+Rows of ``G`` that are zero (the state rows at ``k = 0``, which involve
+``x_0 = x`` only) are not given to DAQP; the other rows are scaled to unit
+norm so that DAQP's absolute tolerances mean the same for every row.
+
+Soundness
+---------
+DAQP proposes; the answer is used only when
+
+* its exit flag is 1 (optimal), and
+* the plan ``z = M V + C x`` rebuilt from it satisfies every constraint of the
+  *sparse* QP, equalities and inequalities, to ``1e-9`` scaled
+  (``|row| <= 1e-9 (1 + |b_i| + |A_i| |z|)``, see :func:`plan_violation`).
+
+Anything else (infeasible, iteration limit, a plan that fails the recheck)
+is handed to the Clarabel solve of the same sparse QP, whose status is
+reported as the Clarabel backend reports it; the ``note`` says why DAQP's
+answer was not used. So every infeasible start gets Clarabel's status.
+
+Warm start
+----------
+DAQP keeps the working set of its last solve, and starts the next from it
+when ``warm=True``. A solve from another working set ends at the same optimum
+(the QP is strictly convex) but may differ in the last bits, so
+:meth:`DenseMpcQp.cold` forgets it: the planner calls it on ``reset()`` so that
+a simulation's result does not depend on what the planner solved before.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from typing import Any
+
+import numpy as np
+
+from mrverify.control._qp_mpc import (
+    ClarabelMpcQp,
+    CvxpyMpcQp,
+    MpcWeights,
+    QpData,
+    QpSolution,
+    assemble_qp,
+    make_qp,
+)
+from mrverify.control.mpc_sets import MpcSets
+
+__all__ = ["FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "SOLVERS", "DaqpUnsuitable", "DenseMpcQp",
+           "daqp_installed", "dense_fit", "make_planner_qp", "plan_violation"]
+
+logger = logging.getLogger(__name__)
+
+#: Largest condensed problem "auto" gives to DAQP (inputs, inequality rows).
+MAX_VARIABLES = 400
+MAX_CONSTRAINTS = 4000
+#: Scaled violation above which a DAQP plan is not used.
+FEASIBILITY_TOL = 1e-9
+#: Largest condition number of H accepted for the dense solve.
+MAX_CONDITION = 1e10
+_DAQP_OPTIMAL = 1
+_DAQP_FLAGS = {2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+               -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial active set"}
+
+
+class DaqpUnsuitable(ValueError):
+    """The condensed QP does not suit DAQP (size, conditioning or setup); Clarabel takes it."""
+
+
+def daqp_installed() -> bool:
+    """True when the ``daqp`` package can be imported (extra ``fast``)."""
+    try:
+        import daqp  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _prediction(data: QpData, A_K: np.ndarray, B_K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``M`` (nz, nV) and ``C`` (nz, n) with ``z = M V + C x`` (module docstring)."""
+    N1, n, d = data.shape
+    nV = N1 * d
+    Sx = np.zeros((N1 * n, n))
+    Su = np.zeros((N1 * n, nV))
+    Sx[:n] = np.eye(n)
+    for k in range(1, N1):
+        rows, prev = slice(k * n, (k + 1) * n), slice((k - 1) * n, k * n)
+        Sx[rows] = A_K @ Sx[prev]
+        Su[rows] = A_K @ Su[prev]
+        Su[rows, (k - 1) * d:k * d] += B_K
+    M = np.vstack([Su, np.eye(nV)])
+    C = np.vstack([Sx, np.zeros((nV, n))])
+    return M, C
+
+
+def plan_violation(A: np.ndarray, b: np.ndarray, n_eq: int, z: np.ndarray) -> float:
+    """Largest scaled violation of ``A[:n_eq] z = b[:n_eq]``, ``A[n_eq:] z <= b[n_eq:]``.
+
+    Each row's residual is divided by ``1 + |b_i| + |A_i| |z|``.
+
+    Examples
+    --------
+    >>> A = np.array([[1.0, 0.0], [0.0, 1.0]])
+    >>> plan_violation(A, np.array([1.0, 0.5]), 1, np.array([1.0, 1.5]))
+    0.4
+    """
+    r = A @ z - b
+    scale = 1.0 + np.abs(b) + np.abs(A) @ np.abs(z)
+    viol = np.concatenate([np.abs(r[:n_eq]), np.maximum(r[n_eq:], 0.0)]) / scale
+    return float(viol.max()) if viol.size else 0.0
+
+
+def dense_fit(data: QpData, sets: MpcSets) -> tuple[bool, str]:
+    """Whether the condensed QP suits DAQP, and why not.
+
+    It must have at most :data:`MAX_VARIABLES` inputs and :data:`MAX_CONSTRAINTS`
+    inequality rows, at least one of them on the inputs, and a positive definite ``H`` with condition number at
+    most :data:`MAX_CONDITION` (a singular ``H``, ``R`` only semidefinite, would
+    need DAQP's proximal regularisation, which solves a nearby problem).
+    """
+    N1, n, d = data.shape
+    m = data.A.shape[0] - data.n_eq
+    if N1 * d > MAX_VARIABLES:
+        return False, f"{N1 * d} inputs > {MAX_VARIABLES}"
+    if m > MAX_CONSTRAINTS:
+        return False, f"{m} inequality rows > {MAX_CONSTRAINTS}"
+    M, _ = _prediction(data, sets.A_K, sets.B_K)
+    G = data.A[data.n_eq:] @ M
+    if not np.any(G):
+        return False, "no inequality row involves the inputs"
+    H = M.T @ (data.P @ M)
+    lam = np.linalg.eigvalsh(0.5 * (H + H.T))
+    if not np.all(np.isfinite(lam)) or lam[0] <= lam[-1] / MAX_CONDITION:
+        return False, f"H not positive definite to condition {MAX_CONDITION:g} (eigenvalues " \
+                      f"{lam[0]:.3g}..{lam[-1]:.3g})"
+    return True, ""
+
+
+class DenseMpcQp:
+    """The FTOCP condensed and solved by DAQP, Clarabel on the same sparse QP as the fallback.
+
+    Parameters
+    ----------
+    sets : MpcSets
+    weights : MpcWeights
+    warm : bool
+        Start each solve from the previous working set (module docstring).
+    fallback : ClarabelMpcQp, optional
+        The sparse QP's Clarabel solve (built here when not given).
+
+    Raises
+    ------
+    ImportError
+        When ``daqp`` is not installed.
+    DaqpUnsuitable
+        When :func:`dense_fit` rejects the condensed QP or DAQP's setup fails.
+    """
+
+    solver = "daqp"
+
+    def __init__(self, sets: MpcSets, weights: MpcWeights, *, warm: bool = True,
+                 fallback: ClarabelMpcQp | None = None):
+        import daqp
+
+        data = fallback.data if fallback is not None else assemble_qp(sets, weights)
+        fits, why = dense_fit(data, sets)
+        if not fits:
+            raise DaqpUnsuitable(f"the condensed MPC QP does not suit DAQP: {why}")
+        self.data = data
+        self.fallback = fallback if fallback is not None else ClarabelMpcQp(sets, weights,
+                                                                           data=data)
+        self.warm = bool(warm)
+        N1, n, d = data.shape
+        M, C = _prediction(data, sets.A_K, sets.B_K)
+        P = data.P.toarray()
+        A = data.A.toarray()
+        self._A, self._b, self._n_eq = A, np.array(data.b), data.n_eq
+        self._M, self._C = M, C
+        H = M.T @ P @ M
+        self._H = 0.5 * (H + H.T)
+        self._F = M.T @ P @ C
+        self._f0 = M.T @ data.q
+        # objective constant in x: 0.5 x' C'PC x + q'C x + const
+        self._W = C.T @ P @ C
+        self._w = C.T @ data.q
+        self._const = data.const
+        A_in, b_in = A[data.n_eq:], np.asarray(data.b[data.n_eq:])
+        G, E = A_in @ M, A_in @ C
+        norms = np.linalg.norm(G, axis=1)
+        keep = norms > 1e-12 * max(1.0, float(norms.max(initial=0.0)))
+        self._G = G[keep] / norms[keep, None]
+        self._Eb = (-E[keep] / norms[keep, None], b_in[keep] / norms[keep])
+        self._const_rows = (E[~keep], b_in[~keep])  # rows in x alone: b - E x >= 0 needed
+        self._nV = N1 * d
+        self._FE = np.vstack([self._F, self._Eb[0]])
+        self._fb0 = np.concatenate([self._f0, self._Eb[1]])
+        self._sense0 = np.zeros(self._G.shape[0], dtype=np.int32)
+        self._model = daqp.Model()
+        self._lower = np.full(self._G.shape[0], -1e30)
+        flag, _ = self._model.setup(self._H, np.array(self._f0), self._G, self._Eb[1].copy(),
+                                    self._lower)
+        if flag < 0:
+            raise DaqpUnsuitable(f"DAQP setup failed (exit flag {flag})")
+        self._model.settings = {"primal_tol": 1e-11, "eps_prox": 0.0, "iter_limit": 2000}
+        self.cold()
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(inputs, inequality rows given to DAQP)."""
+        return self._G.shape[1], self._G.shape[0]
+
+    def cold(self) -> None:
+        """Forget the working set: the next solve starts from an empty one."""
+        self._cold_next = True
+
+    def solve(self, x0: Any, *, warm: bool | None = None) -> QpSolution:
+        """Solve from the initial state ``x0``; Clarabel when DAQP's answer is not used."""
+        start = time.perf_counter()
+        x0 = np.asarray(x0, dtype=float)
+        warm = self.warm if warm is None else warm
+        Ec, bc = self._const_rows
+        if bc.size and np.any(Ec @ x0 > bc):
+            return self._clarabel(x0, "a constraint on x_0 alone is violated", start)
+        fb = self._FE @ x0 + self._fb0
+        f, bu = fb[: self._nV], fb[self._nV:]
+        if self._cold_next or not warm:
+            self._model.update(f=f, bupper=bu, sense=self._sense0)
+        else:
+            self._model.update(f=f, bupper=bu)
+        V, _, flag, _ = self._model.solve()
+        self._cold_next = not warm
+        if flag != _DAQP_OPTIMAL:
+            self._cold_next = True
+            return self._clarabel(x0, f"daqp exit flag {flag} ({_DAQP_FLAGS.get(flag, 'unknown')})",
+                                  start)
+        z = self._M @ V + self._C @ x0
+        self._b[: x0.shape[0]] = x0
+        r = self._A @ z - self._b
+        n_eq = self._n_eq
+        # the scale of plan_violation is >= 1, so a residual within the tolerance passes
+        if max(-r[:n_eq].min(), r.max()) > FEASIBILITY_TOL:
+            viol = plan_violation(self._A, self._b, n_eq, z)
+            if not viol <= FEASIBILITY_TOL:
+                self._cold_next = True
+                return self._clarabel(x0, f"daqp plan violates the QP's constraints by "
+                                          f"{viol:.3g} (scaled) > {FEASIBILITY_TOL:g}", start)
+        obj = float(V @ (0.5 * (self._H @ V) + f) + x0 @ (0.5 * (self._W @ x0) + self._w)
+                    + self._const)
+        N1, n, d = self.data.shape
+        return QpSolution("optimal", True, z[: N1 * n].reshape(N1, n), V.reshape(N1, d), obj,
+                          time.perf_counter() - start, "daqp")
+
+    def _clarabel(self, x0: np.ndarray, why: str, start: float) -> QpSolution:
+        sol = self.fallback.solve(x0)
+        logger.debug("daqp not used (%s); Clarabel: %s", why, sol.status)
+        return QpSolution(sol.status, sol.ok, sol.x, sol.v, sol.objective,
+                          time.perf_counter() - start, "clarabel", f"{why}; Clarabel used")
+
+
+SOLVERS = ("auto", "clarabel", "daqp")
+
+
+def make_planner_qp(backend: str, solver: str, sets: MpcSets, weights: MpcWeights
+                    ) -> DenseMpcQp | ClarabelMpcQp | CvxpyMpcQp:
+    """The FTOCP of a planner: ``backend`` ``"clarabel"`` (direct) or ``"cvxpy"``, and ``solver``.
+
+    ``solver="clarabel"`` is the sparse QP on Clarabel; ``"daqp"`` the condensed
+    QP on DAQP (:class:`DenseMpcQp`, Clarabel when DAQP's answer is not used);
+    ``"auto"`` is ``"daqp"`` when ``daqp`` is importable and :func:`dense_fit`
+    accepts the QP, else ``"clarabel"``. The cvxpy backend solves with Clarabel
+    through cvxpy and takes ``"auto"`` or ``"clarabel"`` only.
+
+    Raises
+    ------
+    ValueError
+        On an unknown ``backend`` or ``solver``, ``solver="daqp"`` with the cvxpy
+        backend, or ``"daqp"`` for a QP :func:`dense_fit` rejects.
+    ImportError
+        ``solver="daqp"`` without the ``daqp`` package (extra ``fast``).
+    """
+    if solver not in SOLVERS:
+        raise ValueError(f"unknown MPC solver {solver!r}; accepted: {', '.join(SOLVERS)}")
+    if backend == "cvxpy":
+        if solver == "daqp":
+            raise ValueError("solver='daqp' needs backend='clarabel' (the cvxpy backend is "
+                             "the cross-check through cvxpy and Clarabel)")
+        return make_qp("cvxpy", sets, weights)
+    elif backend != "clarabel":
+        return make_qp(backend, sets, weights)  # raises with the accepted backends
+    if solver == "clarabel":
+        return ClarabelMpcQp(sets, weights)
+    elif solver == "daqp":
+        return DenseMpcQp(sets, weights)
+    elif not daqp_installed():
+        logger.info("daqp not installed (extra 'fast'): the MPC QP is solved by Clarabel")
+        return ClarabelMpcQp(sets, weights)
+    clar = ClarabelMpcQp(sets, weights)
+    fits, why = dense_fit(clar.data, sets)
+    if not fits:
+        logger.info("MPC QP solved by Clarabel: %s", why)
+        return clar
+    return DenseMpcQp(sets, weights, fallback=clar)
