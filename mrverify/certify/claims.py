@@ -42,6 +42,8 @@ DERIVED = {
 
 _CTX: CertContext | None = None       # the context of the current run (inherited by workers)
 _A2 = True                            # use the Assumption 2 methods of this run
+_A2_RUN: dict = {"workers": 1, "dask": None}   # where Assumption 2's branch and bound runs
+ENVELOPE = "assumption_2_envelope"    # the optional claim of ``certify(envelope=True)``
 
 
 def _placeholder_a2(design: Any, sets: Any, use_methods: bool = True) -> list[dict]:
@@ -53,7 +55,7 @@ def _placeholder_a2(design: Any, sets: Any, use_methods: bool = True) -> list[di
         except ImportError:
             a2_claims = None
     if a2_claims is not None:
-        return list(a2_claims(design, sets, budget=None))
+        return list(a2_claims(design, sets, budget=None, **_A2_RUN))
     return [
         claim("assumption_2", words="Assumption 2: the CLF-CBF QP is feasible on I and V",
               symbols="∀ z = (x, x_bar) ∈ I ∩ (D × D), ∀ v ∈ V: QP (CLF-CBF-QP) is feasible, "
@@ -155,7 +157,8 @@ def _solvers() -> list:
 
 
 def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] | None = None,
-            design_path: str | None = None, assumption2: bool = True) -> dict:
+            design_path: str | None = None, assumption2: bool = True, envelope: bool = False,
+            envelope_scale: str = "all", dask: str | None = None) -> dict:
     """The certificate (a dict in the ``mrverify-certificate/1`` format) of ``design``.
 
     Parameters
@@ -170,25 +173,35 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
     assumption2 : bool
         Use the Assumption 2 methods (issue 10) when installed; ``False`` writes the
         ``inconclusive`` placeholders (benchmarks of the rest).
+    envelope : bool
+        Also the claim ``assumption_2_envelope`` (last in the list; no claim depends on it),
+        scaling the variables ``envelope_scale`` names (see
+        :func:`mrverify.certify.assumption2.envelope_claim.resolve_scaled`).
+    dask : str, optional
+        A Dask scheduler address (or ``"local:N"``) for Assumption 2's branch and bound,
+        which otherwise runs on ``workers`` processes.
     """
     global _CTX, _A2
     t0 = time.perf_counter()
     ctx = build_context(design)
     logger.info("%s: sets and enclosure in %.2f s", design.name, time.perf_counter() - t0)
     _CTX, _A2 = ctx, bool(assumption2)
+    _A2_RUN.update(workers=workers, dask=dask)
     results: dict = {}
+    pooled = [n for n in INDEPENDENT if workers > 1 and not (dask and n == "assumption_2")]
     try:
-        if workers > 1:
+        if pooled:
             mp = multiprocessing.get_context("fork")
             with ProcessPoolExecutor(max_workers=workers, mp_context=mp) as pool:
-                futs = {name: pool.submit(_run, name) for name in INDEPENDENT}
-                for name in INDEPENDENT:
+                futs = {name: pool.submit(_run, name) for name in pooled}
+                for name in pooled:
                     results[name] = futs[name].result()
-        else:
-            for name in INDEPENDENT:
+        for name in INDEPENDENT:
+            if name not in results:
                 results[name] = _run(name)
     finally:
         _CTX, _A2 = None, True
+        _A2_RUN.update(workers=1, dask=None)
     by_id: dict = {}
 
     def add(c: dict, seconds: float) -> None:
@@ -215,6 +228,13 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
     _demote_unsupported(by_id)
     for cid in ("property_3", "theorem_1", "theorem_1_sampled_data"):
         add(_derived(cid, by_id), 0.0)
+    ids = list(CLAIM_IDS)
+    if envelope:
+        from mrverify.certify.assumption2.envelope_claim import envelope_claim
+
+        t1 = time.perf_counter()
+        add(envelope_claim(design, scale=envelope_scale, workers=workers, dask=dask), time.perf_counter() - t1)
+        ids.append(ENVELOPE)
     from mrverify import __version__
 
     return {
@@ -225,7 +245,7 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
                    "path": design_path or design.path},
         "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "data": ctx.data,
-        "claims": [by_id[c] for c in CLAIM_IDS],
+        "claims": [by_id[c] for c in ids],
     }
 
 

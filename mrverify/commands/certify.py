@@ -1,4 +1,6 @@
-"""``mrverify certify DESIGN [-o CERT] [--workers W]``: write the certificate of a design.
+"""``mrverify certify DESIGN [-o CERT] [--workers W] [--dask ADDRESS] [--envelope [--envelope-scale WHAT]]``.
+
+Writes the certificate of a design.
 
 Exit 0 when ``theorem_1`` is proved, 1 otherwise, 2 on bad input (nothing written).
 One progress line per claim on stderr (the ``mrverify`` logger); the table of claims on
@@ -28,8 +30,18 @@ def add_parser(sub: argparse._SubParsersAction, positive_int) -> None:
     c.add_argument("-o", "--output", metavar="CERT",
                    help="certificate file (default: certificates/<design name>.json)")
     c.add_argument("--workers", type=positive_int, default=1, metavar="W",
-                   help="processes for the independent claims (default 1; the certificate is "
-                        "the same for any W)")
+                   help="processes for the independent claims and for Assumption 2's branch and "
+                        "bound (default 1; the certificate is the same for any W when the box "
+                        "budget, not the time budget, binds)")
+    c.add_argument("--dask", metavar="ADDRESS", default=None,
+                   help="run Assumption 2's branch and bound on a Dask cluster (a scheduler "
+                        "address, or local[:N]); needs the 'dask' extra")
+    c.add_argument("--envelope", action="store_true",
+                   help="also the claim assumption_2_envelope: the largest scaling s of D and V "
+                        "(towards their points nearest 0) with Assumption 2 proved, by bisection")
+    c.add_argument("--envelope-scale", metavar="WHAT", default=None,
+                   help="with --envelope, what is scaled: all (every x and v variable of the "
+                        "condition, default), V, D, or names such as x_theta,v_w")
 
 
 def default_output(name: str) -> Path:
@@ -54,27 +66,66 @@ def claims_table(cert: dict) -> str:
     return "\n".join(lines)
 
 
+def _check_dask(address: str) -> None:
+    """Bad input (exit 2) before any work: Dask not installed, or a malformed local:N."""
+    from mrverify.errors import UnsupportedDesign
+    from mrverify.parallel import dask_installed
+
+    if not dask_installed():
+        raise UnsupportedDesign("--dask", "Dask's distributed scheduler installed (pip install mrverify[dask])")
+    if address.startswith("local") and address != "local":
+        n = address[len("local:"):] if address.startswith("local:") else ""
+        if not n.isdigit() or int(n) < 1:
+            raise UnsupportedDesign("--dask", f"'local:N' with N a positive integer; got {address[:40]!r}")
+
+
+def _check_scale(design, scale: str) -> None:
+    """``--envelope-scale`` names variables of the design's condition (exit 2 otherwise)."""
+    from mrverify.certify.assumption2.condition import derive_condition
+    from mrverify.certify.assumption2.envelope_claim import resolve_scaled
+    from mrverify.errors import UnsupportedDesign
+
+    try:
+        cond = derive_condition(design)
+    except UnsupportedDesign:
+        return                      # the claim is then inconclusive, saying why
+    resolve_scaled(cond, scale)
+
+
 def run_certify(args: argparse.Namespace) -> int:
     from mrverify.certify import CLAIM_IDS, certify
     from mrverify.commands._outputs import check_output_file
     from mrverify.design import load_design
+    from mrverify.errors import UsageError
     from mrverify.format import write_certificate
 
     check_output_file(args.output, "-o")
+    if args.envelope_scale is not None and not args.envelope:
+        raise UsageError("--envelope-scale: only with --envelope")
+    if args.dask is not None:
+        _check_dask(args.dask)
     design = load_design(args.design)
     out = Path(args.output) if args.output else default_output(design.name)
     check_output_file(out, "-o")
+    scale = args.envelope_scale or "all"
+    if args.envelope:
+        _check_scale(design, scale)
     seen: list[str] = []
+    total = len(CLAIM_IDS) + (1 if args.envelope else 0)
 
     def progress(claim: dict) -> None:
         seen.append(claim["id"])
-        logger.info("[%2d/%d] %s: %s (%.2f s)", len(seen), len(CLAIM_IDS), claim["id"],
+        logger.info("[%2d/%d] %s: %s (%.2f s)", len(seen), total, claim["id"],
                     claim["status"], claim["seconds"])
 
     logger.info("certifying %s (%s)", design.name, args.design)
-    cert = certify(design, workers=args.workers, progress=progress, design_path=args.design)
+    cert = certify(design, workers=args.workers, progress=progress, design_path=args.design,
+                   envelope=args.envelope, envelope_scale=scale, dask=args.dask)
     write_certificate(out, cert)
     sys.stdout.write(claims_table(cert) + "\n")
+    env = next((c for c in cert["claims"] if c["id"] == "assumption_2_envelope"), None)
+    if env is not None:
+        sys.stdout.write(f"envelope: {env['status']}: {env['statement']['words']}\n")
     t1 = next(c for c in cert["claims"] if c["id"] == "theorem_1")
     sys.stdout.write(f"certificate written to {out}; theorem_1: {t1['status']}\n")
     return 0 if t1["status"] == "proved" else 1
