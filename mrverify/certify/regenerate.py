@@ -37,7 +37,12 @@ DESIGNS = (
     "examples/assumption2/di-positive-bounded-margin.toml",
     "examples/assumption2/pendulum.toml",
     "examples/assumption2/pendulum-bounded.toml",
+    "examples/assumption2/pendulum-envelope.toml",
 )
+
+
+#: Designs certified with ``envelope=True`` (the claim ``assumption_2_envelope``).
+ENVELOPE = ("examples/assumption2/pendulum-envelope.toml",)
 
 
 def certificate_path(root: Path, name: str) -> Path:
@@ -59,6 +64,8 @@ NOTES = {
     "di-positive-bounded-margin": _A2 + "The low level's margin 0.2 >= nu is stated in the design, so "
         "`sampled_data` is proved without that trust.",
     "pendulum": _A2 + "A trigonometric system: Assumption 2 is proved by both methods.",
+    "pendulum-envelope": _A2 + "|w| <= 10 on |theta| <= 3: Assumption 2 is refuted; its certificate also "
+        "has `assumption_2_envelope` (certify --envelope): proved for |theta| <= 105/64, refuted at 27/16.",
     "pendulum-bounded": _A2 + "Bounded U: Assumption 2 is proved; the sampled-data margin exceeds "
         "the room available, so `sampled_data` is inconclusive.",
     "planar-double-integrator": "Two uncoupled copies of the double integrator with two inputs: "
@@ -146,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for rel in args.designs or DESIGNS:
         design = load_design(root / rel)
-        cert = certify(design, workers=args.workers, design_path=rel)
+        cert = certify(design, workers=args.workers, design_path=rel, envelope=rel in ENVELOPE)
         out = certificate_path(root, design.name)
         write_certificate(out, cert)
         status = {c["id"]: c["status"] for c in cert["claims"]}
