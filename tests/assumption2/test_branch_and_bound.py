@@ -20,7 +20,8 @@ def test_b_over_c_positive_is_proved_and_verified(di):
     assert ok, msg
     n_leaves = counts["sign"] + counts["u"] + counts["outside_S_e"]
     assert msg == (f"{n_leaves} leaves verified; they cover the domain; "
-                   "the SOS identity and Gram matrices verified exactly")
+                   "the SOS identity and Gram matrices verified exactly; "
+                   "I lies in D (re-decided exactly), so it covers all of I")
 
 
 def test_b_over_c_negative_with_u_unbounded_is_refuted_by_a_segment(di):
@@ -62,7 +63,8 @@ def test_b_zero_is_never_failed_by_branch_and_bound_and_proved_by_sos(di):
     # u = -(a/c) e_p + k e_v: the coefficient of e_p is exactly -2
     assert dict((tuple(m), c) for m, c in ev["sos"]["u"])[(1, 0)] == "-2"
     ok, msg = check(claim, design)
-    assert ok and msg == "the SOS identity and Gram matrices verified exactly"
+    assert ok and msg == ("the SOS identity and Gram matrices verified exactly; "
+                          "I lies in D (re-decided exactly), so it covers all of I")
     assert "tree" not in ev                   # an incomplete tree is not stored next to the proof
 
 

@@ -3,8 +3,11 @@
 ``assumption_2`` is decided by interval branch and bound (:mod:`.bnb`): proved
 when every leaf of the bisection tree is closed, failed when a counterexample
 is proved (:mod:`.witness`), inconclusive otherwise, with the open boxes
-listed. The claim is about ``I`` within the verification domain D: that the
-closed loop stays in D is listed under ``trusted``, since nothing here proves it.
+listed. The tree covers ``I`` within the verification domain D. Where every
+point of I lies in D on the kept coordinates (:mod:`.domain`: no x variable is
+kept, or S_x lies in D, proved exactly) that is all of I and ``evidence.domain``
+says so; otherwise "the closed loop keeps x in D" is listed under ``trusted``.
+A refutation never needs it (a counterexample in I ∩ D is one in I).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from fractions import Fraction
 from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound, layout
 from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, derive_condition
+from mrverify.certify.assumption2.domain import DomainFact, decide_domain
 from mrverify.certify.assumption2.propose import propose_witness
 from mrverify.certify.assumption2.sampled import sampled_data_claim
 from mrverify.certify.assumption2.sos import sos_certificate
@@ -41,6 +45,22 @@ _STATEMENT = {
     "symbols": ("forall (x, e, v) in (D x R^n x V) with h_e(e) >= 0, h_x(x) >= 0: exists u in U: "
                 "psi_i(x, e, v) + a_i(x, e) u >= 0 for every row i"),
 }
+
+
+def _trusted(fact: DomainFact | None, status: str) -> list[str]:
+    """The trusted list: STAYS_IN_DOMAIN only where the status rests on I ∩ D and D is not proved."""
+    if status == "failed" or (fact is not None and fact.proved):
+        return [t for t in _TRUSTED if t != STAYS_IN_DOMAIN]
+    return list(_TRUSTED)
+
+
+def _statement(fact: DomainFact | None) -> dict:
+    if fact is None or not fact.proved:
+        return _STATEMENT
+    why = ("no x variable is kept" if fact.holds == "not_needed"
+           else "h_x(x) >= 0 implies x in D on " + ", ".join(fact.needed))
+    return {"words": _STATEMENT["words"] + f"; every point of I lies in D ({why}), so this is Assumption 2 on all of I",
+            "symbols": _STATEMENT["symbols"] + "; I within D x R^n x V is I (evidence.domain)"}
 
 
 def _q(x) -> str:
@@ -109,20 +129,22 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
         proposals = propose_witness(cond, Enclosure(cond.symbols, layout(cond)))
     except UnsupportedDesign as exc:
         return _inconclusive(f"Assumption 2 was not attempted: {exc}", time.perf_counter() - start, method)
+    fact = decide_domain(cond)
+    log.info("assumption_2: domain %s (%s)", fact.holds, fact.reason)
     search = {p.row: p.value for p in proposals}
     found = next((p.witness for p in proposals if p.witness is not None), None)
     if found is not None:
         method = ("local search (SLSQP, floats) for the least margin, the counterexample proved with "
                   f"python-flint arb ({found.kind} witness)")
-        evidence = {"condition": _condition_json(cond), "witness": _witness_json(found),
-                    "float_minimum": search}
+        evidence = {"condition": _condition_json(cond), "domain": fact.evidence(),
+                    "witness": _witness_json(found), "float_minimum": search}
         at_rest = _at_rest(cond)
         if at_rest is not None:
             evidence["at_rest_witness"] = at_rest
             method += ("; also refuted at rest (x = 0, v = 0), so no envelope |v| <= s v_max, "
                        "|x_i| <= s_i D_i exists")
-        return {"id": "assumption_2", "statement": _STATEMENT, "status": "failed", "method": method,
-                "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
+        return {"id": "assumption_2", "statement": _statement(fact), "status": "failed", "method": method,
+                "depends_on": [], "trusted": _trusted(fact, "failed"), "seconds": time.perf_counter() - start,
                 "evidence": evidence, "remaining": None}
     sos, sos_msg = sos_certificate(cond)
     log.info("assumption_2: %s", sos_msg)
@@ -130,7 +152,8 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
     if sos is not None:       # SOS proves it; branch and bound still runs (briefly), for comparison
         bud = Budget(boxes=min(bud.boxes, 20_000), seconds=min(bud.seconds, 10.0))
     res = branch_and_bound(cond, bud, workers=workers, dask=dask)
-    evidence = {"condition": _condition_json(cond), "tree": list(res.nodes), "counts": dict(res.counts),
+    evidence = {"condition": _condition_json(cond), "domain": fact.evidence(), "tree": list(res.nodes),
+                "counts": dict(res.counts),
                 "witness": _witness_json(res.witness), "float_minimum": search,
                 "open_region": [[[_q(a), _q(b)] for a, b in box] for box in res.open_boxes[:200]]}
     if sos is not None:
@@ -154,8 +177,8 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
     # claim does not need it, and a large one would swell the certificate (tens of MB).
     if not bnb_done or (sos is not None and len(res.nodes) > _TREE_KEEP):
         del evidence["tree"]
-    return {"id": "assumption_2", "statement": _STATEMENT, "status": status, "method": method,
-            "depends_on": [], "trusted": list(_TRUSTED), "seconds": time.perf_counter() - start,
+    return {"id": "assumption_2", "statement": _statement(fact), "status": status, "method": method,
+            "depends_on": [], "trusted": _trusted(fact, status), "seconds": time.perf_counter() - start,
             "evidence": evidence, "remaining": remaining}
 
 

@@ -6,6 +6,9 @@
 2. The bisection tree is walked in preorder: every split point lies inside its
    box, every leaf's box is the one its place implies, and the tree covers the
    root exactly. Every closed leaf is re-evaluated with the checker's own arb code.
+   ``evidence.domain`` is re-decided (:mod:`mrverify.check.assumption2_domain`): the
+   claim covers all of I only where the checker proves I lies in D; otherwise
+   ``trusted`` must say that the closed loop keeps x in D (not needed for ``failed``).
 3. An SOS certificate, when present, is verified exactly (:mod:`mrverify.check.assumption2_sos`).
 4. ``proved`` needs a tree with no open leaf or a verified SOS certificate; ``failed`` needs a witness (point or segment)
    that the checker proves; ``inconclusive`` needs a ``remaining`` text and no
@@ -20,6 +23,7 @@ from fractions import Fraction
 import sympy
 
 from mrverify.check.assumption2_derive import derive
+from mrverify.check.assumption2_domain import check_domain
 from mrverify.check.assumption2_leaves import (
     Evaluator,
     check_point,
@@ -72,6 +76,9 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     why = root_problem(der, root)
     if why:
         return False, why
+    why, in_d = check_domain(claim, der)
+    if why:
+        return False, why
     evaluator = Evaluator(der)
     leaves = opened = 0
     if "tree" in ev:
@@ -92,6 +99,8 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
             return False, "proved needs a complete tree with no open leaf or an SOS certificate, and no witness"
         said = ([f"{leaves} leaves verified; they cover the domain"] if tree_ok else [])
         said += (["the SOS identity and Gram matrices verified exactly"] if sos_ok else [])
+        said += (["I lies in D (re-decided exactly), so it covers all of I"] if in_d
+                 else ["it covers I within D; that x stays in D is trusted"])
         return True, "; ".join(said)
     if status == "failed":
         if not witness:

@@ -25,6 +25,7 @@ from flint import arb
 
 from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2_derive import dec, derive
+from mrverify.check.assumption2_domain import check_domain
 from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree
 from mrverify.check.verdict import Verdict
 
@@ -118,7 +119,7 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     if u_max < max(abs(der.u_lower), abs(der.u_upper)):
         return False, "u_max does not bound U"
     root = [(Fraction(a), Fraction(b)) for a, b in ev["box"]]
-    why = root_problem(der, root)
+    why = root_problem(der, root) or check_domain(claim, der)[0]
     if why:
         return False, why
     n = len(der.names)
