@@ -3,12 +3,11 @@
 The generated module (written to the kernel cache by :mod:`mrverify.loop.compiled`)
 holds, for one design and one low level:
 
-* ``_rows``: the CLF-CBF rows of :func:`mrverify.control.lie.derive_rows` (the
-  controller's own :class:`~mrverify.control.lie.QpRows`, margin included),
-  printed by the same :class:`~mrverify.control.lie.ScalarPrinter` after the
-  same common-subexpression elimination, with the arguments renamed
-  ``_x0.., _b0.., _v0..`` so that the text, and its SHA-256, do not depend on
-  sympy's dummy numbering;
+* ``_rows``: the CLF-CBF rows, the very text of the controller's evaluator
+  (:func:`mrverify.control.lie.compile_rows` of its
+  :class:`~mrverify.control.lie.QpRows`, margin included), with the arguments
+  renamed ``_a0, _a1, ..`` by position so that the text, and its SHA-256, do
+  not depend on sympy's dummy numbering;
 * ``step``: the integrator, the very text :func:`mrverify.loop.integrate._source`
   generates for the scalar simulator;
 * ``_qp``: the one-input closed form of
@@ -25,9 +24,12 @@ No numba is imported here: this module only writes text.
 
 from __future__ import annotations
 
-import sympy
+import ast
+import inspect
+import re
+from collections.abc import Callable
 
-from mrverify.control.lie import QpRows, ScalarPrinter
+from mrverify.control.lie import QpRows
 from mrverify.design.schema import Design
 from mrverify.loop.integrate import _source as step_source
 
@@ -203,32 +205,38 @@ _NO_QP = '''\
             gamma, code = NAN, 0'''
 
 
-def _rows_source(rows: QpRows) -> tuple[str, int]:
-    """``_rows(_x.., _b.., _v..)``: :attr:`QpRows.layout` as floats; and its length.
+def _rows_source(evaluator: Callable) -> tuple[str, int]:
+    """``_rows(_a0, ..)``: the controller's own evaluator text, arguments renamed; its length.
 
+    ``evaluator`` is the function :func:`mrverify.control.lie.compile_rows` made
+    for the controller (``CbfQp._eval``), so the kernel does the same floating-point
+    operations in the same order. Its arguments (sympy dummies, whose numbers
+    depend on the process) are renamed by position, which makes the text, and its
+    SHA-256, the same in every process; the returned list becomes a tuple.
     The tail (V, h_e, h_x) enters only the finiteness test, as in the scalar path.
     """
-    n, d = len(rows.x), len(rows.v)
-    names = ([sympy.Symbol(f"_x{i}", real=True) for i in range(n)]
-             + [sympy.Symbol(f"_b{i}", real=True) for i in range(n)]
-             + [sympy.Symbol(f"_v{j}", real=True) for j in range(d)])
-    sub = dict(zip(rows.x + rows.xbar + rows.v, names, strict=True))
-    exprs: list[sympy.Expr] = list(rows.clf_a) + [rows.clf_b]
-    for a, b in zip(rows.hard_a, rows.hard_b, strict=True):
-        exprs += list(a) + [b]
-    exprs += [rows.V, rows.h_e] + ([rows.h_x] if rows.h_x is not None else [])   # as the layout
-    exprs = [sympy.sympify(e).xreplace(sub) for e in exprs]
-    repl, reduced = sympy.cse(exprs, symbols=sympy.numbered_symbols("_c"))
-    printer = ScalarPrinter()
-    lines = [f"def _rows({', '.join(str(s) for s in names)}):"]
-    lines += [f"    {sym} = {printer.doprint(e)}" for sym, e in repl]
-    lines.append("    return (" + ", ".join(f"float({printer.doprint(e)})" for e in reduced) + ",)")
-    return "\n".join(lines) + "\n", len(reduced)
+    lines = inspect.getsource(evaluator).rstrip("\n").split("\n")
+    head = re.fullmatch(r"def \w+\((.*)\):", lines[0])
+    ret = re.fullmatch(r"    return \[(.*)\]", lines[-1])
+    if head is None or ret is None:
+        raise ValueError("the row evaluator is not a generated function of the expected form")
+    params = [a.strip() for a in head.group(1).split(",")]
+    rename = {p: f"_a{i}" for i, p in enumerate(params)}
+    if any(not re.fullmatch(r"[A-Za-z_]\w*", p) for p in params) or re.search(r"\b_a\d", "\n".join(lines)):
+        raise ValueError("the row evaluator's arguments cannot be renamed")
+    pattern = re.compile(r"\b(" + "|".join(re.escape(p) for p in params) + r")\b")
+    body = [pattern.sub(lambda mt: rename[mt.group(1)], ln) for ln in lines[1:-1]]
+    outs = pattern.sub(lambda mt: rename[mt.group(1)], ret.group(1))
+    count = len(ast.parse(f"({outs},)", mode="eval").body.elts)
+    text = "\n".join([f"def _rows({', '.join(rename.values())}):", *body, f"    return ({outs},)"])
+    return text + "\n", count
 
 
 def kernel_source(design: Design, rows: QpRows | None, *, c1: float, ulo: float, uhi: float,
-                  integrator: str, substeps: int) -> str:
+                  integrator: str, substeps: int, evaluator: Callable | None = None) -> str:
     """The kernel module's text for ``design`` with the one-input QP ``rows`` (None: u = 0).
+
+    ``evaluator`` is the controller's compiled ``rows`` (required with ``rows``).
 
     Examples
     --------
@@ -249,7 +257,9 @@ def kernel_source(design: Design, rows: QpRows | None, *, c1: float, ulo: float,
     if rows is not None:
         if d != 1:
             raise ValueError(f"the compiled closed form needs one input, the design has d = {d}")
-        body, count = _rows_source(rows)
+        if evaluator is None:
+            raise ValueError("kernel_source: the rows need their compiled evaluator")
+        body, count = _rows_source(evaluator)
         parts.append(f"\n{_JIT}\n" + body)
         parts.append(_QP_HELPERS.format(jit=_JIT))
         args = ", ".join([f"x[{i}]" for i in range(n)] + [f"XBAR[b, j, {i}]" for i in range(n)]

@@ -18,11 +18,12 @@ Scope (:func:`available` says why when it does not apply):
 * integrators ``"rk4"`` (any sub-steps) and ``"euler10"``;
 * numba must be importable (the ``fast`` extra).
 
-Agreement with the Python path (``tests/loop/test_compiled.py``): the step is
-the same text; the rows are the same expressions printed by the same printer,
-but with renamed arguments sympy may order sums differently, and ``sin``/``cos``
-may differ from the C library in the last bit, so runs agree to about 1e-12,
-not bit for bit (asserted to 1e-9 on every logged signal). Where Python
+Agreement with the Python path (``tests/loop/test_compiled.py``): the step and
+the rows are the same text as the scalar simulator's, the closed form the same
+operations, and numba calls the same C library for ``sin``, ``cos``, ... ; LLVM
+may still evaluate a power such as ``y**3`` by multiplications where CPython
+calls ``pow``, so runs are asserted equal to 1e-9 on every logged signal, not
+bit for bit. Where Python
 *raises* (``ZeroDivisionError``, a math domain or overflow error) numba yields
 inf or NaN (``error_model="numpy"``); both paths then see a non-finite value
 and give the same status code or stop, except for a value that turns finite
@@ -228,7 +229,8 @@ def _source_for(design: Design, low_level: CbfQp | None, integrator: str, subste
         return kernel_source(design, None, c1=0.0, ulo=-math.inf, uhi=math.inf,
                              integrator=integrator, substeps=substeps)
     return kernel_source(design, low_level.rows, c1=low_level.c1, ulo=low_level._ulo,
-                         uhi=low_level._uhi, integrator=integrator, substeps=substeps)
+                         uhi=low_level._uhi, integrator=integrator, substeps=substeps,
+                         evaluator=low_level._eval)
 
 
 def _import(source: str) -> tuple[ModuleType, Path]:

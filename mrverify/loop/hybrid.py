@@ -25,6 +25,8 @@ import numpy as np
 from mrverify.control.base import LowLevel, Planner
 from mrverify.control.cbf_qp import STATUSES
 from mrverify.design.schema import Design
+from mrverify.errors import UsageError, excerpt
+from mrverify.loop import compiled
 from mrverify.loop.barriers import (
     constraint_labels,
     h_e_function,
@@ -73,7 +75,7 @@ def _low_level_fn(low_level: LowLevel | None, n: int, d: int):
 def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None, *,
              duration: float | None = None, x0: np.ndarray | None = None,
              progress: Callable[[int, int], None] | None = None,
-             integrator: str = "rk4", substeps: int = 2) -> Trajectory:
+             integrator: str = "rk4", substeps: int = 2, engine: str = "auto") -> Trajectory:
     """Run the hybrid closed loop and record everything.
 
     Parameters
@@ -94,6 +96,14 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
     integrator : {"rk4", "euler10"}
     substeps : int
         RK4 steps per low-level period.
+    engine : {"auto", "python", "numba"}
+        Who runs the low-level flow between planner times. ``"numba"`` is the
+        compiled kernel of :mod:`mrverify.loop.compiled` (a closed-form,
+        one-input CbfQp or no low level; the same Trajectory to about 1e-12,
+        timing fields apart; UsageError when it does not apply). ``"python"``
+        is the scalar loop. ``"auto"`` (default) takes the kernel when numba is
+        importable and the low level is supported, else, with the reason logged
+        at debug, the scalar loop.
 
     Returns
     -------
@@ -134,7 +144,8 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         raise ValueError(f"x0 must be a finite vector of shape ({n},), got {x_init.tolist()}")
     step = make_step(design, integrator=integrator, substeps=substeps)
     flow = PlanningFlow(design.A, design.B, dt, m)
-    solve, table = _low_level_fn(low_level, n, d)
+    kern = _kernel(engine, design, low_level, integrator, substeps)
+    solve, table = _low_level_fn(low_level, n, d) if kern is None else (None, kern.table)
     T_r, p_r = design.reset_T, design.reset_p
     events: list[Event] = []
     xs, xbs, us, gs, codes, qtimes = [], [], [], [], [], []
@@ -170,6 +181,16 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
             events.append(Event(t_k, "nonfinite_state", stop_reason, x_plus))
             i1, xbar_end = i0, (x if seq is None else seq[m])
             break
+        if kern is not None:
+            seq = flow.sequence(xbar_plus, v)
+            x, i1, stop_reason = _flow_compiled(kern, x_plus, seq, v, i0, i1, dt, log, events)
+            xbs.append(seq[:i1 - i0])
+            xbar_end = seq[i1 - i0]
+            if progress is not None:
+                progress(i1, total)
+            if stop_reason:
+                break
+            continue
         seq = [tuple(r) for r in flow.sequence(xbar_plus, v).tolist()]
         paused = gc.isenabled()
         if paused:          # the flow loop makes no reference cycles: no gen-2 pass mid-period
@@ -188,7 +209,11 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
             break
     if stop_reason:
         logger.warning("run stopped: %s", stop_reason)
-    n_bad = sum(1 for c in codes if not table[c][1])
+    if kern is not None:        # blocks of arrays, one per planner period
+        xs, us, gs, codes, qtimes, xbs = (_joined(b, w) for b, w in
+                                          ((xs, n), (us, d), (gs, 0), (codes, 0), (qtimes, 0),
+                                           (xbs, n)))
+    n_bad = int(np.array([not ok for _, ok in table] + [False])[np.asarray(codes, dtype=int)].sum())
     if n_bad:
         logger.warning("low-level QP not optimal at %d of %d samples", n_bad, len(xs))
     return _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x, xbar_end, i1 * dt,
@@ -221,6 +246,55 @@ def _flow(x: tuple, seq: list[tuple], vt: tuple, i0: int, i1: int, dt: float, so
                                 np.array(xs[-1])))
             return x, i + 1, reason
     return x, i1, ""
+
+
+def _kernel(engine: str, design: Design, low_level, integrator: str, substeps: int):
+    """The compiled flow for ``engine`` ("auto", "python", "numba"), or None for the scalar loop."""
+    if engine not in ("auto", "python", "numba"):
+        raise ValueError(f"engine must be 'auto', 'python' or 'numba', got {engine!r}")
+    if engine == "python":
+        return None
+    ok, reason = compiled.available(design, low_level, integrator)
+    if ok:
+        try:
+            return compiled.kernel(design, low_level, integrator, substeps)
+        except Exception as exc:  # noqa: BLE001 -- a kernel that fails to build is not a result
+            reason = f"the kernel did not build: {type(exc).__name__}: {excerpt(str(exc))}"
+    if engine == "numba":
+        raise UsageError(f"engine 'numba': {reason}")
+    logger.debug("low-level flow in Python: %s", reason)
+    return None
+
+
+def _flow_compiled(kern, x_plus: np.ndarray, seq: np.ndarray, v: np.ndarray, i0: int, i1: int,
+                   dt: float, log: tuple[list, ...], events: list[Event]):
+    """:func:`_flow` by the compiled kernel: the same logs (as array blocks) and events."""
+    xs, us, gs, codes, qtimes = log
+    res = kern.batch_flow(x_plus[None], seq[None], v[None], steps=i1 - i0)
+    js = int(res.stop[0])
+    X, U, C = res.x[0, :js], res.u[0, :js], res.code[0, :js]
+    xs.append(X)
+    us.append(U)
+    gs.append(res.gamma[0, :js])
+    codes.append(C)
+    qtimes.append(np.full(js, res.wall / js))
+    table = kern.table
+    for j in np.flatnonzero(~np.array([ok for _, ok in table])[C]):
+        _qp_event(events, (i0 + j) * dt, table[C[j]][0], tuple(X[j].tolist()),
+                  tuple(seq[j].tolist()), tuple(U[j].tolist()))
+    x = tuple(res.x_end[0].tolist())
+    if js < i1 - i0:
+        i = i0 + js - 1
+        reason = f"non-finite state after the step from t = {i * dt:g}"
+        events.append(Event(i * dt, "nonfinite_state", reason + " (state before it)", X[-1].copy()))
+        return x, i + 1, reason
+    return x, i1, ""
+
+
+def _joined(blocks: list[np.ndarray], width: int) -> np.ndarray:
+    if blocks:
+        return np.concatenate(blocks)
+    return np.zeros((0, width) if width else 0)
 
 
 def _qp_event(events: list[Event], t: float, status: str, x: tuple, xb: tuple, u: tuple) -> None:
