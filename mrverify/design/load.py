@@ -22,7 +22,7 @@ from mrverify.design.limits import LIMITS
 from mrverify.design.load_sets import read_error_sets, read_set
 from mrverify.design.load_weights import weight
 from mrverify.design.reader import Table, exact_of, exact_values, parse_toml
-from mrverify.design.schema import Design, GainSpec, LowLevelSpec, frozen_array
+from mrverify.design.schema import Design, GainSpec, LowLevelSpec, ModelParameters, frozen_array
 from mrverify.design.smooth import nonfinite_on_box, singularity_at
 from mrverify.design.symbolic import ExpressionError, affine_form, linearize, make_symbols, parse
 from mrverify.design.toml_text import dumps
@@ -80,7 +80,40 @@ def _expr(t: Table, name: str, syms, value=None, where: str = "") -> sympy.Expr:
         raise t.error(name, f"{where}{exc}") from None
 
 
+_MAX_PARAMETERS = 32     # names in [system.parameters]
+
+
+def _parameters(sysT: Table, taken: tuple[str, ...]):
+    """``[system.parameters]``: ``name = number`` constants f and g may use (names, exact values)."""
+    from mrverify.design.expr import RESERVED_NAMES, check_name
+
+    pt = sysT.table("parameters", optional=True)
+    if pt is None:
+        return (), ()
+    if len(pt.data) > _MAX_PARAMETERS:
+        raise pt.error(next(iter(pt.data)), f"expected at most {_MAX_PARAMETERS} parameters (the limit), "
+                                            f"got {len(pt.data)}")
+    names, values = [], []
+    for name in list(pt.data):
+        why = check_name(name) if name.isidentifier() else f"{excerpt(name, 40)} is not an identifier"
+        if why is not None:
+            raise pt.error(name, f"a parameter name: {why}; reserved names: "
+                                 f"{', '.join(sorted(RESERVED_NAMES))} and names starting with '_'")
+        if name in taken:
+            raise pt.error(name, "a parameter name that is not a state or input name")
+        pt.number(name)
+        names.append(name)
+        values.append(exact_of(pt.data[name]))
+    pt.finish()
+    return tuple(names), tuple(values)
+
+
 def _system(top: Table):
+    """States, inputs, symbols and the nominal f, g; and ModelParameters (or None).
+
+    With ``[system.parameters]`` the expressions are parsed with the parameter
+    symbols and the nominal values are substituted as exact rationals at once.
+    """
     sysT = top.table("system")
     states = sysT.names("states", LIMITS["states"])
     inputs = sysT.names("inputs", LIMITS["inputs"])
@@ -88,19 +121,31 @@ def _system(top: Table):
         raise sysT.error("inputs", "input names must differ from state names")
     n, d = len(states), len(inputs)
     x_syms = make_symbols(states)
+    p_names, p_values = _parameters(sysT, states + inputs)
+    p_syms = make_symbols(p_names)
+    syms = x_syms + p_syms
     f_raw = sysT.raw("f")
     if not isinstance(f_raw, list) or len(f_raw) != n:
         raise sysT.error("f", f"expected a list of {n} expressions (one per state), got {excerpt(f_raw)}")
-    f = sympy.Matrix([_expr(sysT, "f", x_syms, v, f"entry {i} ({states[i]}): ")
+    f = sympy.Matrix([_expr(sysT, "f", syms, v, f"entry {i} ({states[i]}): ")
                       for i, v in enumerate(f_raw)])
     g_raw = sysT.raw("g")
     if not isinstance(g_raw, list) or len(g_raw) != n or not all(
             isinstance(r, list) and len(r) == d for r in g_raw):
         raise sysT.error("g", f"expected a {n} x {d} matrix of expressions (list of {n} rows of {d})")
-    g = sympy.Matrix([[_expr(sysT, "g", x_syms, v, f"row {i}, column {j}: ") for j, v in enumerate(row)]
+    g = sympy.Matrix([[_expr(sysT, "g", syms, v, f"row {i}, column {j}: ") for j, v in enumerate(row)]
                       for i, row in enumerate(g_raw)])
     sysT.finish()
-    return states, inputs, x_syms, f, g
+    params = None
+    if p_names:
+        params = ModelParameters(p_names, p_values, f, g)
+        nominal = {s: sympy.Rational(v.numerator, v.denominator) for s, v in zip(p_syms, p_values, strict=True)}
+        f, g = f.xreplace(nominal), g.xreplace(nominal)
+        for label, exprs in (("f", list(f)), ("g", list(g))):
+            if any(e.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo) for e in exprs):
+                raise sysT.error(label, "is not finite at the nominal parameter values "
+                                        f"({dict(zip(p_names, map(str, p_values), strict=True))})")
+    return states, inputs, x_syms, f, g, params
 
 
 def _planning_model(top: Table, f, g, x_syms, n: int, d: int):
@@ -222,7 +267,7 @@ def _domain_checks(top: Table, f, g, x_syms, h_x, lo, hi) -> None:
 def _build(top: Table, file: str, sha: str, exact) -> Design:
     name = top.string("name")
     description = top.string("description", "")
-    states, inputs, x_syms, f, g = _system(top)
+    states, inputs, x_syms, f, g, params = _system(top)
     n, d = len(states), len(inputs)
     A, B, source = _planning_model(top, f, g, x_syms, n, d)
     T, dt = _timing(top, A)
@@ -298,5 +343,5 @@ def _build(top: Table, file: str, sha: str, exact) -> Design:
         initial_state=x_init, duration=duration,
         domain_lower=frozen_array(lo), domain_upper=frozen_array(hi),
         h_x_affine=h_x_affine,
-        exact=exact,
+        exact=exact, parameters=params,
     )

@@ -139,6 +139,26 @@ class LowLevelSpec:
 
 
 @dataclass(frozen=True)
+class ModelParameters:
+    """The named constants of ``[system.parameters]`` (the plant's physical parameters).
+
+    ``f`` and ``g`` are the system's expressions with the parameters as
+    symbols (real sympy symbols named ``names``); ``nominal`` holds their
+    values exactly as written. :attr:`Design.f` and :attr:`Design.g` are these
+    with the nominal values substituted, so every consumer that does not ask
+    for parameters sees a design without them.
+    """
+
+    names: tuple[str, ...]
+    nominal: tuple[Fraction, ...]
+    f: sympy.Matrix
+    g: sympy.Matrix
+
+    def value(self, name: str) -> Fraction:
+        return self.nominal[self.names.index(name)]
+
+
+@dataclass(frozen=True)
 class Design:
     """A validated design (see ``examples/segway/example1.toml``).
 
@@ -160,7 +180,10 @@ class Design:
         needs an affine one).
 
     Expressions (``f``, ``g``, ``h_x``, ``S_e.h_e``) hold exact sympy
-    rationals for the numbers the file wrote.
+    rationals for the numbers the file wrote. ``parameters``
+    (:class:`ModelParameters`, None without ``[system.parameters]``) keeps
+    ``f`` and ``g`` in the named parameters, for a plant whose parameters
+    differ from the nominal ones (``[uncertainty.parameters]``).
     """
 
     name: str
@@ -200,6 +223,7 @@ class Design:
     h_x_affine: tuple[tuple[Fraction, ...], Fraction] | None = field(default=None, compare=False)
     exact: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}), compare=False)
     extra: dict = field(default_factory=dict, compare=False)
+    parameters: ModelParameters | None = field(default=None, compare=False)
     toml: str = field(default="", compare=False, repr=False)
 
     # cost_convention: "paper" = sum_{k=0}^{N} (|x_k - x_g|_Q + |v_bar_k|_R) + |x_N - x_g|_{Q_F}

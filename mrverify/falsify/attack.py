@@ -17,14 +17,20 @@ covers and, only when the design declares it, model uncertainty:
   (``theta[2n+1:3n+1]``), so that ``x^-(t_k) = x_bar^-(t_k) + e``: a point of
   ``{x_bar^-} ⊕ S_e`` at which the reset Δ is applied (Property 3's premise).
 
-* with an ``[uncertainty]`` table declaring ``input_disturbance``: one constant
-  matched disturbance per trial in its box (the last entries of ``theta``).
+* with an ``[uncertainty]`` table (:mod:`mrverify.design.uncertainty`): one
+  constant matched disturbance per trial in its box (``d`` entries of
+  ``theta`` after those above), then one value per attacked parameter in its
+  interval (the last entries); with sensor noise or jitter declared, the
+  trial's seed, ``int.from_bytes(sha256(b"mrverify-trial" + theta.tobytes())
+  [:8], "little")`` of the clipped float64 ``theta``, which seeds the trial's
+  random stream, and the declared amplitudes.
 
 Decoding is deterministic: the same ``theta`` gives the same trial anywhere.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -50,23 +56,48 @@ class TrialInput:
     reset_e: tuple[float, ...] | None
     #: the constant matched input disturbance of the trial (``[uncertainty]``), or None
     disturbance: tuple[float, ...] | None = None
+    #: ``(name, value)`` of every attacked parameter: the plant's values (controllers: nominal)
+    parameters: tuple[tuple[str, float], ...] = ()
+    #: the seed of the trial's random stream (sensor noise, jitter), or None
+    seed: int | None = None
+    #: the declared sensor-noise box ``(lower, upper)`` (its amplitude), or None
+    sensor_noise: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    #: the declared jitter bound J (seconds), or None
+    jitter: float | None = None
 
     def to_json(self) -> dict:
+        unc: dict = {}
+        if self.disturbance is not None:
+            unc["input_disturbance"] = list(self.disturbance)
+        if self.parameters:
+            unc["parameters"] = dict(self.parameters)
+        if self.sensor_noise is not None:
+            unc["sensor_noise"] = {"lower": list(self.sensor_noise[0]),
+                                   "upper": list(self.sensor_noise[1])}
+        if self.jitter is not None:
+            unc["low_level_jitter"] = self.jitter
+        if self.seed is not None:
+            unc["seed"] = self.seed
         return {"initial_state": list(self.x0), "initial_error": list(self.e0),
                 "reset": None if self.reset_k is None else {"k": self.reset_k,
                                                               "error": list(self.reset_e)},
-                "uncertainty": {} if self.disturbance is None else {
-                    "input_disturbance": list(self.disturbance)}}
+                "uncertainty": unc}
 
     @classmethod
     def from_json(cls, data: dict) -> TrialInput:
         reset = data.get("reset")
-        dist = (data.get("uncertainty") or {}).get("input_disturbance")
+        unc = data.get("uncertainty") or {}
+        dist, noise = unc.get("input_disturbance"), unc.get("sensor_noise")
         return cls(tuple(float(v) for v in data["initial_state"]),
                    tuple(float(v) for v in data["initial_error"]),
                    None if reset is None else int(reset["k"]),
                    None if reset is None else tuple(float(v) for v in reset["error"]),
-                   None if dist is None else tuple(float(v) for v in dist))
+                   None if dist is None else tuple(float(v) for v in dist),
+                   tuple((str(k), float(v)) for k, v in (unc.get("parameters") or {}).items()),
+                   None if unc.get("seed") is None else int(unc["seed"]),
+                   None if noise is None else (tuple(float(v) for v in noise["lower"]),
+                                               tuple(float(v) for v in noise["upper"])),
+                   None if unc.get("low_level_jitter") is None else float(unc["low_level_jitter"]))
 
 
 def _error_halfwidths(design: Design) -> np.ndarray:
@@ -133,16 +164,35 @@ class AttackSpace:
         self.resets = int(resets)
         self.halfwidths = _error_halfwidths(design) if self.errors else np.zeros(self.n)
         self.centre = self._centre()
-        self.disturbance = uncertainty_of(design).input_disturbance
+        self.uncertainty = unc = uncertainty_of(design)
+        self.disturbance = unc.input_disturbance
         self.dim = self.dimension(design, errors=self.errors)
 
     @staticmethod
     def dimension(design: Design, *, errors: bool) -> int:
         """Entries of ``theta``: ``n`` (x0), ``2 n + 1`` with ``errors`` (e0, reset index, reset
-        error), and one per input when ``[uncertainty]`` declares an input disturbance."""
+        error), one per input when ``[uncertainty]`` declares an input disturbance and one per
+        attacked parameter."""
         n = design.n
-        dist = uncertainty_of(design).input_disturbance
-        return n + (2 * n + 1 if errors else 0) + (0 if dist is None else len(dist[0]))
+        unc = uncertainty_of(design)
+        dist = unc.input_disturbance
+        return (n + (2 * n + 1 if errors else 0) + (0 if dist is None else len(dist[0]))
+                + len(unc.parameters))
+
+    def _uncertain(self, th: np.ndarray) -> tuple[np.ndarray, dict]:
+        """Split off the uncertainty entries of ``th``: (the rest, TrialInput keywords)."""
+        unc, kw = self.uncertainty, {}
+        if unc.parameters:
+            tp, th = th[len(th) - len(unc.parameters):], th[:len(th) - len(unc.parameters)]
+            kw["parameters"] = tuple((name, float(lo + t * (hi - lo)))
+                                     for (name, lo, hi), t in zip(unc.parameters, tp, strict=True))
+        if self.disturbance is not None:
+            lo, hi = (np.array(b, dtype=float) for b in self.disturbance)
+            th, td = th[:len(th) - len(lo)], th[len(th) - len(lo):]
+            kw["disturbance"] = tuple((lo + td * (hi - lo)).tolist())
+        if unc.random:
+            kw["sensor_noise"], kw["jitter"] = unc.sensor_noise, unc.low_level_jitter
+        return th, kw
 
     def _admissible(self, x: np.ndarray) -> bool:
         return self._in_X_d_S_x(x) and bool(self._feasible(x))
@@ -199,17 +249,17 @@ class AttackSpace:
         if th.shape != (self.dim,):
             raise ValueError(f"theta must have {self.dim} entries, got {th.shape}")
         n = self.n
-        dist = None
-        if self.disturbance is not None:
-            lo, hi = (np.array(b, dtype=float) for b in self.disturbance)
-            th, td = th[:self.dim - len(lo)], th[self.dim - len(lo):]
-            dist = tuple((lo + td * (hi - lo)).tolist())
+        full = th
+        th, kw = self._uncertain(th)
+        if self.uncertainty.random:
+            digest = hashlib.sha256(b"mrverify-trial" + np.ascontiguousarray(full).tobytes()).digest()
+            kw["seed"] = int.from_bytes(digest[:8], "little")
         x0 = self._initial_state(th[:n])
         if not self.errors:
-            return TrialInput(tuple(x0.tolist()), (0.0,) * n, None, None, dist)
+            return TrialInput(tuple(x0.tolist()), (0.0,) * n, None, None, **kw)
         e0 = self._error(th[n:2 * n], base=x0)
         k = reset_e = None
         if self.resets >= 2:
             k = 1 + min(int(math.floor(th[2 * n] * (self.resets - 1))), self.resets - 2)
             reset_e = tuple(self._error(th[2 * n + 1:]).tolist())
-        return TrialInput(tuple(x0.tolist()), tuple(e0.tolist()), k, reset_e, dist)
+        return TrialInput(tuple(x0.tolist()), tuple(e0.tolist()), k, reset_e, **kw)

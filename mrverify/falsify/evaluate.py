@@ -133,7 +133,8 @@ class Evaluator:
             dist = np.array([t.disturbance or (0.0,) * self.design.d for t in inputs], dtype=float)
         return simulate_batch(self.design, self.planners, self.low_level, x0, initial_error=e0,
                               reset_error=reset, input_disturbance=dist,
-                              duration=self.setup.duration, vector_min=vector_min)
+                              duration=self.setup.duration, vector_min=vector_min,
+                              **_model_uncertainty(self.design, inputs))
 
     def run(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
         """Decode and simulate ``(index, source, theta)`` jobs, in batches of ``lanes``.
@@ -156,6 +157,34 @@ class Evaluator:
                 out.append(TrialResult(i, src, tuple(theta), inp, rob, trajectory_digest(traj),
                                        bool(traj.stopped)))
         return out
+
+
+def _model_uncertainty(design, inputs: list[TrialInput]) -> dict:
+    """``simulate_batch``'s parameters, sensor_noise, jitter and seeds for ``inputs`` (one batch:
+    the noise box and the jitter bound are the design's, hence the same for every trial)."""
+    kw: dict = {}
+    if any(t.parameters for t in inputs):
+        params = design.parameters
+        if params is None:
+            raise ValueError("a trial sets parameters, but the design declares no [system.parameters]")
+        nominal = [float(v) for v in params.nominal]
+        rows = []
+        for t in inputs:
+            given = dict(t.parameters)
+            unknown = set(given) - set(params.names)
+            if unknown:
+                raise ValueError(f"a trial sets parameters {sorted(unknown)} the design does not declare")
+            rows.append([given.get(name, v) for name, v in zip(params.names, nominal, strict=True)])
+        kw["parameters"] = np.array(rows, dtype=float)
+    amplitudes = {(t.sensor_noise, t.jitter) for t in inputs}
+    if len(amplitudes) > 1:
+        raise ValueError("the trials of one batch must share the sensor-noise box and the jitter bound")
+    noise, jitter = amplitudes.pop()
+    if noise is not None or jitter:
+        if any(t.seed is None for t in inputs):
+            raise ValueError("a trial with sensor noise or jitter needs its seed")
+        kw.update(sensor_noise=noise, jitter=float(jitter or 0.0), seeds=[t.seed for t in inputs])
+    return kw
 
 
 def _clone(planner, design, controller: str):

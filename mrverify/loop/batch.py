@@ -32,10 +32,22 @@ single-trial simulator; with both absent the runs are the same):
 * ``reset_error[b, k]`` (NaN rows = none): at the reset k >= 1 the left limit
   is replaced by ``x_bar^-(t_k) + e`` before ``Δ`` is applied, a point of
   ``Δ({x_bar^-} ⊕ S_e)`` when ``e`` is in S_e.
+
+and the model uncertainty of :mod:`mrverify.design.uncertainty` (each makes
+every trial take the vectorised path): a constant ``input_disturbance``, the
+plant's ``parameters`` (the controllers keep the nominal model),
+``sensor_noise`` and ``jitter`` drawn from each trial's own generator
+(``seeds[b]``; per planner period, first the noise of its m samples, then the
+jitter of its m - 1 inner samples, whatever the batch). With jitter the plant
+is integrated by :func:`~mrverify.loop.integrate.make_step`'s ``general``
+step over each actual interval, ``x_bar`` is evaluated at the actual sample
+times (:meth:`~mrverify.loop.integrate.PlanningFlow.shifted`) and the
+trajectory's ``t`` holds them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import logging
 import math
@@ -159,6 +171,10 @@ class _Lane:
         self.C, self.Q = np.zeros(total, dtype=int), np.zeros(total)
         self.events: list[Event] = []
         self.plans: list[dict] = []
+        self.T = np.zeros(total)                     # actual sample times (with jitter)
+        self.rng: np.random.Generator | None = None
+        self.noise: np.ndarray | None = None        # (m, n): this period's sensor noise
+        self.jit: np.ndarray | None = None          # (m + 1,): this period's sample offsets
         self.x: tuple = ()
         self.seq: list | None = None
         self.xbar_end: tuple = ()
@@ -168,7 +184,9 @@ class _Lane:
 def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLevel | None,
                    x0: np.ndarray, *, duration: float | None = None,
                    initial_error: np.ndarray | None = None, reset_error: np.ndarray | None = None,
-                   input_disturbance: np.ndarray | None = None, integrator: str = "rk4", substeps: int = 2,
+                   input_disturbance: np.ndarray | None = None, parameters: np.ndarray | None = None,
+                   sensor_noise: tuple | None = None, jitter: float = 0.0,
+                   seeds: Sequence[int] | None = None, integrator: str = "rk4", substeps: int = 2,
                    vector_min: int = 4) -> list[Trajectory]:
     """Run ``len(x0)`` trials of the hybrid loop at once; one Trajectory per trial.
 
@@ -191,6 +209,17 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     input_disturbance : array_like, shape (B, d), optional
         A constant matched disturbance per trial: the plant receives ``u + v + d``
         (the logged ``w`` stays ``u + v``); trials then always take the vectorised path.
+    parameters : array_like, shape (B, p), optional
+        The plant's values of ``design.parameters.names`` per trial (the
+        controllers keep the nominal ones).
+    sensor_noise : (lower, upper), optional
+        Boxes of n entries: the planner and the low level measure ``x + n``, ``n``
+        uniform in the box per sample, from ``seeds``.
+    jitter : float
+        ``J`` in ``[0, dt / 2)``: sample i at ``i dt + j_i``, ``j_i`` uniform in
+        ``[-J, J]`` (0 at planner samples), from ``seeds``.
+    seeds : sequence of int, optional
+        One per trial, required with ``sensor_noise`` or ``jitter > 0``.
     integrator, substeps
         As for :func:`~mrverify.loop.hybrid.simulate`.
     vector_min : int
@@ -237,8 +266,14 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         if not np.all(np.isfinite(D)):
             raise ValueError("input_disturbance must be finite")
         vector_min = 1
+    unc = _Uncertain.of(design, B, parameters, sensor_noise, jitter, seeds)
+    if unc.active:
+        vector_min = 1
     step = make_step(design, integrator=integrator, substeps=substeps)
     vstep = vectorise_scalar_code(step)
+    if unc.general:
+        unc.gstep = vectorise_scalar_code(make_step(design, integrator=integrator, substeps=substeps,
+                                                    general=True))
     flow = PlanningFlow(design.A, design.B, dt, m)
     solve, table = hybrid._low_level_fn(low_level, n, d)
     if low_level is not None and getattr(low_level, "solver", None) == "closed_form":
@@ -253,6 +288,8 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         if hasattr(planners[b], "reset"):
             planners[b].reset()
         lanes[b].x = tuple((X0[b] + E0[b]).tolist())
+        if unc.random:
+            lanes[b].rng = np.random.Generator(np.random.PCG64(int(seeds[b])))
     clock = time.perf_counter
     for k in range(K_resets):
         i0, i1 = k * m, min(k * m + m, total)
@@ -261,6 +298,7 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         if not live:
             break
         for b in live:
+            unc.draw(lanes[b], m, i1 - i0)
             _plan_lane(lanes[b], planners[b], design, k, t_k, i0, m, flow, T_r, p_r,
                        X0[b], None if RE is None or k >= RE.shape[1] else RE[b, k], clock)
         live = [b for b in live if not lanes[b].stop]
@@ -268,7 +306,7 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
             break
         if len(live) >= vector_min:
             _flow_vector(lanes, live, i0, i1, dt, vqp, vstep, table, clock,
-                         None if D is None else D[live])
+                         None if D is None else D[live], unc, flow)
         else:
             for b in live:
                 ln = lanes[b]
@@ -287,11 +325,61 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         if ln.stop:
             logger.warning("run stopped: %s", ln.stop)
         M = ln.i1
-        out.append(hybrid._assemble(design, ln.X[:M], ln.XB[:M], ln.U[:M], ln.G[:M].tolist(),
-                                    ln.C[:M].tolist(), ln.Q[:M].tolist(), table, ln.plans,
-                                    ln.events, ln.x, ln.xbar_end, M * dt, label, period, ln.stop,
-                                    wall / B))
+        traj = hybrid._assemble(design, ln.X[:M], ln.XB[:M], ln.U[:M], ln.G[:M].tolist(),
+                                ln.C[:M].tolist(), ln.Q[:M].tolist(), table, ln.plans,
+                                ln.events, ln.x, ln.xbar_end, M * dt, label, period, ln.stop,
+                                wall / B)
+        out.append(dataclasses.replace(traj, t=ln.T[:M].copy()) if unc.jitter else traj)
     return out
+
+
+class _Uncertain:
+    """The model uncertainty of one batch (see the module docstring); inactive when all absent."""
+
+    def __init__(self, P, noise, jitter: float) -> None:
+        self.P, self.noise, self.jitter = P, noise, jitter
+        self.general = P is not None or jitter > 0.0
+        self.random = noise is not None or jitter > 0.0
+        self.active = self.general or self.random
+        self.gstep: Callable | None = None
+
+    @classmethod
+    def of(cls, design: Design, B: int, parameters, sensor_noise, jitter, seeds) -> _Uncertain:
+        n, dt = design.n, design.low_level_period
+        P = None
+        if parameters is not None:
+            names = () if design.parameters is None else design.parameters.names
+            if not names:
+                raise ValueError("parameters: the design declares no [system.parameters]")
+            P = np.array(parameters, dtype=float).reshape(B, len(names))
+            if not np.all(np.isfinite(P)):
+                raise ValueError("parameters must be finite")
+        noise = None
+        if sensor_noise is not None:
+            lo, hi = (np.array(b, dtype=float).reshape(n) for b in sensor_noise)
+            if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo <= hi)):
+                raise ValueError("sensor_noise: expected finite boxes (lower, upper) with lower <= upper")
+            noise = (lo, hi)
+        jitter = float(jitter)
+        if not 0.0 <= jitter < dt / 2:
+            raise ValueError(f"jitter must be in [0, low_level_period / 2 = {dt / 2:g}), got {jitter}")
+        if P is None and jitter > 0.0 and design.parameters is not None:   # the general step's q
+            P = np.tile(np.array([float(v) for v in design.parameters.nominal]), (B, 1))
+        out = cls(P, noise, jitter)
+        if out.random and (seeds is None or len(seeds) < B):
+            raise ValueError(f"seeds: expected one per trial ({B}) with sensor noise or jitter")
+        return out
+
+    def draw(self, ln: _Lane, m: int, steps: int) -> None:
+        """This planner period's noise (m samples) and offsets (0 at both planner samples)."""
+        if self.noise is not None:
+            lo, hi = self.noise
+            ln.noise = lo + (hi - lo) * ln.rng.random((m, lo.size))
+        if self.jitter > 0.0:
+            j = np.zeros(m + 1)
+            j[1:m] = self.jitter * (2.0 * ln.rng.random(m - 1) - 1.0)
+            j[steps] = 0.0                  # the run's last sample ends on the grid
+            ln.jit = j
 
 
 def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, m: int,
@@ -305,6 +393,8 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
         x_minus = np.array(ln.x)
     x_plus = x_minus if k == 0 else T_r @ x_minus + p_r
     x_plan = np.array(x0, dtype=float) if k == 0 else x_plus
+    if ln.noise is not None:                 # the planner measures x + n (the sample at t_k)
+        x_plan = x_plan + ln.noise[0]
     hybrid._check_reset(design, t_k, x_plus, ln.events)
     tic = clock()
     res = planner.plan(x_plan.copy(), t_k)
@@ -329,7 +419,8 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
 
 
 def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, vqp, vstep,
-                 table, clock, D: np.ndarray | None = None) -> None:
+                 table, clock, D: np.ndarray | None = None, unc: _Uncertain | None = None,
+                 flow: PlanningFlow | None = None) -> None:
     """Samples ``i0 .. i1 - 1`` of one planner period for the live trials, over arrays."""
     L = np.array(live)
     nL, n, steps = L.size, len(lanes[live[0]].x), i1 - i0
@@ -337,6 +428,19 @@ def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: floa
     V = np.array([lanes[b].plans[-1]["v"] for b in live], dtype=float)
     d = V.shape[1]
     VD = V if D is None else V + D                                  # what the plant receives
+    N = JT = None
+    qcols: tuple = ()
+    times = np.broadcast_to(np.arange(i0, i1 + 1) * dt, (nL, steps + 1))
+    if unc is not None and unc.noise is not None:
+        N = np.array([lanes[b].noise[:steps] for b in live], dtype=float)      # (L, steps, n)
+    if unc is not None and unc.jitter:
+        JT = np.array([lanes[b].jit[:steps + 1] for b in live], dtype=float)   # (L, steps + 1)
+        S = np.concatenate([flow.shifted(S[:, :steps + 1], V, JT), S[:, steps + 1:]], axis=1)
+        times = times + JT
+        H = dt + np.diff(JT, axis=1)                                 # the hold intervals
+    if unc is not None and unc.P is not None:
+        qcols = tuple(unc.P[L].T.copy())
+    gstep = None if unc is None else unc.gstep
     PX, PU = np.empty((nL, steps, n)), np.empty((nL, steps, d))
     PG, PC, PQ = np.empty((nL, steps)), np.empty((nL, steps), dtype=int), np.empty(steps)
     bad_code = np.array([not ok for _, ok in table])
@@ -346,18 +450,22 @@ def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: floa
     alive = np.ones(nL, dtype=bool)
     for j in range(steps):
         tic = clock()
-        u, gamma, code = vqp(cols_x + tuple(S[:, j].T) + vcols, L)
+        meas = cols_x if N is None else tuple(cols_x[c] + N[:, j, c] for c in range(n))
+        u, gamma, code = vqp(meas + tuple(S[:, j].T) + vcols, L)
         PQ[j] = (clock() - tic) / nL
         for c in range(n):
             PX[:, j, c] = cols_x[c]
         PU[:, j], PG[:, j], PC[:, j] = u, gamma, code
         for r in np.flatnonzero(bad_code[code] & alive):
-            hybrid._qp_event(lanes[live[r]].events, (i0 + j) * dt, table[code[r]][0],
+            hybrid._qp_event(lanes[live[r]].events, float(times[r, j]), table[code[r]][0],
                              tuple(PX[r, j].tolist()), tuple(S[r, j].tolist()),
                              tuple(u[r].tolist()))
         with np.errstate(all="ignore"):
-            cols_x = tuple(np.broadcast_to(np.asarray(c, dtype=float), (nL,))
-                           for c in vstep(cols_x, tuple((u + VD).T)))
+            if gstep is None:
+                nxt = vstep(cols_x, tuple((u + VD).T))
+            else:
+                nxt = gstep(cols_x, tuple((u + VD).T), qcols, dt if JT is None else H[:, j])
+            cols_x = tuple(np.broadcast_to(np.asarray(c, dtype=float), (nL,)) for c in nxt)
             finite = np.isfinite(np.sum(np.array(cols_x), axis=0))
         for r in np.flatnonzero(alive & ~finite):
             ln = lanes[live[r]]
@@ -373,6 +481,7 @@ def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: floa
         ln, js = lanes[b], int(stop_at[r])
         ln.X[i0:i0 + js], ln.XB[i0:i0 + js], ln.U[i0:i0 + js] = PX[r, :js], S[r, :js], PU[r, :js]
         ln.G[i0:i0 + js], ln.C[i0:i0 + js], ln.Q[i0:i0 + js] = PG[r, :js], PC[r, :js], PQ[:js]
+        ln.T[i0:i0 + js] = times[r, :js]
         ln.i1, ln.xbar_end = i0 + js, tuple(S[r, js].tolist())
         if alive[r]:
             ln.x = tuple(float(c[r]) for c in cols_x)
