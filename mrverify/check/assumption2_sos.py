@@ -8,7 +8,10 @@ coefficient by coefficient in rationals (sympy), where every sigma is m' G m for
 monomial basis and rational Gram matrix G, and every G is proved PSD by an exact LDL' in
 python-flint fmpq. With U = [lo, hi] bounded, ``hi - u`` and ``u - lo`` must have identities
 of the same form (rows ``u_upper``, ``u_lower``). The g_j are the checker's own: ``h_e``, ``h_x``, and ``box:<x or v>`` =
-(z - lo)(hi - z) with the design's bounds, ``box:s_b`` / ``box:c_b`` = 1 - z^2.
+(z - lo)(hi - z) with the design's bounds, ``box:s_b`` / ``box:c_b`` = (z - lo)(hi - z) with the
+bounds of ``sos.trig_box`` (proved by :mod:`mrverify.check.assumption2_poly`; [-1, 1] when absent).
+A row with a denominator is checked as ``sign * q * (psi + a u)``, its side condition (q of the
+stated sign on the domain) proved there too.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import sympy
 from flint import fmpq
 
 from mrverify.check.assumption2_derive import Derived
+from mrverify.check.assumption2_poly import cleared_rows, mono, rat, trig_bounds
 
 __all__ = ["check_sos", "psd_exact"]
 
@@ -47,32 +51,18 @@ def psd_exact(rows: list[list[str]]) -> bool:
     return True
 
 
-def _mono(gens, exps) -> sympy.Expr:
-    if len(exps) != len(gens) or any((not isinstance(e, int)) or e < 0 for e in exps):
-        raise ValueError("a monomial's exponents do not match the variables")
-    out = sympy.Integer(1)
-    for g, e in zip(gens, exps, strict=True):
-        out *= g**e
-    return out
-
-
-def _rat(s) -> sympy.Rational:
-    q = Fraction(s)
-    return sympy.Rational(q.numerator, q.denominator)
-
-
 def _gram(gens, basis, gram) -> sympy.Expr:
-    m = [_mono(gens, b) for b in basis]
+    m = [mono(gens, b) for b in basis]
     if len(gram) != len(m):
         raise ValueError("a Gram matrix does not match its basis")
-    return sympy.expand(sum(_rat(gram[i][j]) * m[i] * m[j] for i in range(len(m)) for j in range(len(m))))
+    return sympy.expand(sum(rat(gram[i][j]) * m[i] * m[j] for i in range(len(m)) for j in range(len(m))))
 
 
 def check_sos(der: Derived, sos: dict) -> str | None:
     """None when the SOS evidence proves every row, else what fails."""
     names = sos["variables"]
     known = {s.name: s for s in der.symbols}
-    gens, subs = [], {}
+    gens, subs, back, trig_x = [], {}, {}, {}
     for name in names:
         if name in known:
             gens.append(known[name])
@@ -80,38 +70,47 @@ def check_sos(der: Derived, sos: dict) -> str | None:
             sym = sympy.Symbol(name, real=True)
             x = known["x_" + name[2:]]
             subs[(sympy.sin if name[0] == "s" else sympy.cos)(x)] = sym
+            back[sym] = (sympy.sin if name[0] == "s" else sympy.cos)(x)
+            trig_x[name] = x
             gens.append(sym)
         else:
             return f"sos.variables: {name!r} is not a variable of the condition"
     if len(set(names)) != len(names):
         return "sos.variables repeats a name"
     by_name = {s.name: s for s in gens}
-    u = sympy.expand(sum(_rat(c) * _mono(gens, m) for m, c in sos["u"]))
+    u = sympy.expand(sum(rat(c) * mono(gens, m) for m, c in sos["u"]))
     g_defs = {"h_e": der.h_e}
     if der.h_x is not None:
         g_defs["h_x"] = der.h_x
     bounds = dict(zip(der.names, zip(der.lower, der.upper, strict=True), strict=True))
+    trig = trig_bounds(der, trig_x, sos.get("trig_box", {}))
+    if isinstance(trig, str):
+        return trig
     for name, s in by_name.items():
         if name[:2] in ("s_", "c_"):
-            g_defs[f"box:{name}"] = 1 - s**2
+            lo, hi = trig[name]
+            g_defs[f"box:{name}"] = (s - rat(lo)) * (rat(hi) - s)
         elif name[:2] in ("x_", "v_"):
             lo, hi = bounds[name]
-            g_defs[f"box:{name}"] = (s - _rat(lo)) * (_rat(hi) - s)
+            g_defs[f"box:{name}"] = (s - rat(lo)) * (rat(hi) - s)
     rows = {r["row"]: r for r in sos["rows"]}
     names, a_list, psi_list = list(der.row_names), list(der.row_a), list(der.row_psi)
     if der.u_upper is not None:          # u(z) <= hi as one more identity: (hi) + (-1) u
         names.append("u_upper")
         a_list.append(sympy.Integer(-1))
-        psi_list.append(_rat(der.u_upper))
+        psi_list.append(rat(der.u_upper))
     if der.u_lower is not None:          # u(z) >= lo: (-lo) + (1) u
         names.append("u_lower")
         a_list.append(sympy.Integer(1))
-        psi_list.append(-_rat(der.u_lower))
+        psi_list.append(-rat(der.u_lower))
     if set(rows) != set(names) or len(rows) != len(sos["rows"]):
         return "sos.rows must give exactly one identity per row of the condition (and per side of U)"
-    for rname, a, psi in zip(names, a_list, psi_list, strict=True):
+    cleared = cleared_rows(der, gens, subs, back, sos.get("denominators", []), names, a_list, psi_list)
+    if isinstance(cleared, str):
+        return cleared
+    for rname, psi, a in cleared:
         r = rows[rname]
-        lhs = sympy.expand((psi + a * u).xreplace(subs))
+        lhs = sympy.expand(psi + a * u)
         try:
             if not sympy.Poly(lhs, *gens).domain.is_Exact or lhs.has(sympy.sin, sympy.cos):
                 return f"row {rname}: not polynomial in sos.variables"
@@ -129,10 +128,10 @@ def check_sos(der: Derived, sos: dict) -> str | None:
         for lam in r["lambda"]:
             if lam["s"] not in by_name or lam["c"] not in by_name or lam["s"][2:] != lam["c"][2:]:
                 return f"row {rname}: lambda names an unknown s/c pair"
-            poly = sum(_rat(c) * _mono(gens, m) for m, c in lam["poly"])
+            poly = sum(rat(c) * mono(gens, m) for m, c in lam["poly"])
             rhs += poly * (by_name[lam["s"]] ** 2 + by_name[lam["c"]] ** 2 - 1)
         diff = sympy.Poly(sympy.expand(lhs - rhs), *gens)
         if not diff.is_zero:
-            mono, coeff = diff.terms()[0]
-            return f"row {rname}: the identity fails at monomial {list(mono)} (coefficient {coeff})"
+            at, coeff = diff.terms()[0]
+            return f"row {rname}: the identity fails at monomial {list(at)} (coefficient {coeff})"
     return None

@@ -1,14 +1,15 @@
 """Method (b): a sum-of-squares certificate of Assumption 2 (polynomial after s/c substitution).
 
 Each ``sin(x_i)``, ``cos(x_i)`` becomes a variable ``s_i``, ``c_i`` (with ``s_i^2 + c_i^2 = 1`` and
-``|s_i|, |c_i| <= 1``). When every row is then polynomial, the S-procedure asks for one polynomial
-``u(z)`` and, per row r,
+bounds from the angle's range). A row with a denominator is multiplied by it, its sign proved
+on the domain (:mod:`.sos_poly`; the side conditions are in the evidence). When every row is
+then polynomial, the S-procedure asks for one polynomial ``u(z)`` and, per row r,
 
     psi_r + a_r u = sigma_0 + sigma_he h_e + sum_j sigma_j g_j + sum_i lambda_i (s_i^2 + c_i^2 - 1)
 
 (and, when U = [lo, hi] is bounded, ``hi - u`` and ``u - lo`` in the same form, so u(z) is
 in U wherever the constraints hold) with SOS ``sigma`` (Gram matrices on monomial bases), ``g_j = (z_j - lo_j)(hi_j - z_j)`` the box of
-the variables that are not errors, and free polynomials ``lambda_i``. The SDP (cvxpy, Clarabel)
+the variables that are not errors (for s_i, c_i the bounds of sin, cos over x_i's range), and free polynomials ``lambda_i``. The SDP (cvxpy, Clarabel)
 proposes; then, following Peyrl and Parrilo, u and every multiplier but sigma_0 are rounded to
 rationals, sigma_0's Gram matrix is projected exactly onto the identity's affine space, and
 every Gram matrix is proved positive semidefinite by an exact rational LDL'. Monomials whose
@@ -27,49 +28,13 @@ import numpy as np
 import sympy
 
 from mrverify.certify.assumption2.condition import Condition
+from mrverify.certify.assumption2.sos_poly import polynomial_rows, rational_str
 
 __all__ = ["sos_certificate", "ldl_psd", "polynomial_rows"]
 
 log = logging.getLogger(__name__)
 
 Mono = tuple[int, ...]
-
-
-def polynomial_rows(cond: Condition):
-    """Variables, substitutions and the rows as polynomials; None when a row is not polynomial."""
-    subs, extra, trig = {}, [], []
-    for s in cond.symbols:
-        if not s.name.startswith("x_"):
-            continue
-        base = s.name[2:]
-        sn, cn = sympy.Symbol(f"s_{base}", real=True), sympy.Symbol(f"c_{base}", real=True)
-        exprs = [cond.h_e] + [r.psi for r in cond.rows] + [r.a[0] for r in cond.rows]
-        if any(ex.has(sympy.sin(s)) or ex.has(sympy.cos(s)) for ex in exprs):
-            subs[sympy.sin(s)] = sn
-            subs[sympy.cos(s)] = cn
-            extra += [sn, cn]
-            trig.append((sn, cn))
-    rows = []
-    for r in cond.rows:
-        psi, a = sympy.expand(r.psi.xreplace(subs)), sympy.expand(r.a[0].xreplace(subs))
-        rows.append((r.name, psi, a))
-    h_e = cond.h_e
-    names = list(cond.symbols) + extra
-    used = set(h_e.free_symbols)
-    for _, psi, a in rows:
-        used |= psi.free_symbols | a.free_symbols
-    gens = [s for s in names if s in used]
-    try:
-        for _, psi, a in rows:
-            sympy.Poly(psi, *gens)
-            sympy.Poly(a, *gens)
-    except sympy.PolynomialError:
-        return None
-    if any(not sympy.Poly(p, *gens).domain.is_QQ and not sympy.Poly(p, *gens).domain.is_ZZ
-           for _, psi, a in rows for p in (psi, a)):
-        return None
-    trig = [(s, c) for s, c in trig if s in used and c in used]   # the circle ties a used pair
-    return gens, subs, rows, trig
 
 
 def _monos(n: int, deg: int) -> list[Mono]:
@@ -122,10 +87,10 @@ def _gram_terms(basis: list[Mono], g: dict[Mono, Fraction]):
 
 def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) -> tuple[dict | None, str]:
     """``(evidence, message)``: the exact SOS certificate, or None and why there is none."""
-    got = polynomial_rows(cond)
+    got, why = polynomial_rows(cond)
     if got is None:
-        return None, "a row is not polynomial after the sin/cos substitution (a denominator remains)"
-    gens, _, rows, trig = got
+        return None, why
+    gens, rows, trig = got.gens, list(got.rows), got.trig
     # U bounded: u(z) inside U is two more identities of the same form, psi + a u with
     # (psi, a) = (hi, -1) and (-lo, 1), sharing u.
     if cond.u_upper[0] is not None:
@@ -139,14 +104,12 @@ def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) 
     box = {s: (lo, hi) for s, lo, hi in zip(cond.symbols, cond.lower, cond.upper, strict=True)}
     cons_g: list[tuple[str, dict]] = [("h_e", _poly(cond.h_e, gens))]
     if cond.h_x is not None:
-        cons_g.append(("h_x", _poly(cond.h_x, gens)))
+        cons_g.append(("h_x", _poly(cond.h_x.xreplace(got.subs), gens)))
     for s in gens:
         if s.name.startswith("e_"):
             continue
-        lo, hi = box.get(s, (Fraction(-1), Fraction(1)))
-        z = s
-        cons_g.append((f"box:{s.name}", _poly(sympy.expand((z - sympy.Rational(lo.numerator, lo.denominator))
-                                                            * (sympy.Rational(hi.numerator, hi.denominator) - z)), gens)))
+        lo, hi = box[s] if s in box else got.trig_box[s.name]   # sin/cos: the angle's range
+        cons_g.append((f"box:{s.name}", _poly(sympy.expand((s - _r(lo)) * (_r(hi) - s)), gens)))
     target_deg = max(max(sympy.Poly(psi, *gens).total_degree(), sympy.Poly(a, *gens).total_degree() + u_degree)
                      for _, psi, a in rows)
     D = target_deg + (target_deg % 2)
@@ -161,6 +124,12 @@ def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) 
         ev, small = _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol)
         if ev is not None:
             ev["variables"] = [s.name for s in gens]
+            if got.trig_box:
+                ev["trig_box"] = {k: [_s(a), _s(b)] for k, (a, b) in got.trig_box.items()}
+            if got.denominators:
+                ev["denominators"] = [{"row": d["row"], "q": _terms(d["q"]), "sign": d["sign"],
+                                       "enclosure": [_s(x) for x in d["enclosure"]],
+                                       "psi": _terms(d["psi"]), "a": _terms(d["a"])} for d in got.denominators]
             return ev, f"SOS certificate of degree {D} verified exactly (attempt {attempt + 1})"
         if not small - drop:
             break
@@ -292,8 +261,15 @@ def _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol):
     return {"u": [[list(m), _s(c)] for m, c in u.items()], "rows": out_rows}, small
 
 
-def _s(x: Fraction) -> str:
-    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+_s = rational_str
+
+
+def _terms(p: dict) -> list:
+    return [[list(m), _s(c)] for m, c in p.items()]
+
+
+def _r(x: Fraction) -> sympy.Rational:
+    return sympy.Rational(x.numerator, x.denominator)
 
 
 def _project(basis, Q, resid):
