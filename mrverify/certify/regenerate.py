@@ -38,6 +38,7 @@ DESIGNS = (
     "examples/assumption2/pendulum.toml",
     "examples/assumption2/pendulum-bounded.toml",
     "examples/assumption2/pendulum-envelope.toml",
+    "examples/assumption2/pendulum-gain.toml",
 )
 
 
@@ -66,6 +67,7 @@ NOTES = {
     "pendulum": _A2 + "A trigonometric system: Assumption 2 is proved by both methods.",
     "pendulum-envelope": _A2 + "|w| <= 10 on |theta| <= 3: Assumption 2 is refuted; its certificate also "
         "has `assumption_2_envelope` (certify --envelope): proved for |theta| <= 105/64, refuted at 27/16.",
+    "pendulum-gain": _A2 + "A rational row (input gain 1/(2 + cos theta)): SOS clears the denominator, its sign proved.",
     "pendulum-bounded": _A2 + "Bounded U: Assumption 2 is proved; the sampled-data margin exceeds "
         "the room available, so `sampled_data` is inconclusive.",
     "planar-double-integrator": "Two uncoupled copies of the double integrator with two inputs: "
