@@ -124,7 +124,7 @@ def find_witness(cond: Condition, enc: Enclosure, lo, hi, bv: BoxValues) -> Witn
         a_c = fc[ka]
         grad = [float(bv.G[ka * n + i].mid()) for i in range(n)]
         g2 = sum(g * g for g in grad)
-        if g2 == 0.0:
+        if not g2 > 0.0 or g2 == float("inf") or a_c != a_c:    # zero, or a non-finite enclosure (NaN)
             continue
         c = [float(q) for q in centre]
         star = [ci - a_c * gi / g2 for ci, gi in zip(c, grad, strict=True)]
