@@ -140,8 +140,10 @@ def _derived(cid: str, by_id: dict) -> dict:
     if status == "failed":
         method += "; refuted hypotheses: " + ", ".join(d for d in closure
                                                          if by_id[d]["status"] == "failed")
+    # what the hypotheses take on trust, the derived claim takes on trust too (the checker requires it)
+    trusted = list(dict.fromkeys(t for d in sorted(closure) for t in by_id[d]["trusted"]))
     return claim(cid, words=words, symbols=symbols, status=status, method=method,
-                 depends_on=deps, remaining=remaining)
+                 depends_on=deps, trusted=trusted, remaining=remaining)
 
 
 def _solvers() -> list:

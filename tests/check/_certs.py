@@ -90,6 +90,8 @@ def integrator(design: Path) -> dict:
     ]
     find_in = {c["id"]: c for c in claims}
     find_in["assumption_1"]["trusted"] = ["f and g model the plant"]
+    for cid in ("theorem_1", "theorem_1_sampled_data"):      # rest on assumption_1: carry its trust
+        find_in[cid]["trusted"] = ["f and g model the plant"]
     return {
         "schema": "mrverify-certificate/1", "tool": {"name": "mrverify", "version": "0.1.0"},
         "solvers": [], "created": "2026-12-16T00:00:00Z",

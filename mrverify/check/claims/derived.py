@@ -2,7 +2,9 @@
 
 The status is recomputed from the claim's dependencies taken transitively:
 proved iff all are proved, failed if one failed, else inconclusive; it must equal
-the stated status. Evidence is ``{}``.
+the stated status. Evidence is ``{}``. Its ``trusted`` list must contain every
+item its dependencies (transitively) take on trust: a derived claim cannot rest
+on less than its hypotheses do (``x stays in D``, for example, reaches theorem_1).
 """
 
 from __future__ import annotations
@@ -57,4 +59,11 @@ def recompute(claim: dict, ctx, own: list[str] | None = None) -> Verdict:
 
 
 def verify(claim: dict, ctx) -> Verdict:
+    start = time.perf_counter()
+    deps = closure(claim["id"], ctx.claims)
+    dropped = [t for c in deps for t in ctx.claims[c].get("trusted", []) if t not in claim.get("trusted", [])]
+    if dropped:
+        return Verdict(False, "inconclusive", f"drops what its hypotheses take on trust: {dropped[0]!r}"
+                       + (f" and {len(dropped) - 1} more" if len(dropped) > 1 else ""),
+                       time.perf_counter() - start)
     return recompute(claim, ctx)
