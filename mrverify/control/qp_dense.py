@@ -118,8 +118,8 @@ def plan_violation(A: np.ndarray, b: np.ndarray, n_eq: int, z: np.ndarray) -> fl
     Examples
     --------
     >>> A = np.array([[1.0, 0.0], [0.0, 1.0]])
-    >>> plan_violation(A, np.array([1.0, 0.5]), 1, np.array([1.0, 1.5]))
-    0.4
+    >>> plan_violation(A, np.array([1.0, 0.5]), 1, np.array([1.0, 1.5]))  # 1.0 / (1 + 0.5 + 1.5)
+    0.3333333333333333
     """
     r = A @ z - b
     scale = 1.0 + np.abs(b) + np.abs(A) @ np.abs(z)
@@ -255,7 +255,8 @@ class DenseMpcQp:
         r = self._A @ z - self._b
         n_eq = self._n_eq
         # the scale of plan_violation is >= 1, so a residual within the tolerance passes
-        if max(-r[:n_eq].min(), r.max()) > FEASIBILITY_TOL:
+        # (written so that NaN fails)
+        if not max(-r[:n_eq].min(), r.max()) <= FEASIBILITY_TOL:
             viol = plan_violation(self._A, self._b, n_eq, z)
             if not viol <= FEASIBILITY_TOL:
                 self._cold_next = True
