@@ -213,7 +213,7 @@ class Kernel:
 
 
 _KERNELS: dict[str, Kernel] = {}
-_NO_LOW_LEVEL: dict[tuple, Kernel] = {}
+_NO_LOW_LEVEL: dict[tuple, Kernel | str] = {}
 _BY_LOW_LEVEL: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -233,13 +233,25 @@ def _source_for(design: Design, low_level: CbfQp | None, integrator: str, subste
                          evaluator=low_level._eval)
 
 
+def _path(source: str) -> Path:
+    return cache_dir() / f"k_{hashlib.sha256(source.encode()).hexdigest()}.py"
+
+
+def _on_disk(source: str) -> bool:
+    """Whether the cache holds this kernel's file and numba's index of its compiled flow."""
+    path = _path(source)
+    try:
+        return path.read_text(encoding="utf-8") == source and any(
+            (path.parent / "__pycache__").glob(f"{path.stem}.flow-*.nbi"))
+    except OSError:
+        return False
+
+
 def _import(source: str) -> tuple[ModuleType, Path]:
-    digest = hashlib.sha256(source.encode()).hexdigest()
-    folder = cache_dir()
-    path = folder / f"k_{digest}.py"
+    path = _path(source)
     if not path.is_file() or path.read_text(encoding="utf-8") != source:
         atomic_write_text(path, source)
-    name = f"mrverify_kernel_{digest[:24]}"
+    name = f"mrverify_kernel_{path.stem[2:26]}"
     module = sys.modules.get(name)
     if module is None:
         spec = importlib.util.spec_from_file_location(name, path)
@@ -250,8 +262,12 @@ def _import(source: str) -> tuple[ModuleType, Path]:
 
 
 def kernel(design: Design, low_level: CbfQp | None, integrator: str = "rk4",
-           substeps: int = 2) -> Kernel:
+           substeps: int = 2, *, build: bool = True) -> Kernel | None:
     """The compiled flow for ``design`` and ``low_level`` (generated, cached, compiled once).
+
+    With ``build=False`` only a kernel already loaded in this process or compiled
+    in the cache folder is returned (loading it takes about 0.3 s, numba's import
+    included); None when there is none. Compiling takes about 2 s.
 
     Raises
     ------
@@ -266,12 +282,15 @@ def kernel(design: Design, low_level: CbfQp | None, integrator: str = "rk4",
     substeps = substeps if integrator == "rk4" else 10
     memo = _BY_LOW_LEVEL.setdefault(low_level, {}) if low_level is not None else _NO_LOW_LEVEL
     dkey = _design_key(design, integrator, substeps)
-    k = memo.get(dkey)
-    if k is not None:
-        return k
-    source = _source_for(design, low_level, integrator, substeps)
+    hit = memo.get(dkey)
+    if isinstance(hit, Kernel):
+        return hit
+    source = hit if isinstance(hit, str) else _source_for(design, low_level, integrator, substeps)
     k = _KERNELS.get(source)
     if k is None:
+        if not build and not _on_disk(source):
+            memo[dkey] = source                 # remember the text, not a kernel
+            return None
         tic = time.perf_counter()
         module, path = _import(source)
         k = Kernel(module, design, low_level, integrator, substeps, path)
@@ -292,9 +311,9 @@ def batch_flow(design: Design, low_level: CbfQp | None, X0: np.ndarray, XBAR: np
                integrator: str = "rk4", substeps: int = 2) -> FlowLog:
     """One planner period of B trials, compiled: ``kernel(...).batch_flow(X0, XBAR, V, D)``.
 
-    See :meth:`Kernel.batch_flow` for the arrays. Keep the :class:`Kernel` of
-    :func:`kernel` when calling per period: this function regenerates the
-    source (sympy's cse, some tens of ms) to find it.
+    See :meth:`Kernel.batch_flow` for the arrays. The kernel is looked up per
+    call (a few hundred microseconds once built); per planner period, keep the
+    :class:`Kernel` of :func:`kernel` instead.
 
     Examples
     --------
@@ -307,4 +326,5 @@ def batch_flow(design: Design, low_level: CbfQp | None, X0: np.ndarray, XBAR: np
     >>> log.x.shape, log.stop.tolist(), int(log.code.max())
     ((2, 500, 4), [500, 500], 0)
     """
-    return kernel(design, low_level, integrator, substeps).batch_flow(X0, XBAR, V, D, steps=steps)
+    k = kernel(design, low_level, integrator, substeps)
+    return k.batch_flow(X0, XBAR, V, D, steps=steps)

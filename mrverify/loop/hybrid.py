@@ -100,10 +100,13 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         Who runs the low-level flow between planner times. ``"numba"`` is the
         compiled kernel of :mod:`mrverify.loop.compiled` (a closed-form,
         one-input CbfQp or no low level; the same Trajectory to about 1e-12,
-        timing fields apart; UsageError when it does not apply). ``"python"``
-        is the scalar loop. ``"auto"`` (default) takes the kernel when numba is
-        importable and the low level is supported, else, with the reason logged
-        at debug, the scalar loop.
+        timing fields apart; UsageError when it does not apply; compiled on
+        first use, about 2 s, then cached on disk). ``"python"`` is the scalar
+        loop. ``"auto"`` (default) takes the kernel when numba is importable, the
+        low level is supported and the kernel is compiled already (in this
+        process or the cache) or the run has at least
+        :data:`AUTO_COMPILE_SAMPLES` samples; else, with the reason logged at
+        debug, the scalar loop. Both give the same Trajectory.
 
     Returns
     -------
@@ -144,7 +147,7 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         raise ValueError(f"x0 must be a finite vector of shape ({n},), got {x_init.tolist()}")
     step = make_step(design, integrator=integrator, substeps=substeps)
     flow = PlanningFlow(design.A, design.B, dt, m)
-    kern = _kernel(engine, design, low_level, integrator, substeps)
+    kern = _kernel(engine, design, low_level, integrator, substeps, total)
     solve, table = _low_level_fn(low_level, n, d) if kern is None else (None, kern.table)
     T_r, p_r = design.reset_T, design.reset_p
     events: list[Event] = []
@@ -248,7 +251,12 @@ def _flow(x: tuple, seq: list[tuple], vt: tuple, i0: int, i1: int, dt: float, so
     return x, i1, ""
 
 
-def _kernel(engine: str, design: Design, low_level, integrator: str, substeps: int):
+#: Fewest samples for which engine="auto" compiles a kernel that is not yet in the cache
+#: (about 2 s of compiling against about 10 us per sample of the scalar loop).
+AUTO_COMPILE_SAMPLES = 200_000
+
+
+def _kernel(engine: str, design: Design, low_level, integrator: str, substeps: int, total: int):
     """The compiled flow for ``engine`` ("auto", "python", "numba"), or None for the scalar loop."""
     if engine not in ("auto", "python", "numba"):
         raise ValueError(f"engine must be 'auto', 'python' or 'numba', got {engine!r}")
@@ -256,10 +264,16 @@ def _kernel(engine: str, design: Design, low_level, integrator: str, substeps: i
         return None
     ok, reason = compiled.available(design, low_level, integrator)
     if ok:
+        build = engine == "numba" or total >= AUTO_COMPILE_SAMPLES
         try:
-            return compiled.kernel(design, low_level, integrator, substeps)
+            k = compiled.kernel(design, low_level, integrator, substeps, build=build)
         except Exception as exc:  # noqa: BLE001 -- a kernel that fails to build is not a result
             reason = f"the kernel did not build: {type(exc).__name__}: {excerpt(str(exc))}"
+        else:
+            if k is not None:
+                return k
+            reason = (f"the kernel is not compiled yet and {total} samples are fewer than the "
+                      f"{AUTO_COMPILE_SAMPLES} that pay for compiling it (engine='numba' does)")
     if engine == "numba":
         raise UsageError(f"engine 'numba': {reason}")
     logger.debug("low-level flow in Python: %s", reason)
