@@ -283,3 +283,27 @@ def test_plan_violation_known_answers(A, b, n_eq, z, expected):
         assert np.isnan(got) and not got <= qp_dense.FEASIBILITY_TOL
     else:
         assert got == pytest.approx(expected, abs=1e-15)
+
+
+PAPER = {"example1": "segway/example1.toml", "example2": "segway/example2.toml",
+         "example2-published": "segway/published-code/example2.toml"}
+
+
+@pytest.mark.parametrize("controller", ["proposed", "linear-mpc"])
+@pytest.mark.parametrize("key", sorted(PAPER))
+def test_closed_loop_with_daqp_follows_the_clarabel_one(key, controller):
+    from mrverify.loop.hybrid import simulate
+
+    design = load_design(EXAMPLES / PAPER[key])
+    runs = {}
+    for solver in ("clarabel", "daqp"):
+        planner, low, _ = build_controller(design, controller, solver=solver)
+        runs[solver] = simulate(design, planner, low)
+    ref, ours = runs["clarabel"], runs["daqp"]
+    assert ours.x.shape == ref.x.shape
+    assert set(ours.plan_note[ours.plan_ok]) == {"solver: daqp"}
+    np.testing.assert_array_equal(ours.plan_ok, ref.plan_ok)
+    assert np.abs(ours.x - ref.x).max() <= 1e-6
+    # the planner inputs differ by Clarabel's default accuracy (measured up to 3.2e-6 on
+    # the published Example 2; the random-start test compares with a tight Clarabel)
+    assert np.abs(ours.v_plan - ref.v_plan).max() <= 1e-5
