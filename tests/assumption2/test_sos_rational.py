@@ -122,12 +122,12 @@ def test_tampered_side_conditions_are_rejected(gain_cert, tamper, match):
     assert not ok and msg.startswith("sos: ") and re.search(match, msg), msg
 
 
-@pytest.mark.parametrize("tamper", [_sign_flipped, _denominator_changed, _numerator_changed],
-                         ids=["sign", "denominator", "numerator"])
-def test_tampered_certificate_exits_3_naming_the_claim(gain_cert, tmp_path, capsys, monkeypatch, tamper):
+def test_tampered_certificate_exits_3_naming_the_claim(gain_cert, tmp_path, capsys, monkeypatch):
+    """At the CLI (one case: the table above covers each tamper's message through ``check``)."""
     _, cert = gain_cert
     bad = copy.deepcopy(cert)
-    tamper(_a2(bad)["evidence"]["sos"])
+    _a2(bad)["evidence"].pop("tree", None)         # the SOS certificate alone is then at stake
+    _denominator_changed(_a2(bad)["evidence"]["sos"])
     path = tmp_path / "bad.json"
     write_certificate(path, bad)
     monkeypatch.chdir(ROOT)
@@ -194,4 +194,5 @@ def test_segway_denominators_have_proved_signs_and_sos_needs_degree_6(path):
         val = sum(co * c**e for e, co in q.items())
         assert 0 < lo <= val <= hi
     assert got.trig_box["c_theta"] == (Fraction(710913, 1000000), Fraction(1))
-    assert sos_certificate(cond) == (None, "degree 6 exceeds the limit 4")
+    assert sos_certificate(cond) == (None, "degree 6 exceeds the limit 4 (at degree 6 in 10 variables sigma_0 "
+                                           "alone needs a 286 x 286 Gram matrix)")

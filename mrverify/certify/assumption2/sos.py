@@ -114,7 +114,8 @@ def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) 
                      for _, psi, a in rows)
     D = target_deg + (target_deg % 2)
     if D > max_degree:
-        return None, f"degree {D} exceeds the limit {max_degree}"
+        return None, (f"degree {D} exceeds the limit {max_degree} (at degree {D} in {n} variables sigma_0 "
+                      f"alone needs a {len(_monos(n, D // 2))} x {len(_monos(n, D // 2))} Gram matrix)")
     u_basis = _monos(n, u_degree)
     drop: set = set()
     for attempt in range(3):
