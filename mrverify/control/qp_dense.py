@@ -63,14 +63,18 @@ from mrverify.control._qp_mpc import (
 )
 from mrverify.control.mpc_sets import MpcSets
 
-__all__ = ["FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "SOLVERS", "DaqpUnsuitable", "DenseMpcQp",
+__all__ = ["AUTO_MAX_WORK", "FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "SOLVERS", "DaqpUnsuitable", "DenseMpcQp",
            "daqp_installed", "dense_fit", "make_planner_qp", "plan_violation"]
 
 logger = logging.getLogger(__name__)
 
-#: Largest condensed problem "auto" gives to DAQP (inputs, inequality rows).
+#: Largest condensed problem DAQP is given (inputs, inequality rows).
 MAX_VARIABLES = 400
 MAX_CONSTRAINTS = 4000
+#: Largest inputs x rows that ``"auto"`` gives to DAQP. Measured (bench_planners.py):
+#: 51 x 502 (Example 2 linear MPC at 50 Hz, N = 50) is 50 times faster than Clarabel along
+#: the loop, 101 x 1002 (100 Hz, N = 100) slower than Clarabel (about 100 active rows).
+AUTO_MAX_WORK = 50_000
 #: Scaled violation above which a DAQP plan is not used.
 FEASIBILITY_TOL = 1e-9
 #: Largest condition number of H accepted for the dense solve.
@@ -127,11 +131,12 @@ def plan_violation(A: np.ndarray, b: np.ndarray, n_eq: int, z: np.ndarray) -> fl
     return float(viol.max()) if viol.size else 0.0
 
 
-def dense_fit(data: QpData, sets: MpcSets) -> tuple[bool, str]:
+def dense_fit(data: QpData, sets: MpcSets, *, auto: bool = False) -> tuple[bool, str]:
     """Whether the condensed QP suits DAQP, and why not.
 
     It must have at most :data:`MAX_VARIABLES` inputs and :data:`MAX_CONSTRAINTS`
-    inequality rows, at least one of them on the inputs, and a positive definite ``H`` with condition number at
+    inequality rows (for ``auto``, also inputs x rows at most :data:`AUTO_MAX_WORK`,
+    beyond which Clarabel was measured faster), at least one row on the inputs, and a positive definite ``H`` with condition number at
     most :data:`MAX_CONDITION` (a singular ``H``, ``R`` only semidefinite, would
     need DAQP's proximal regularisation, which solves a nearby problem).
     """
@@ -141,6 +146,8 @@ def dense_fit(data: QpData, sets: MpcSets) -> tuple[bool, str]:
         return False, f"{N1 * d} inputs > {MAX_VARIABLES}"
     if m > MAX_CONSTRAINTS:
         return False, f"{m} inequality rows > {MAX_CONSTRAINTS}"
+    if auto and N1 * d * m > AUTO_MAX_WORK:
+        return False, f"{N1 * d} inputs x {m} rows > {AUTO_MAX_WORK} (Clarabel is faster)"
     M, _ = _prediction(data, sets.A_K, sets.B_K)
     G = data.A[data.n_eq:] @ M
     if not np.any(G):
@@ -236,7 +243,7 @@ class DenseMpcQp:
         x0 = np.asarray(x0, dtype=float)
         warm = self.warm if warm is None else warm
         Ec, bc = self._const_rows
-        if bc.size and np.any(Ec @ x0 > bc):
+        if bc.size and not (Ec @ x0 - bc).max() <= 0.0:
             return self._clarabel(x0, "a constraint on x_0 alone is violated", start)
         fb = self._FE @ x0 + self._fb0
         f, bu = fb[: self._nV], fb[self._nV:]
@@ -244,7 +251,7 @@ class DenseMpcQp:
             self._model.update(f=f, bupper=bu, sense=self._sense0)
         else:
             self._model.update(f=f, bupper=bu)
-        V, _, flag, _ = self._model.solve()
+        V, fval, flag, _ = self._model.solve()
         self._cold_next = not warm
         if flag != _DAQP_OPTIMAL:
             self._cold_next = True
@@ -262,8 +269,8 @@ class DenseMpcQp:
                 self._cold_next = True
                 return self._clarabel(x0, f"daqp plan violates the QP's constraints by "
                                           f"{viol:.3g} (scaled) > {FEASIBILITY_TOL:g}", start)
-        obj = float(V @ (0.5 * (self._H @ V) + f) + x0 @ (0.5 * (self._W @ x0) + self._w)
-                    + self._const)
+        # DAQP's fval is 0.5 V'HV + f'V at its V
+        obj = float(fval) + float(x0 @ (0.5 * (self._W @ x0) + self._w)) + self._const
         N1, n, d = self.data.shape
         return QpSolution("optimal", True, z[: N1 * n].reshape(N1, n), V.reshape(N1, d), obj,
                           time.perf_counter() - start, "daqp")
@@ -313,7 +320,7 @@ def make_planner_qp(backend: str, solver: str, sets: MpcSets, weights: MpcWeight
         logger.info("daqp not installed (extra 'fast'): the MPC QP is solved by Clarabel")
         return ClarabelMpcQp(sets, weights)
     clar = ClarabelMpcQp(sets, weights)
-    fits, why = dense_fit(clar.data, sets)
+    fits, why = dense_fit(clar.data, sets, auto=True)
     if not fits:
         logger.info("MPC QP solved by Clarabel: %s", why)
         return clar

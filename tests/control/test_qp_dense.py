@@ -221,6 +221,11 @@ def test_auto_selection(ex2, monkeypatch):
     big = LinearMpc.from_design(load_design(EXAMPLES / DESIGNS["example1"]), rate_hz=100,
                                 horizon=500, tightening=False)
     assert big.solver == "clarabel"  # 501 inputs > MAX_VARIABLES
+    pub2 = load_design(EXAMPLES / DESIGNS["example2-published"])
+    wide = LinearMpc.from_design(pub2, rate_hz=100, horizon=100, tightening="design-time")
+    assert wide.solver == "clarabel"  # 101 x 1002 > AUTO_MAX_WORK: Clarabel measured faster
+    assert LinearMpc.from_design(pub2, rate_hz=100, horizon=100, tightening="design-time",
+                                 solver="daqp").solver == "daqp"
     monkeypatch.setitem(sys.modules, "daqp", None)  # import daqp raises ImportError
     assert not qp_dense.daqp_installed()
     assert TubeMpc.from_design(design, sets).solver == "clarabel"
