@@ -39,6 +39,8 @@ DESIGNS = (
     "examples/assumption2/pendulum-bounded.toml",
     "examples/assumption2/pendulum-envelope.toml",
     "examples/assumption2/pendulum-gain.toml",
+    "examples/uncertainty/first-order-lag.toml",
+    "examples/uncertainty/double-integrator-jitter.toml",
 )
 
 
