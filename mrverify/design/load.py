@@ -95,7 +95,9 @@ def _parameters(sysT: Table, taken: tuple[str, ...]):
                                             f"got {len(pt.data)}")
     names, values = [], []
     for name in list(pt.data):
-        why = check_name(name) if name.isidentifier() else f"{excerpt(name, 40)} is not an identifier"
+        if not name.isidentifier():
+            raise pt.error(name, "a parameter name: an identifier (letters, digits, '_')")
+        why = check_name(name)
         if why is not None:
             raise pt.error(name, f"a parameter name: {why}; reserved names: "
                                  f"{', '.join(sorted(RESERVED_NAMES))} and names starting with '_'")

@@ -106,6 +106,9 @@ def _parameters(table, design) -> tuple[tuple[str, float, float], ...]:
                                  f"({', '.join(declared) or 'none declared'})")
         spec = pt.table(name)
         nominal = design.parameters.value(name)
+        if not any(spec.has(k) for k in ("relative", "lower", "upper")):
+            raise spec.error("lower", "expected { lower = a, upper = b } or { relative = r }, got "
+                                      f"the keys {', '.join(map(repr, spec.data)) or 'none'}")
         if spec.has("relative"):
             if spec.has("lower") or spec.has("upper"):
                 raise spec.error("relative", "either relative or lower and upper, not both")
