@@ -66,6 +66,7 @@ from mrverify.design.schema import Design
 from mrverify.loop import hybrid
 from mrverify.loop.integrate import PlanningFlow, make_step
 from mrverify.loop.trajectory import Event, Trajectory
+from mrverify.loop.uncertain import BatchUncertainty
 
 __all__ = ["simulate_batch", "vectorise_scalar_code"]
 
@@ -266,7 +267,7 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         if not np.all(np.isfinite(D)):
             raise ValueError("input_disturbance must be finite")
         vector_min = 1
-    unc = _Uncertain.of(design, B, parameters, sensor_noise, jitter, seeds)
+    unc = BatchUncertainty.of(design, B, parameters, sensor_noise, jitter, seeds)
     if unc.active:
         vector_min = 1
     step = make_step(design, integrator=integrator, substeps=substeps)
@@ -333,55 +334,6 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     return out
 
 
-class _Uncertain:
-    """The model uncertainty of one batch (see the module docstring); inactive when all absent."""
-
-    def __init__(self, P, noise, jitter: float) -> None:
-        self.P, self.noise, self.jitter = P, noise, jitter
-        self.general = P is not None or jitter > 0.0
-        self.random = noise is not None or jitter > 0.0
-        self.active = self.general or self.random
-        self.gstep: Callable | None = None
-
-    @classmethod
-    def of(cls, design: Design, B: int, parameters, sensor_noise, jitter, seeds) -> _Uncertain:
-        n, dt = design.n, design.low_level_period
-        P = None
-        if parameters is not None:
-            names = () if design.parameters is None else design.parameters.names
-            if not names:
-                raise ValueError("parameters: the design declares no [system.parameters]")
-            P = np.array(parameters, dtype=float).reshape(B, len(names))
-            if not np.all(np.isfinite(P)):
-                raise ValueError("parameters must be finite")
-        noise = None
-        if sensor_noise is not None:
-            lo, hi = (np.array(b, dtype=float).reshape(n) for b in sensor_noise)
-            if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo <= hi)):
-                raise ValueError("sensor_noise: expected finite boxes (lower, upper) with lower <= upper")
-            noise = (lo, hi)
-        jitter = float(jitter)
-        if not 0.0 <= jitter < dt / 2:
-            raise ValueError(f"jitter must be in [0, low_level_period / 2 = {dt / 2:g}), got {jitter}")
-        if P is None and jitter > 0.0 and design.parameters is not None:   # the general step's q
-            P = np.tile(np.array([float(v) for v in design.parameters.nominal]), (B, 1))
-        out = cls(P, noise, jitter)
-        if out.random and (seeds is None or len(seeds) < B):
-            raise ValueError(f"seeds: expected one per trial ({B}) with sensor noise or jitter")
-        return out
-
-    def draw(self, ln: _Lane, m: int, steps: int) -> None:
-        """This planner period's noise (m samples) and offsets (0 at both planner samples)."""
-        if self.noise is not None:
-            lo, hi = self.noise
-            ln.noise = lo + (hi - lo) * ln.rng.random((m, lo.size))
-        if self.jitter > 0.0:
-            j = np.zeros(m + 1)
-            j[1:m] = self.jitter * (2.0 * ln.rng.random(m - 1) - 1.0)
-            j[steps] = 0.0                  # the run's last sample ends on the grid
-            ln.jit = j
-
-
 def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, m: int,
                flow: PlanningFlow, T_r, p_r, x0: np.ndarray, e_reset, clock) -> None:
     """The reset and planner call of one trial at ``t_k`` (as in the single-trial loop)."""
@@ -419,7 +371,7 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
 
 
 def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, vqp, vstep,
-                 table, clock, D: np.ndarray | None = None, unc: _Uncertain | None = None,
+                 table, clock, D: np.ndarray | None = None, unc: BatchUncertainty | None = None,
                  flow: PlanningFlow | None = None) -> None:
     """Samples ``i0 .. i1 - 1`` of one planner period for the live trials, over arrays."""
     L = np.array(live)
