@@ -196,3 +196,22 @@ def test_segway_denominators_have_proved_signs_and_sos_needs_degree_6(path):
     assert got.trig_box["c_theta"] == (Fraction(710913, 1000000), Fraction(1))
     assert sos_certificate(cond) == (None, "degree 6 exceeds the limit 4 (at degree 6 in 10 variables sigma_0 "
                                            "alone needs a 286 x 286 Gram matrix)")
+
+
+@pytest.mark.slow
+def test_rational_row_with_bounded_u_is_proved_with_u_inside_u(tmp_path):
+    """U = [-200, 200]: the u_upper / u_lower identities join the cleared row; both ways (1-2 min)."""
+    from mrverify.certify.assumption2.claims import assumption_2_claim
+
+    text = (DESIGNS / "pendulum-gain.toml").read_text().replace(
+        'U = "unbounded"', "U = { lower = [-200.0], upper = [200.0] }")
+    path = tmp_path / "pendulum-gain-bounded.toml"
+    path.write_text(text)
+    design = load_design(path)
+    claim = assumption_2_claim(design)
+    assert claim["status"] == "proved"
+    sos = claim["evidence"]["sos"]
+    assert {r["row"] for r in sos["rows"]} == {"h_e", "u_upper", "u_lower"}
+    assert [d["row"] for d in sos["denominators"]] == ["h_e"]
+    ok, msg = check(claim, design)
+    assert ok and "the SOS identity and Gram matrices verified exactly" in msg, msg
