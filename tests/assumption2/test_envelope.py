@@ -41,7 +41,7 @@ def test_pendulum_envelope_is_proved_for_theta_up_to_105_64_and_refuted_at_27_16
     assert ev["scaled"] == ["x_theta"] and ev["centre"] == ["0"]
     assert (Fraction(ev["s_proved"]), Fraction(ev["s_failed"])) == (Fraction(35, 64), Fraction(9, 16))
     assert ev["ranges"] == {"x_theta": ["-105/64", "105/64"]}          # 3 * 35/64
-    assert ev["witness"]["kind"] == "point"
+    assert ev["witness"]["kind"] == "point" and "refuted" not in ev        # the least refuted is s_failed
     assert abs(Fraction(ev["witness"]["z"][0])) <= Fraction(27, 16)     # inside D at s_failed
     assert [(st["s"], st["status"]) for st in ev["steps"]] == [
         ("0", "proved"), ("1", "failed"), ("1/2", "proved"), ("3/4", "failed"), ("5/8", "failed"),
@@ -299,3 +299,47 @@ def test_workers_and_dask_reach_branch_and_bound(monkeypatch):
     claim = envelope_claim(design, steps=1, workers=3, dask=None, **_BUDGET)
     assert claim["evidence"]["s_proved"] == "1/2"
     assert seen and all(w == (3, None) for w in seen)
+
+
+@pytest.fixture(scope="module")
+def repaired():
+    """Segway Example 1 with the repaired S_e (Finsler LMI): proved at rest, refuted beyond."""
+    from mrverify.certify.assumption2.repair import repair_error_set, repaired_toml
+    from mrverify.design import load_design_bytes
+
+    path = DESIGNS.parent / "segway" / "example1.toml"
+    text = repaired_toml(path.read_text(), repair_error_set(load_design(path)), name="segway-example1-repaired")
+    design = load_design_bytes(text.encode(), "segway-example1-repaired.toml")
+    return design, envelope_claim(design, steps=4, budget=Budget(boxes=2_000, seconds=600), seconds=3600.0)
+
+
+def test_repaired_segway_envelope_is_inconclusive_refuted_at_one_eighth(repaired):
+    design, claim = repaired
+    ev = claim["evidence"]
+    assert claim["status"] == "inconclusive"
+    assert [(st["s"], st["status"]) for st in ev["steps"]] == [
+        ("0", "proved"), ("1", "failed"), ("1/2", "failed"), ("1/4", "failed"), ("1/8", "failed"),
+        ("1/16", "inconclusive")]
+    assert (ev["s_proved"], ev["s_failed"], ev["witness"]) == (None, "1/16", None)
+    assert ev["refuted"]["s"] == "1/8" and ev["refuted"]["witness"]["kind"] == "segment"
+    assert claim["remaining"].startswith("Assumption 2 is proved at s = 0 only; at s = 1/16")
+    assert claim["remaining"].endswith("it is refuted at s = 1/8 (segment witness)")
+    ok, msg = check(claim, design)
+    assert ok and msg.startswith("at s = 1/8: segment witness verified; not proved: "), msg
+
+
+REFUTED_TAMPERS = [
+    (lambda r: r.update(s="1/32"), "refuted.s must lie above s_proved and s_failed, at most 1"),
+    (lambda r: r.update(s="2"), "refuted.s must lie above s_proved and s_failed, at most 1"),
+    (lambda r: r["witness"].update(z1=r["witness"]["z0"]), "L_g h does not change sign"),
+    (lambda r: r["witness"]["z0"].__setitem__(0, "5"), "a segment end is outside the domain and V"),
+]
+
+
+@pytest.mark.parametrize(("tamper", "match"), REFUTED_TAMPERS)
+def test_tampered_refutation_is_rejected(repaired, tamper, match):
+    design, claim = repaired
+    bad = copy.deepcopy(claim)
+    tamper(bad["evidence"]["refuted"])
+    ok, msg = check(bad, design)
+    assert not ok and match in msg, msg

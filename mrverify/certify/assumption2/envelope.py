@@ -24,7 +24,13 @@ import scipy.linalg
 import sympy
 
 from mrverify.certify.assumption2.arbeval import Enclosure
-from mrverify.certify.assumption2.bnb import Budget, SearchResult, branch_and_bound, layout
+from mrverify.certify.assumption2.bnb import (
+    FRONTIER,
+    Budget,
+    SearchResult,
+    branch_and_bound,
+    layout,
+)
 from mrverify.certify.assumption2.condition import Condition, Row
 from mrverify.certify.assumption2.propose import propose_witness
 from mrverify.certify.assumption2.sos import sos_certificate
@@ -131,7 +137,12 @@ class Step:
 
 def decide_step(cond: Condition, budget: Budget, *, s: Fraction = Fraction(1), workers: int = 1,
                 dask: str | None = None) -> Step:
-    """Decide ``cond``: a proved witness (float search, then arb), else SOS, else branch and bound."""
+    """Decide ``cond``: a proved witness (float search, then arb), else SOS, else branch and bound.
+
+    ``budget.seconds`` bounds the whole step: branch and bound gives each of its (at most
+    2**FRONTIER) subtrees the seconds of one, so the share of a subtree is that many seconds
+    divided by the subtrees one worker runs in turn.
+    """
     start = time.perf_counter()
     enc = Enclosure(cond.symbols, layout(cond))
     found = next((p.witness for p in propose_witness(cond, enc) if p.witness is not None), None)
@@ -140,7 +151,9 @@ def decide_step(cond: Condition, budget: Budget, *, s: Fraction = Fraction(1), w
     sos, _ = sos_certificate(cond)
     if sos is not None:
         return Step(s, "proved", "sum of squares", time.perf_counter() - start, sos=sos)
-    res = branch_and_bound(cond, budget, workers=workers, dask=dask)
+    rounds = -(-(2 ** FRONTIER) // max(1, workers)) if dask is None else 1
+    share = dataclasses.replace(budget, seconds=max(0.5, (budget.seconds - (time.perf_counter() - start)) / rounds))
+    res = branch_and_bound(cond, share, workers=workers, dask=dask)
     secs = time.perf_counter() - start
     if res.witness is not None:
         return Step(s, "failed", f"{res.witness.kind} witness (branch and bound)", secs, witness=res.witness)
@@ -172,6 +185,11 @@ class Bisection:
     proved: Step | None
     above: Step | None
     steps: tuple[Step, ...]
+
+    @property
+    def refuted(self) -> Step | None:
+        """The step at the least scaling refuted by a witness (None when none is)."""
+        return min((st for st in self.steps if st.witness is not None), key=lambda st: st.s, default=None)
 
 
 def envelope(cond: Condition, *, prefix: str | Iterable[str] = (), names: Iterable[str] = (), steps: int = 6,

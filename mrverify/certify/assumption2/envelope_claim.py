@@ -155,6 +155,9 @@ def _from_bisection(cond: Condition, bis: Bisection, steps: int, start: float) -
     ev["s_failed"] = None if above is None else _q(above.s)
     ev["witness"] = (None if above is None or above.witness is None
                      else _witness_json(_full(cond, names, above.witness, above.s)))
+    refuted = bis.refuted
+    if refuted is not None and refuted is not above:
+        ev["refuted"] = {"s": _q(refuted.s), "witness": _witness_json(_full(cond, names, refuted.witness, refuted.s))}
     if proved is not None and proved.s > 0:
         ev["ranges"] = _ranges(cond, names, proved.s)
         ev["proof"] = _proof(cond, names, proved)
@@ -166,6 +169,9 @@ def _from_bisection(cond: Condition, bis: Bisection, steps: int, start: float) -
                     if above.witness is not None else f"not decided ({above.method})")
             method += f"; at s = {_q(above.s)} ({_says(cond, names, above.s)}) it {tail}"
             words += f"; at s = {_q(above.s)} it {'fails' if above.witness is not None else 'is not proved'}"
+        if "refuted" in ev:
+            method += f"; refuted at s = {ev['refuted']['s']} ({refuted.method})"
+            words += f"; it fails at s = {ev['refuted']['s']}"
         return _claim("proved", words, method, ev, None, start, list(_TRUSTED))
     if above is not None and above.s == 0 and above.status == "failed":
         words = (f"no envelope of the form D_s x S_e x V_s scaling {what} exists: Assumption 2 fails with "
@@ -178,5 +184,7 @@ def _from_bisection(cond: Condition, bis: Bisection, steps: int, start: float) -
         why = (f"Assumption 2 is proved at s = 0 only; at s = {ev['s_failed']} ({_says(cond, names, above.s)}) "
                f"it is {'refuted' if above.witness is not None else 'not decided'} ({above.method}), and the "
                "bisection stopped there")
+        if "refuted" in ev:
+            why += f"; it is refuted at s = {ev['refuted']['s']} ({refuted.method})"
     return _claim("inconclusive", f"the envelope of Assumption 2 scaling {what}", base, ev, why, start,
                   list(_TRUSTED))

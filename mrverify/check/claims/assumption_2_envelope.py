@@ -11,6 +11,9 @@ point of [lo, hi] nearest 0. Then, with the checker's own functions of ``assumpt
   (s_proved, 1], and a witness there, if given, is proved within D_{s_failed} x V_{s_failed};
 * ``failed``: s_failed = 0 and the witness is proved with every scaled variable at its centre;
 * ``inconclusive``: a ``remaining`` text, no proof, and a witness (if any) proved at s_failed > 0.
+
+An optional ``refuted`` (the least scaling refuted, above s_proved and s_failed) is proved the
+same way, within D and V scaled at its s.
 """
 
 from __future__ import annotations
@@ -149,6 +152,15 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
         if why:
             return False, f"witness ({witness['kind']}) at s_failed = {_q(s_f)}: {why}"
         said.append(f"at s = {_q(s_f)}: {witness['kind']} witness verified (the QP is infeasible there)")
+    refuted = ev.get("refuted")
+    if refuted is not None:
+        s_r = Fraction(refuted["s"])
+        if not (s_r <= 1 and (s_f is None or s_f < s_r) and (s_p is None or s_p < s_r)):
+            return False, "refuted.s must lie above s_proved and s_failed, at most 1"
+        why = _witness_problem(scale(der, names, s_r), refuted["witness"])
+        if why:
+            return False, f"refuted.witness ({refuted['witness']['kind']}) at s = {_q(s_r)}: {why}"
+        said.append(f"at s = {_q(s_r)}: {refuted['witness']['kind']} witness verified")
     if status == "inconclusive":
         if not claim.get("remaining"):
             return False, "inconclusive needs a remaining text"
