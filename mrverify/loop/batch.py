@@ -188,7 +188,7 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
                    input_disturbance: np.ndarray | None = None, parameters: np.ndarray | None = None,
                    sensor_noise: tuple | None = None, jitter: float = 0.0,
                    seeds: Sequence[int] | None = None, integrator: str = "rk4", substeps: int = 2,
-                   vector_min: int = 4) -> list[Trajectory]:
+                   vector_min: int = 4, engine: str = "auto") -> list[Trajectory]:
     """Run ``len(x0)`` trials of the hybrid loop at once; one Trajectory per trial.
 
     Parameters
@@ -225,6 +225,13 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         As for :func:`~mrverify.loop.hybrid.simulate`.
     vector_min : int
         Fewest live trials for the vectorised flow (else the scalar loop per trial).
+    engine : {"auto", "python", "numba"}
+        As for :func:`~mrverify.loop.hybrid.simulate` (``"auto"`` compiles for
+        runs of B x samples >= ``hybrid.AUTO_COMPILE_SAMPLES``): the compiled
+        flow of :mod:`mrverify.loop.compiled` for every live trial, when it
+        applies and no parameter, sensor noise or jitter is given (an input
+        disturbance is compiled too); else the Python paths. The two agree to
+        1e-9 on every logged signal, not bit for bit.
 
     Returns
     -------
@@ -276,6 +283,10 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         unc.gstep = vectorise_scalar_code(make_step(design, integrator=integrator, substeps=substeps,
                                                     general=True))
     flow = PlanningFlow(design.A, design.B, dt, m)
+    kern = (None if unc.active and engine != "numba"
+            else hybrid._kernel(engine, design, low_level, integrator, substeps, total * B))
+    if kern is not None and unc.active:
+        raise ValueError("engine 'numba': the compiled flow has no parameters, sensor noise or jitter")
     solve, table = hybrid._low_level_fn(low_level, n, d)
     if low_level is not None and getattr(low_level, "solver", None) == "closed_form":
         vqp: Callable = _vector_qp(low_level)
@@ -305,7 +316,9 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         live = [b for b in live if not lanes[b].stop]
         if not live:
             break
-        if len(live) >= vector_min:
+        if kern is not None:
+            _flow_kernel(lanes, live, i0, i1, dt, kern, None if D is None else D[live])
+        elif len(live) >= vector_min:
             _flow_vector(lanes, live, i0, i1, dt, vqp, vstep, table, clock,
                          None if D is None else D[live], unc, flow)
         else:
@@ -368,6 +381,31 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
         return
     ln.seq = [tuple(r) for r in flow.sequence(xbar_plus, v).tolist()]
     ln.x = tuple(x_plus.tolist())
+
+
+def _flow_kernel(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, kern,
+                 D: np.ndarray | None) -> None:
+    """Samples ``i0 .. i1 - 1`` of one planner period for the live trials, compiled."""
+    steps = i1 - i0
+    S = np.array([lanes[b].seq for b in live], dtype=float)
+    V = np.array([lanes[b].plans[-1]["v"] for b in live], dtype=float)
+    res = kern.batch_flow(np.array([lanes[b].x for b in live], dtype=float), S, V, D, steps=steps)
+    bad = np.array([not ok for _, ok in kern.table])
+    for r, b in enumerate(live):
+        ln, js = lanes[b], int(res.stop[r])
+        ln.X[i0:i0 + js], ln.XB[i0:i0 + js], ln.U[i0:i0 + js] = res.x[r, :js], S[r, :js], res.u[r, :js]
+        ln.G[i0:i0 + js], ln.C[i0:i0 + js] = res.gamma[r, :js], res.code[r, :js]
+        ln.Q[i0:i0 + js] = res.wall / max(1, len(live) * steps)
+        for j in np.flatnonzero(bad[res.code[r, :js]]):
+            hybrid._qp_event(ln.events, (i0 + j) * dt, kern.table[res.code[r, j]][0],
+                             tuple(res.x[r, j].tolist()), tuple(S[r, j].tolist()),
+                             tuple(res.u[r, j].tolist()))
+        ln.i1, ln.xbar_end, ln.x = i0 + js, tuple(S[r, js].tolist()), tuple(res.x_end[r].tolist())
+        if js < steps:
+            i = i0 + js - 1
+            ln.stop = f"non-finite state after the step from t = {i * dt:g}"
+            ln.events.append(Event(i * dt, "nonfinite_state", ln.stop + " (state before it)",
+                                   res.x[r, js - 1].copy()))
 
 
 def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, vqp, vstep,
