@@ -13,8 +13,14 @@ JSON, ``"schema": "mrverify-counterexample/1"``:
     ``reset`` is ``{"k", "t", "error"}`` or null.
 ``uncertainty``
     Values of the model uncertainty declared in the design's ``[uncertainty]``
-    table (``{"input_disturbance": [...]}``), or ``{}``: then only what Theorem 1
-    covers was attacked.
+    table, or ``{}``: then only what Theorem 1 covers was attacked. Keys, each
+    present only when declared: ``input_disturbance`` (one value per input),
+    ``parameters`` (``{name: value}``, the plant's), ``sensor_noise``
+    (``{"lower", "upper"}``, the box), ``low_level_jitter`` (J, seconds) and
+    ``seed`` (the trial's random stream, with noise or jitter).
+``engine``
+    The low-level flow the trial ran on (``"python"`` or ``"numba"``; absent
+    in older files: ``"python"``); the replay takes the same.
 ``property``, ``constraint``, ``time``, ``margin``
     The violated property, the constraint and time of its first crossing, and
     its worst (most negative) margin; ``worst_time``, ``worst_constraint`` where
@@ -34,7 +40,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from mrverify.errors import DesignError
+from mrverify.errors import DesignError, excerpt
 from mrverify.falsify.attack import TrialInput
 from mrverify.falsify.evaluate import Setup, TrialResult
 from mrverify.io import atomic_write_text, json_float, json_text
@@ -73,6 +79,7 @@ class Counterexample:
     worst_constraint: str
     margins: dict
     digest: str
+    engine: str = "python"
 
     @classmethod
     def from_trial(cls, setup: Setup, design, seed: int, trial: TrialResult,
@@ -83,12 +90,12 @@ class Counterexample:
                    setup.duration, setup.tol, setup.attacked, trial.inputs, prop,
                    str(pm.first_where), pm.first_t, pm.margin, pm.t, pm.where,
                    {p: trial.robustness.properties[p].margin for p in setup.attacked},
-                   trial.digest)
+                   trial.digest, setup.engine)
 
     @property
     def setup(self) -> Setup:
         return Setup(self.design_path, self.controller, self.duration, 1, self.tolerance,
-                     self.attacked)
+                     self.attacked, engine=self.engine)
 
     def to_json(self, planner_period: float) -> dict:
         inputs = self.inputs.to_json()
@@ -104,7 +111,7 @@ class Counterexample:
                 "time": self.time, "margin": json_float(self.margin),
                 "worst_time": self.worst_time, "worst_constraint": self.worst_constraint,
                 "margins": {p: json_float(m) for p, m in self.margins.items()},
-                "digest": self.digest}
+                "digest": self.digest, "engine": self.engine}
 
 
 def write_counterexample(path: str | Path, cex: Counterexample, planner_period: float) -> Path:
@@ -116,6 +123,12 @@ def write_counterexample(path: str | Path, cex: Counterexample, planner_period: 
 
 def _float(x) -> float:
     return float(x) if not isinstance(x, str) else {"inf": math.inf, "-inf": -math.inf}.get(x, math.nan)
+
+
+def _engine(value) -> str:
+    if value not in ("python", "numba"):
+        raise ValueError(f"engine: expected 'python' or 'numba', got {excerpt(value)}")
+    return value
 
 
 def read_counterexample(path: str | Path) -> Counterexample:
@@ -147,7 +160,8 @@ def read_counterexample(path: str | Path) -> Counterexample:
             None if data["time"] is None else float(data["time"]), _float(data["margin"]),
             None if data["worst_time"] is None else float(data["worst_time"]),
             str(data["worst_constraint"]),
-            {str(k): _float(v) for k, v in data["margins"].items()}, str(data["digest"]))
+            {str(k): _float(v) for k, v in data["margins"].items()}, str(data["digest"]),
+            _engine(data.get("engine", "python")))
     except KeyError as exc:
         raise DesignError(str(path), str(exc.args[0]), "present in a counterexample file") from None
     except (TypeError, ValueError) as exc:

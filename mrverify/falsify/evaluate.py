@@ -55,6 +55,10 @@ class Setup:
     errors: bool | None = None
     #: ``(lower, upper)``: a box initial states are further restricted to
     box: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    #: the low-level flow: ``"python"`` (default) or ``"numba"`` (:mod:`mrverify.loop.compiled`;
+    #: agrees to 1e-9, not bit for bit, so a counterexample records it and its replay uses it;
+    #: never ``"auto"``, whose choice depends on the kernel cache)
+    engine: str = "python"
 
     @property
     def attacks_errors(self) -> bool:
@@ -90,6 +94,9 @@ class Evaluator:
     """Planners, low level and attack space of one :class:`Setup`, built once."""
 
     def __init__(self, setup: Setup) -> None:
+        if setup.engine not in ("python", "numba"):
+            raise ValueError(f"engine must be 'python' or 'numba' (a replay must take the same path), "
+                             f"got {setup.engine!r}")
         self.setup = setup
         self.design = design = load_design(setup.design_path)
         planner, self.low_level, self.label = build_controller(
@@ -134,7 +141,7 @@ class Evaluator:
         return simulate_batch(self.design, self.planners, self.low_level, x0, initial_error=e0,
                               reset_error=reset, input_disturbance=dist,
                               duration=self.setup.duration, vector_min=vector_min,
-                              **_model_uncertainty(self.design, inputs))
+                              engine=self.setup.engine, **_model_uncertainty(self.design, inputs))
 
     def run(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
         """Decode and simulate ``(index, source, theta)`` jobs, in batches of ``lanes``.
