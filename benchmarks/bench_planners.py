@@ -143,15 +143,21 @@ def compare_solvers(label: str, example: str, rate: float, build, x0: np.ndarray
         med[name] = (np.median([r.wall_time for r in res]) * 1e3, sum(r.ok for r in res))
     xs = random_starts(clar.sets, x0, starts)
     rs = {name: starts_loop(mpc, xs) for name, mpc in (("clarabel", clar), ("daqp", daqp_warm))}
-    rmed = {k: np.median([r.wall_time for r in v]) * 1e3 for k, v in rs.items()}
+    feasible = np.array([r.ok for r in rs["clarabel"]])
+
+    def median_ms(name, mask):
+        times = [r.wall_time for r, m in zip(rs[name], mask, strict=True) if m]
+        return np.median(times) * 1e3 if times else float("nan")
+
+    feas = (median_ms("clarabel", feasible), median_ms("daqp", feasible))
+    infeas = (median_ms("clarabel", ~feasible), median_ms("daqp", ~feasible))
     fb = sum(1 for r in rs["daqp"] if r.ok and r.note != "solver: daqp")
-    feasible = sum(r.ok for r in rs["clarabel"])
     nV, m = qp.size
     return (label, example, f"{rate:g}", str(clar.horizon), f"{nV}x{m}",
             f"{med['clarabel'][0]:.3f}", f"{med['warm'][0]:.3f}", f"{med['cold'][0]:.3f}",
             f"{med['clarabel'][0] / med['warm'][0]:.1f}x",
-            f"{rmed['clarabel']:.3f}", f"{rmed['daqp']:.3f}",
-            f"{rmed['clarabel'] / rmed['daqp']:.1f}x", f"{feasible}/{starts}", str(fb))
+            f"{feas[0]:.3f}", f"{feas[1]:.3f}", f"{feas[0] / feas[1]:.1f}x",
+            f"{infeas[0]:.3f}", f"{infeas[1]:.3f}", f"{int(feasible.sum())}/{starts}", str(fb))
 
 
 def solver_table(args) -> None:
@@ -175,13 +181,13 @@ def solver_table(args) -> None:
                 d, rate_hz=r, horizon=n, tightening=t, solver=solver),
             np.asarray(d.initial_state, dtype=float), args.solves, args.starts))
     head = ("planner", "example", "Hz", "N", "DAQP size", "loop Clarabel ms", "DAQP warm ms",
-            "DAQP cold ms", "ratio", "starts Clarabel ms", "DAQP ms", "ratio", "feasible",
-            "declined")
+            "DAQP cold ms", "ratio", "feasible starts Clarabel ms", "DAQP ms", "ratio",
+            "infeasible starts Clarabel ms", "DAQP+Clarabel ms", "feasible", "declined")
     print_table(head, rows)
     print("note: medians of the whole plan() call; 'loop' = the nominal closed loop from the "
           "design's initial state, 'starts' = seeded random starts, each after reset(); "
           "'declined' = feasible starts where DAQP's answer was not used; an infeasible start "
-          "costs DAQP's solve and Clarabel's (whose status is reported)")
+          "costs DAQP's solve and then Clarabel's, whose status is reported)")
     print()
 
 
