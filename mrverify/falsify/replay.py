@@ -36,10 +36,13 @@ class ReplayResult:
     def summary(self) -> str:
         cex, pm = self.counterexample, self.robustness.properties[self.counterexample.property]
         verdict = "still violated" if self.still_violates else "NOT violated"
+        unc = cex.inputs.to_json()["uncertainty"]
+        under = ("" if not unc else
+                 "; uncertainty " + ", ".join(f"{k} = {v}" for k, v in unc.items()))
         return (f"replay of trial {cex.trial} (seed {cex.seed}, {self.label}): {cex.property} "
                 f"{verdict}; first at t = {pm.first_t} s ({pm.first_where}), worst margin "
                 f"{pm.margin:.6g} at t = {pm.t} s ({pm.where}); trajectory "
-                f"{'identical to' if self.reproduced else 'DIFFERENT from'} the recorded one")
+                f"{'identical to' if self.reproduced else 'DIFFERENT from'} the recorded one{under}")
 
 
 def replay(cex_path: str | Path, *, design_path: str | Path | None = None) -> ReplayResult:

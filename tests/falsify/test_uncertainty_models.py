@@ -162,3 +162,20 @@ def test_strategies_draw_the_declared_uncertainty():
     assert all(isinstance(t.seed, int) and t.sensor_noise == ((-0.001,), (0.001,)) and t.jitter == 0.0001
                for t in seen)
     assert design.parameters.names == ("tau", "k")
+
+
+def test_cli_replay_of_a_parameter_counterexample(tmp_path, capsys):
+    from mrverify.cli import main
+
+    path = _with(LAG, tmp_path, "parameters = { tau = { lower = 0.05, upper = 20.0 } }\n"
+                                "sensor_noise = { lower = [-0.001], upper = [0.001] }")
+    report = _campaign(path, 8)
+    files = write_counterexamples(report, tmp_path)
+    capsys.readouterr()
+    csv = tmp_path / "replay.csv"
+    assert main(["simulate", str(path), "--replay", files["property_2"], "-o", str(csv)]) == 1
+    out = capsys.readouterr().out
+    assert "property_2 still violated" in out and "identical to the recorded one" in out
+    tau = dict(report.worst_violation("property_2").inputs.parameters)["tau"]
+    assert f"'tau': {tau!r}" in out and "seed = " in out
+    assert csv.is_file()
