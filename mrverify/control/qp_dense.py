@@ -28,7 +28,11 @@ DAQP proposes; the answer is used only when
 * its exit flag is 1 (optimal), and
 * the plan ``z = M V + C x`` rebuilt from it satisfies every constraint of the
   *sparse* QP, equalities and inequalities, to ``1e-9`` scaled
-  (``|row| <= 1e-9 (1 + |b_i| + |A_i| |z|)``, see :func:`plan_violation`).
+  (``|row| <= 1e-9 (1 + |b_i| + |A_i| |z|)``, see :func:`plan_violation`), and
+* DAQP's multipliers ``lam`` satisfy the optimality conditions of the condensed
+  QP to ``1e-9`` scaled: ``H V + f + G' lam = 0``, ``lam >= 0``, ``lam_i`` times
+  the slack of row ``i`` zero (each residual over the size of its terms).
+  With the strictly convex ``H`` these make ``V`` the optimum up to that residual.
 
 Anything else (infeasible, iteration limit, a plan that fails the recheck)
 is handed to the Clarabel solve of the same sparse QP, whose status is
@@ -63,8 +67,8 @@ from mrverify.control._qp_mpc import (
 )
 from mrverify.control.mpc_sets import MpcSets
 
-__all__ = ["AUTO_MAX_WORK", "FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "SOLVERS", "DaqpUnsuitable", "DenseMpcQp",
-           "daqp_installed", "dense_fit", "make_planner_qp", "plan_violation"]
+__all__ = ["AUTO_MAX_WORK", "FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "OPTIMALITY_TOL",
+           "SOLVERS", "DaqpUnsuitable", "DenseMpcQp", "daqp_installed", "dense_fit", "make_planner_qp", "plan_violation"]
 
 logger = logging.getLogger(__name__)
 
@@ -77,6 +81,8 @@ MAX_CONSTRAINTS = 4000
 AUTO_MAX_WORK = 50_000
 #: Scaled violation above which a DAQP plan is not used.
 FEASIBILITY_TOL = 1e-9
+#: Scaled residual of the optimality conditions above which a DAQP plan is not used.
+OPTIMALITY_TOL = 1e-9
 #: Largest condition number of H accepted for the dense solve.
 MAX_CONDITION = 1e10
 _DAQP_OPTIMAL = 1
@@ -251,7 +257,7 @@ class DenseMpcQp:
             self._model.update(f=f, bupper=bu, sense=self._sense0)
         else:
             self._model.update(f=f, bupper=bu)
-        V, fval, flag, _ = self._model.solve()
+        V, fval, flag, info = self._model.solve()
         self._cold_next = not warm
         if flag != _DAQP_OPTIMAL:
             self._cold_next = True
@@ -269,11 +275,32 @@ class DenseMpcQp:
                 self._cold_next = True
                 return self._clarabel(x0, f"daqp plan violates the QP's constraints by "
                                           f"{viol:.3g} (scaled) > {FEASIBILITY_TOL:g}", start)
+        kkt = self._kkt_residual(V, f, bu, np.asarray(info["lam"], dtype=float))
+        if not kkt <= OPTIMALITY_TOL:
+            self._cold_next = True
+            return self._clarabel(x0, f"daqp plan misses the optimality conditions by {kkt:.3g} "
+                                      f"(scaled) > {OPTIMALITY_TOL:g}", start)
         # DAQP's fval is 0.5 V'HV + f'V at its V
         obj = float(fval) + float(x0 @ (0.5 * (self._W @ x0) + self._w)) + self._const
         N1, n, d = self.data.shape
         return QpSolution("optimal", True, z[: N1 * n].reshape(N1, n), V.reshape(N1, d), obj,
                           time.perf_counter() - start, "daqp")
+
+    def _kkt_residual(self, V: np.ndarray, f: np.ndarray, bu: np.ndarray, lam: np.ndarray
+                      ) -> float:
+        """Largest scaled residual of stationarity, dual sign and complementarity.
+
+        ``H V + f + G' lam = 0``, ``lam >= 0`` and ``lam_i (bu_i - G_i V) = 0`` for the
+        condensed rows (unit norm) given to DAQP; NaN gives NaN.
+        """
+        HV, GtL, GV = self._H @ V, self._G.T @ lam, self._G @ V
+        stat = np.abs(HV + f + GtL).max() / (1.0 + max(np.abs(HV).max(), np.abs(f).max(),
+                                                       np.abs(GtL).max()))
+        lmax = 1.0 + np.abs(lam).max()
+        dual = max(-lam.min(), 0.0) / lmax
+        comp = np.abs(lam * (bu - GV)).max() / (lmax * (1.0 + max(np.abs(bu).max(),
+                                                                     np.abs(GV).max())))
+        return float(max(stat, dual, comp)) if np.isfinite(stat + dual + comp) else float("nan")
 
     def _clarabel(self, x0: np.ndarray, why: str, start: float) -> QpSolution:
         sol = self.fallback.solve(x0)

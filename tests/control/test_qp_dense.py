@@ -171,13 +171,20 @@ def ex2():
     ("unknown flag", lambda r: (r[0], r[1], -99, r[3]), "daqp exit flag -99 (unknown)"),
     ("plan off by 1e3", lambda r: (r[0] + 1e3, r[1], 1, r[3]), "daqp plan violates"),
     ("plan NaN", lambda r: (r[0] * np.nan, r[1], 1, r[3]), "daqp plan violates"),
+    # feasible (no row is active at the goal) but not optimal: the KKT check catches it
+    ("plan off by 1e-4 at the goal", lambda r: (r[0] + 1e-4, r[1], 1, r[3]),
+     "misses the optimality"),
+    ("multiplier negative", lambda r: (r[0], r[1], 1, {**r[3], "lam": r[3]["lam"] - 1.0}),
+     "misses the optimality"),
+    ("multiplier NaN", lambda r: (r[0], r[1], 1, {**r[3], "lam": r[3]["lam"] * np.nan}),
+     "misses the optimality"),
 ])
 def test_a_daqp_answer_not_optimal_or_infeasible_goes_to_clarabel(ex2, label, result, note):
     design, sets, weights = ex2
-    x = np.array(design.initial_state, dtype=float)
+    x = np.array(design.goal if "goal" in label else design.initial_state, dtype=float)
     dense = DenseMpcQp(sets, weights)
     truth = ClarabelMpcQp(sets, weights).solve(x)
-    assert truth.ok
+    assert truth.ok and dense.solve(x).solver == "daqp"  # DAQP's own answer is used
     dense._model = _fake_solve(dense._model, result)
     sol = dense.solve(x)
     assert sol.solver == "clarabel" and note in sol.note, sol.note
