@@ -15,7 +15,7 @@ from flint import arb
 from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2_derive import Derived
 
-__all__ = ["Evaluator", "walk_tree", "check_point", "check_segment", "root_problem"]
+__all__ = ["Evaluator", "walk_tree", "leaf_problem", "check_point", "check_segment", "root_problem"]
 
 
 class Evaluator:
@@ -136,14 +136,24 @@ def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> str | None:
     return f"unknown leaf reason {reason!r}"
 
 
-def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, design=None,
-              shift: dict | None = None) -> tuple[str | None, int, int]:
+def leaf_problem(ev: Evaluator, idx: int, node: dict, box) -> str | None:
+    """None when closed leaf ``idx`` holds on ``box``, else the rejection message."""
+    why = _leaf_ok(ev, node, box, ev.der.u_lower, ev.der.u_upper)
+    return None if why is None else f"tree node {idx} ({node['leaf']}): {why}"
+
+
+def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str | None = None,
+              design=None, shift: dict | None = None) -> tuple[str | None, int, int]:
     """Check the cover and every closed leaf; returns (problem or None, leaves, open leaves).
 
-    With ``workers > 1`` (and ``design``) the closed leaves are re-evaluated on that many
-    processes, each deriving the rows from the design on its own (``shift``: per-row
-    constants subtracted from psi, as for the sampled-data margin).
+    The cover is walked here; the closed leaves are re-evaluated on ``workers`` local
+    processes or on the Dask scheduler ``dask`` (:mod:`mrverify.check.leaf_pool`), each
+    worker building its own Evaluator from ``ev``'s derivation (any row shift, as for the
+    sampled-data margin, is already in it). The result does not depend on either.
+    ``design`` and ``shift`` are accepted for older callers and not used.
     """
+    from mrverify.check.leaf_pool import run_leaves
+
     stack = [list(root)]
     leaves = opened = 0
     closed: list = []
@@ -172,47 +182,7 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, design=None
         closed.append((idx, node, box))
     if stack:
         return f"the tree ends with {len(stack)} boxes of the domain not covered", leaves, opened
-    if workers > 1 and design is not None and len(closed) > 64:
-        from concurrent.futures import ProcessPoolExecutor
-
-        chunks = [closed[j::workers] for j in range(workers)]
-        with ProcessPoolExecutor(max_workers=workers, initializer=_init_leaf_worker,
-                                 initargs=(design, shift)) as pool:
-            found = [w for part in pool.map(_leaf_chunk, chunks) for w in part]
-        why = min(found)[1] if found else None
-        return why, leaves, opened
-    for idx, node, box in closed:
-        why = _leaf_ok(ev, node, box, ev.der.u_lower, ev.der.u_upper)
-        if why is not None:
-            return f"tree node {idx} ({node['leaf']}): {why}", leaves, opened
-    return None, leaves, opened
-
-
-_LEAF_WORKER: dict = {}
-
-
-def _init_leaf_worker(design, shift) -> None:
-    import dataclasses
-
-    from mrverify.check.assumption2_derive import derive
-
-    der = derive(design)
-    if shift:
-        der = dataclasses.replace(der, row_psi=tuple(
-            p - sympy.Rational(shift[r].numerator, shift[r].denominator)
-            for r, p in zip(der.row_names, der.row_psi, strict=True)))
-    _LEAF_WORKER["ev"] = Evaluator(der)
-
-
-def _leaf_chunk(chunk) -> list[tuple[int, str]]:
-    ev = _LEAF_WORKER["ev"]
-    out = []
-    for idx, node, box in chunk:
-        why = _leaf_ok(ev, node, box, ev.der.u_lower, ev.der.u_upper)
-        if why is not None:
-            out.append((idx, f"tree node {idx} ({node['leaf']}): {why}"))
-            break
-    return out
+    return run_leaves(ev, closed, workers=workers, dask=dask), leaves, opened
 
 
 def _in_box(z, domain) -> bool:

@@ -33,6 +33,10 @@ class CheckContext:
         Every claim of the certificate by id.
     verdicts : dict[str, Verdict]
         Verdicts of the claims checked so far (dependencies come first).
+    workers, dask : int, str or None
+        Where the leaves of Assumption 2's trees are re-evaluated: ``workers`` local
+        processes, or the Dask scheduler ``dask`` (:mod:`mrverify.check.leaf_pool`).
+        No verdict depends on them.
     """
 
     design: Any
@@ -40,6 +44,8 @@ class CheckContext:
     enclosure: Enclosure
     claims: Mapping[str, dict]
     verdicts: dict[str, Verdict] = field(default_factory=dict)
+    workers: int = 1
+    dask: str | None = None
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property

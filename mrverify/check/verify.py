@@ -109,8 +109,9 @@ def _reject(cert_path: str, design: str | None, message: str, start: float,
     return Report(cert_path, design, results, message, EXIT_REJECTED, time.perf_counter() - start)
 
 
-def check_certificate(path: str | Path, design_path: str | Path | None = None) -> Report:
-    """Verify the certificate at ``path``.
+def check_certificate(path: str | Path, design_path: str | Path | None = None, *, workers: int = 1,
+                      dask: str | None = None) -> Report:
+    """Verify the certificate at ``path`` (Assumption 2's tree leaves on ``workers`` or ``dask``).
 
     Raises
     ------
@@ -159,7 +160,7 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None) -
         claims, order = check_graph(cert["claims"])
     except CheckFailure as exc:
         return _reject(cert_path, str(dfile), str(exc), start)
-    ctx = CheckContext(design=design, data=data, enclosure=enc, claims=claims)
+    ctx = CheckContext(design=design, data=data, enclosure=enc, claims=claims, workers=workers, dask=dask)
     for cid in order:
         ctx.verdicts[cid] = _verify_one(claims[cid], ctx)
     results = tuple(ClaimResult(c["id"], c["status"], c["method"], ctx.verdicts[c["id"]],

@@ -8,6 +8,10 @@ Property 1-4 monitors. That run is evidence, not proof: it is reported
 separately and never changes the checker's verdict (a violation makes the
 exit code 1 when the certificate would otherwise give 0). The checker package
 itself never imports the simulator; this command does.
+
+``--workers W`` and ``--dask ADDRESS|local[:N]`` serve both the checker (the leaves of
+Assumption 2's bisection trees are re-evaluated there, with the same verdicts) and
+``--falsify``'s trials. An unusable ``--dask`` is bad input before any work.
 """
 
 from __future__ import annotations
@@ -37,9 +41,29 @@ def _simulate(design_file: str) -> tuple[dict, str]:
                             for k, r in props.items()}}, text)
 
 
-def run_check(args) -> int:
+def _dask_option(args) -> str | None:
+    """The ``--dask`` value, checked (exit 2 when malformed or Dask is not installed)."""
+    import importlib.util
+
+    from mrverify.check.leaf_pool import parse_dask
+
+    spec = getattr(args, "dask", None)
+    if spec is None:
+        return None
     try:
-        report = check_certificate(args.certificate, args.design)
+        parse_dask(spec)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if importlib.util.find_spec("distributed") is None:
+        raise UsageError("--dask: expected Dask's distributed scheduler installed (pip install mrverify[dask])")
+    return spec
+
+
+def run_check(args) -> int:
+    dask = _dask_option(args)
+    try:
+        report = check_certificate(args.certificate, args.design, workers=getattr(args, "workers", 1) or 1,
+                                   dask=dask)
     except CheckInputError as exc:
         raise UsageError(str(exc)) from None
     out = report.to_dict()

@@ -26,10 +26,12 @@ def add_arguments(parser, positive_int) -> None:
                    help="proposed (tube MPC + CLF-CBF QP, default) or linear-mpc (no low level)")
     g.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     g.add_argument("--workers", type=positive_int, default=1,
-                   help="processes (the report does not depend on it)")
+                   help="processes for the checker's Assumption 2 leaves and for the trials (no "
+                        "verdict or report depends on it)")
     g.add_argument("--dask", metavar="ADDRESS",
-                   help="run the trials on a Dask cluster (scheduler address, or local[:N] for N "
-                        "local worker processes); needs the 'dask' extra")
+                   help="run the checker's Assumption 2 leaves and the trials on a Dask cluster "
+                        "(scheduler address, or local[:N] for N local worker processes); needs "
+                        "the 'dask' extra")
     g.add_argument("--junit", metavar="FILE", help="write JUnit XML (one case per property)")
     g.add_argument("--falsify-json", metavar="FILE", help="write the full campaign report")
     g.add_argument("--falsify-duration", type=float, metavar="S",

@@ -3,7 +3,8 @@
 Parsed with :mod:`ast`, never imported: every ``import`` and ``from ... import``
 anywhere in ``mrverify/check/**`` (module level or inside functions) must name
 the standard library, python-flint, sympy, jsonschema, or ``mrverify.check``,
-``mrverify.format``, ``mrverify.design``.
+``mrverify.format``, ``mrverify.design``; Dask's ``distributed`` only inside a function
+(``check --dask``, imported when asked for).
 """
 
 from __future__ import annotations
@@ -56,10 +57,28 @@ def test_the_checker_has_modules():
     assert len(FILES) >= 15
 
 
+#: Optional packages a checker module may import inside a function only (never at module
+#: level): Dask's scheduler, for ``check --dask`` (mrverify/check/leaf_pool.py).
+LAZY = {"distributed"}
+
+
+def module_level(path: Path) -> set[str]:
+    """Top names imported by the module's own statements (not inside functions)."""
+    out = set()
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            out.add((node.module or "").split(".")[0])
+    return out
+
+
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(CHECK)))
 def test_checker_module_imports_only_what_it_may(path):
-    bad = [(line, name) for line, name in imported_names(path) if not allowed(name)]
+    bad = [(line, name) for line, name in imported_names(path)
+           if not allowed(name) and name.split(".")[0] not in LAZY]
     assert bad == [], f"{path.relative_to(CHECK)} imports {bad}"
+    assert not module_level(path) & LAZY, f"{path.relative_to(CHECK)} imports Dask at module level"
 
 
 @pytest.mark.parametrize("name, ok", [

@@ -48,8 +48,8 @@ def _side(s) -> Fraction | None:
     return None if s is None else Fraction(s)
 
 
-def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
-    """``(ok, message)`` for an ``assumption_2`` claim against ``design`` (leaves on ``workers``)."""
+def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> tuple[bool, str]:
+    """``(ok, message)`` for an ``assumption_2`` claim against ``design`` (leaves on ``workers`` or ``dask``)."""
     status, ev = claim.get("status"), claim.get("evidence", {})
     if status == "inconclusive" and not ev:
         return bool(claim.get("remaining")), "inconclusive with no evidence"
@@ -82,7 +82,7 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     evaluator = Evaluator(der)
     leaves = opened = 0
     if "tree" in ev:
-        why, leaves, opened = walk_tree(evaluator, ev["tree"], root, workers=workers, design=design)
+        why, leaves, opened = walk_tree(evaluator, ev["tree"], root, workers=workers, dask=dask)
         if why:
             return False, why
     sos_ok = False
@@ -131,7 +131,8 @@ def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
     start = time.perf_counter()
     try:
-        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1))
+        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
+                        dask=getattr(ctx, "dask", None))
     except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
         ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
     status = claim.get("status", "inconclusive")

@@ -96,7 +96,7 @@ def _shift(claim: dict, design, nu: dict) -> tuple[dict, str | None]:
     return {r: m for r in nu}, None
 
 
-def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
+def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> tuple[bool, str]:
     """``(ok, message)`` for a ``sampled_data`` claim against ``design``."""
     status, ev = claim.get("status"), claim.get("evidence", {})
     if not ev:
@@ -146,8 +146,7 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     shifted = dataclasses.replace(der, row_psi=tuple(
         p - sympy.Rational(shift[r].numerator, shift[r].denominator)
         for r, p in zip(der.row_names, der.row_psi, strict=True)))
-    why, leaves, opened = walk_tree(Evaluator(shifted), ev["tree"], root, workers=workers, design=design,
-                                    shift=shift)
+    why, leaves, opened = walk_tree(Evaluator(shifted), ev["tree"], root, workers=workers, dask=dask)
     if why:
         return False, why
     if status == "proved":
@@ -163,7 +162,8 @@ def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
     start = time.perf_counter()
     try:
-        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1))
+        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
+                        dask=getattr(ctx, "dask", None))
     except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, ArithmeticError) as exc:
         ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
     status = claim.get("status", "inconclusive")

@@ -1,0 +1,111 @@
+"""Checker: the closed leaves of a bisection tree re-evaluated on local processes or on Dask.
+
+The checker's own small pool, sharing nothing with the generator (which has its own in
+``mrverify.parallel`` and ``mrverify.certify.assumption2.bnb``). Every worker receives the
+checker's derivation (:class:`~mrverify.check.assumption2_derive.Derived`, with any
+row shift already applied) and builds its own :class:`Evaluator` once; a task is a list
+of ``(index, node, box)`` leaves and returns the first one that fails. The verdict is the
+failing leaf of least index over all tasks, which is the one a serial walk reports first,
+so the verdict and its message do not depend on the number of workers or on Dask.
+
+``dask`` is ``"local"`` / ``"local:N"`` (a local cluster of N worker processes, default 2,
+one thread each) or a scheduler address. Dask's ``distributed`` (the ``dask`` extra) is
+imported only when asked for.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+__all__ = ["parse_dask", "run_leaves"]
+
+#: Trees with fewer closed leaves than this are checked in the calling process.
+MIN_PARALLEL = 64
+#: Tasks per Dask worker (smaller tasks balance better; each costs a round trip).
+TASKS_PER_WORKER = 4
+
+_WORKER: dict = {}
+
+
+def parse_dask(spec: str) -> tuple[str, int | None]:
+    """``("local", N)`` or ``(address, None)``; ValueError naming ``--dask`` otherwise.
+
+    Examples
+    --------
+    >>> parse_dask("local"), parse_dask("local:3"), parse_dask("tcp://10.0.0.1:8786")
+    (('local', 2), ('local', 3), ('tcp://10.0.0.1:8786', None))
+    """
+    if spec == "local" or spec.startswith("local:"):
+        text = spec.split(":", 1)[1] if ":" in spec else "2"
+        if not text.isdigit() or int(text) < 1:
+            raise ValueError(f"--dask: expected 'local:N' with N a positive integer, or a scheduler "
+                             f"address; got {spec[:60]!r}")
+        return "local", int(text)
+    if not spec.strip():
+        raise ValueError("--dask: expected a scheduler address or local[:N]; got an empty string")
+    return spec, None
+
+
+def _init(der) -> None:
+    from mrverify.check.assumption2_leaves import Evaluator
+
+    _WORKER["der"], _WORKER["ev"] = der, Evaluator(der)
+
+
+def _chunk(chunk: Sequence) -> list[tuple[int, str]]:
+    from mrverify.check.assumption2_leaves import leaf_problem
+
+    ev = _WORKER["ev"]
+    for idx, node, box in chunk:
+        why = leaf_problem(ev, idx, node, box)
+        if why is not None:
+            return [(idx, why)]
+    return []
+
+
+def _dask_chunk(der, chunk: Sequence) -> list[tuple[int, str]]:
+    if _WORKER.get("der") is not der:       # one Evaluator per worker process and derivation
+        _init(der)
+    return _chunk(chunk)
+
+
+def _on_processes(der, closed: list, workers: int) -> list[tuple[int, str]]:
+    from concurrent.futures import ProcessPoolExecutor
+
+    chunks = [closed[j::workers] for j in range(workers)]
+    with ProcessPoolExecutor(max_workers=workers, initializer=_init, initargs=(der,)) as pool:
+        return [w for part in pool.map(_chunk, chunks) for w in part]
+
+
+def _on_dask(der, closed: list, spec: str) -> list[tuple[int, str]]:
+    from distributed import Client, LocalCluster
+
+    where, n = parse_dask(spec)
+    cluster = (LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0")
+               if where == "local" else None)
+    client = Client(cluster if cluster is not None else where)
+    try:
+        k = max(1, len(client.scheduler_info().get("workers", {}))) * TASKS_PER_WORKER
+        size = -(-len(closed) // k)
+        remote = client.scatter(der, broadcast=True)
+        futures = [client.submit(_dask_chunk, remote, closed[i:i + size], pure=False)
+                   for i in range(0, len(closed), size)]
+        return [w for part in client.gather(futures) for w in part]
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_leaves(ev, closed: list, *, workers: int = 1, dask: str | None = None) -> str | None:
+    """The problem of the first failing leaf of ``closed`` (``(index, node, box)``), or None."""
+    from mrverify.check.assumption2_leaves import leaf_problem
+
+    if len(closed) > MIN_PARALLEL and (dask is not None or workers > 1):
+        found = _on_dask(ev.der, closed, dask) if dask is not None else _on_processes(ev.der, closed, workers)
+        return min(found)[1] if found else None
+    for idx, node, box in closed:
+        why = leaf_problem(ev, idx, node, box)
+        if why is not None:
+            return why
+    return None
