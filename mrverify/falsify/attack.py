@@ -22,8 +22,9 @@ covers and, only when the design declares it, model uncertainty:
   ``theta`` after those above), then one value per attacked parameter in its
   interval (the last entries); with sensor noise or jitter declared, the
   trial's seed, ``int.from_bytes(sha256(b"mrverify-trial" + theta.tobytes())
-  [:8], "little")`` of the clipped float64 ``theta``, which seeds the trial's
-  random stream, and the declared amplitudes.
+  [:8], "little") >> 11`` of the clipped float64 ``theta`` (53 bits: exact as a
+  JSON number anywhere), which seeds the trial's random stream, and the
+  declared amplitudes.
 
 Decoding is deterministic: the same ``theta`` gives the same trial anywhere.
 """
@@ -253,7 +254,7 @@ class AttackSpace:
         th, kw = self._uncertain(th)
         if self.uncertainty.random:
             digest = hashlib.sha256(b"mrverify-trial" + np.ascontiguousarray(full).tobytes()).digest()
-            kw["seed"] = int.from_bytes(digest[:8], "little")
+            kw["seed"] = int.from_bytes(digest[:8], "little") >> 11
         x0 = self._initial_state(th[:n])
         if not self.errors:
             return TrialInput(tuple(x0.tolist()), (0.0,) * n, None, None, **kw)
