@@ -2,7 +2,10 @@
 
 1. One trial, Example 1 (paper parameters) proposed strategy: the marginal
    rate ``(40 s - 10 s) / (wall(40 s) - wall(10 s))`` so start-up cancels,
-   with and without writing the trajectory CSV.
+   with and without writing the trajectory CSV, for the low-level flow in
+   Python (``engine="python"``) and compiled (``engine="numba"``,
+   :mod:`mrverify.loop.compiled`); and the compiled kernel's start-up in a new
+   process, compiling into an empty cache and then loading from it.
 2. Campaigns on Example 2 (published-code parameters), proposed strategy:
    simulated seconds per wall second, serial unbatched (``loop.hybrid``, one
    trial after the other) against batched (``loop.batch``) in one process and
@@ -21,6 +24,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -45,25 +51,59 @@ def _wall(fn) -> float:
     return time.perf_counter() - tic
 
 
+_STARTUP = """
+import sys, time
+from mrverify.control.cbf_qp import CbfQp
+from mrverify.design import load_design
+design = load_design(sys.argv[1])
+low = CbfQp.from_design(design)
+tic = time.perf_counter()
+from mrverify.loop import compiled
+compiled.kernel(design, low)
+print(time.perf_counter() - tic)
+"""
+
+
+def kernel_startup() -> tuple[float, float]:
+    """Seconds to get Example 1's kernel in a new process: compiling it, then from the cache."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "MRVERIFY_CACHE_DIR": cache}
+
+        def once():
+            out = subprocess.run([sys.executable, "-c", _STARTUP, str(EX1)], env=env, check=True,
+                                 capture_output=True, text=True)
+            return float(out.stdout.split()[-1])
+
+        return once(), once()
+
+
 def one_trial() -> None:
     design = load_design(EX1)
     planner, low, _ = build_controller(design, "proposed")
 
-    def single(T, write):
+    def single(T, write, engine):
         planner.reset()
         tic = time.perf_counter()
-        traj = simulate(design, planner, low, duration=T)
+        traj = simulate(design, planner, low, duration=T, engine=engine)
         if write:
             traj.to_csv(Path(tempfile.mkdtemp()) / "traj.csv", design)
-        return time.perf_counter() - tic
+        return time.perf_counter() - tic, traj
 
-    single(1.0, False)
     print("1. one trial, Example 1 proposed, loop.hybrid (marginal rate, 40 s - 10 s)")
-    for write in (False, True):
-        t10 = min(single(10.0, write) for _ in range(2))
-        t40 = min(single(40.0, write) for _ in range(2))
-        print(f"   {'with' if write else 'without'} writing the CSV: 10 s: {t10:.3f} s, "
-              f"40 s: {t40:.3f} s, marginal {30.0 / (t40 - t10):.0f}x real time")
+    for engine in ("python", "numba"):
+        single(1.0, False, engine)               # warm-up (numba: loads or compiles the kernel)
+        for write in (False, True):
+            t10 = min(single(10.0, write, engine)[0] for _ in range(3))
+            t40 = min(single(40.0, write, engine)[0] for _ in range(3))
+            print(f"   engine {engine:6s} {'with' if write else 'without'} writing the CSV: "
+                  f"10 s: {t10:.3f} s, 40 s: {t40:.3f} s, marginal {30.0 / (t40 - t10):.0f}x "
+                  "real time")
+        wall, traj = single(10.0, False, engine)
+        print(f"   engine {engine:6s} 10 s run: planner calls {traj.plan_call_time.sum():.3f} s of "
+              f"{wall:.3f} s ({len(traj.plan_t)} Clarabel solves)")
+    compile_s, hit_s = kernel_startup()
+    print(f"   numba kernel start-up in a new process: compile {compile_s:.2f} s (empty cache), "
+          f"cache hit {hit_s:.2f} s (numba's import included)")
 
 
 def _starts(design, count, seed=0):
@@ -125,8 +165,11 @@ def main() -> None:
     p.add_argument("--trials", type=int, default=64)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--batch", type=int, default=32)
+    p.add_argument("--only", choices=("1", "2", "3"), help="run one section")
     args = p.parse_args()
     logging.getLogger("mrverify").setLevel(logging.ERROR)
+    if args.only == "1":
+        return one_trial()
     one_trial()
     campaigns(args.trials, args.workers, args.batch)
     scaling(args.batch // 2)
