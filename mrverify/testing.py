@@ -2,7 +2,11 @@
 
 Strategies draw what Theorem 1 covers (:mod:`mrverify.falsify.attack`):
 initial states in ``X_d ∩ S_x`` from which the MPC is feasible, initial
-errors in S_e and a point of ``{x_bar^-} ⊕ S_e`` at one reset.
+errors in S_e and a point of ``{x_bar^-} ⊕ S_e`` at one reset; and, when the
+design file has an ``[uncertainty]`` table (:mod:`mrverify.design.uncertainty`),
+what it declares: an input disturbance and the plant's parameters in their
+ranges, and the trial's seed for its sensor noise and jitter (so a failing
+example hypothesis shrinks and prints replays bit for bit).
 :func:`assert_properties` simulates one trial and fails with the property,
 the constraint, the time and the margin. A passing test is evidence about
 the trials hypothesis drew, not a proof.
@@ -95,7 +99,8 @@ def assert_properties(design, trial: TrialInput | tuple | None = None, *,
     ----------
     design : path or Design
     trial : TrialInput or initial state, optional
-        Default: the design's ``simulation.initial_state`` with no error.
+        Default: the design's ``simulation.initial_state`` with no error (and
+        none of the ``[uncertainty]`` table: only a TrialInput carries it).
     controller, duration
         As for :func:`trials`.
     properties : tuple of str, optional
