@@ -143,3 +143,25 @@ def test_dask_runs_the_envelope_branch_and_bound():
     here, there = envelope_claim(design, **kw), envelope_claim(design, dask="local:1", **kw)
     assert here["evidence"]["s_proved"] == there["evidence"]["s_proved"] == "1/2"
     assert here["evidence"]["proof"] == there["evidence"]["proof"]
+
+
+def test_certify_passes_workers_and_dask_to_assumption_2(monkeypatch):
+    """``certify --workers W --dask A`` reaches assumption_2's branch and bound (run here, not pooled)."""
+    import importlib
+
+    from mrverify.certify import certify
+    from mrverify.design import load_design
+
+    a2 = importlib.import_module("mrverify.certify.assumption2.claims")   # the package exports a function `claims`
+    seen = []
+    real = a2.branch_and_bound
+
+    def spy(cond, budget, *, workers=1, dask=None):
+        seen.append((workers, dask))
+        return real(cond, budget)                # this process: the address is not contacted
+
+    monkeypatch.setattr(a2, "branch_and_bound", spy)
+    cert = certify(load_design(ROOT / "examples" / "assumption2" / "di-positive.toml"), workers=2,
+                   dask="tcp://127.0.0.1:1")
+    assert seen == [(2, "tcp://127.0.0.1:1")]
+    assert next(c for c in cert["claims"] if c["id"] == "assumption_2")["status"] == "proved"
