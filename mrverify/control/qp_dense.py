@@ -222,6 +222,7 @@ class DenseMpcQp:
         self._Eb = (-E[keep] / norms[keep, None], b_in[keep] / norms[keep])
         self._const_rows = (E[~keep], b_in[~keep])  # rows in x alone: b - E x >= 0 needed
         self._nV = N1 * d
+        self._HG = np.vstack([self._H, self._G])
         self._FE = np.vstack([self._F, self._Eb[0]])
         self._fb0 = np.concatenate([self._f0, self._Eb[1]])
         self._sense0 = np.zeros(self._G.shape[0], dtype=np.int32)
@@ -291,16 +292,23 @@ class DenseMpcQp:
         """Largest scaled residual of stationarity, dual sign and complementarity.
 
         ``H V + f + G' lam = 0``, ``lam >= 0`` and ``lam_i (bu_i - G_i V) = 0`` for the
-        condensed rows (unit norm) given to DAQP; NaN gives NaN.
+        condensed rows (unit norm) given to DAQP; NaN gives NaN. Every scale is >= 1,
+        so residuals within :data:`OPTIMALITY_TOL` unscaled are returned as they are
+        (the fast path); only otherwise are the scales computed.
         """
-        HV, GtL, GV = self._H @ V, self._G.T @ lam, self._G @ V
-        stat = np.abs(HV + f + GtL).max() / (1.0 + max(np.abs(HV).max(), np.abs(f).max(),
-                                                       np.abs(GtL).max()))
+        HGV = self._HG @ V
+        HV, GV = HGV[: self._nV], HGV[self._nV:]
+        GtL = self._G.T @ lam
+        stat = np.abs(HV + f + GtL).max()
+        dual = -lam.min()
+        comp = np.abs(lam * (bu - GV)).max()
+        if max(stat, dual, comp) <= OPTIMALITY_TOL:
+            return float(max(stat, dual, comp, 0.0))
+        stat /= 1.0 + max(np.abs(HV).max(), np.abs(f).max(), np.abs(GtL).max())
         lmax = 1.0 + np.abs(lam).max()
-        dual = max(-lam.min(), 0.0) / lmax
-        comp = np.abs(lam * (bu - GV)).max() / (lmax * (1.0 + max(np.abs(bu).max(),
-                                                                     np.abs(GV).max())))
-        return float(max(stat, dual, comp)) if np.isfinite(stat + dual + comp) else float("nan")
+        comp /= lmax * (1.0 + max(np.abs(bu).max(), np.abs(GV).max()))
+        worst = max(stat, dual / lmax, comp)
+        return float(worst) if np.isfinite(worst) else float("nan")
 
     def _clarabel(self, x0: np.ndarray, why: str, start: float) -> QpSolution:
         sol = self.fallback.solve(x0)
