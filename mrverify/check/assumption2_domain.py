@@ -91,7 +91,7 @@ def decide(der) -> tuple[str, dict]:
     return "implied_by_S_x", {"r": _fr(r), "center": centre, "half_width_sq": wsq}
 
 
-def check_domain(claim: dict, der) -> tuple[str | None, bool]:
+def check_domain(claim: dict, der, *, flows: bool = False) -> tuple[str | None, bool]:
     """``(problem, proved)`` for the claim's ``evidence.domain`` and its ``trusted`` list.
 
     ``proved`` is True when the checker itself proved that I lies in D on the kept
@@ -101,8 +101,16 @@ def check_domain(claim: dict, der) -> tuple[str | None, bool]:
     one that says ``trusted`` where the checker could prove more is accepted (it
     claims less). Unless the status is ``failed`` (a counterexample in I ∩ D is one
     in I), a claim without a proved domain must list :data:`STAYS_PHRASE` as trusted.
+    With ``flows`` (``sampled_data``, whose margin bounds the kept variables' flows over D),
+    an x variable those flows use that is not kept makes D trusted as well.
     """
     holds, data = decide(der)
+    if flows and holds != "trusted":      # sampled_data bounds the kept variables' flows over D too
+        kept = set(der.names)
+        extra = sorted({s.name for n in der.names if n in der.flow for s in der.flow[n].free_symbols
+                        if s.name.startswith("x_") and s.name not in kept})
+        if extra:
+            holds, data = "trusted", {"why": "the flows use the range in D of " + ", ".join(extra)}
     proved = holds != "trusted"
     stated = claim.get("evidence", {}).get("domain")
     needed = [n for n in der.names if n.startswith("x_")]

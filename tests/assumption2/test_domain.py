@@ -174,3 +174,28 @@ def test_claiming_less_is_accepted(implied):
     weaker["trusted"].append(STAYS_IN_DOMAIN)
     ok, msg = check(weaker, design)
     assert ok and "that x stays in D is trusted" in msg, msg
+
+
+def test_sampled_data_also_needs_the_x_its_flows_use(tmp_path, di):
+    """The margin bounds the kept variables' flows over D: a dropped x they use keeps D trusted."""
+    import dataclasses
+
+    import sympy
+
+    from mrverify.certify.assumption2.domain import flows_use_dropped_x
+    from mrverify.check.assumption2_domain import check_domain
+
+    assert flows_use_dropped_x(derive_condition(di("pendulum")[0])) == ["x_omega"]    # theta' = omega
+    design = scalar(tmp_path, "4 - x**2")
+    cond = derive_condition(design)
+    assert flows_use_dropped_x(cond) == [] and decide_domain(cond).proved
+    y = sympy.Symbol("x_y", real=True)
+    fake = dataclasses.replace(cond, flow={**cond.flow, "x_x": cond.flow["x_x"] + y})
+    assert flows_use_dropped_x(fake) == ["x_y"]
+    der = derive(design)
+    claim = {"status": "proved", "trusted": [], "evidence": {}}
+    assert check_domain(claim, der, flows=True) == (None, True)
+    moved = dataclasses.replace(der, flow={**der.flow, "x_x": der.flow["x_x"] + y})
+    why, proved = check_domain(claim, moved, flows=True)
+    assert not proved and "the flows use the range in D of x_y" in why
+    assert check_domain({**claim, "trusted": [STAYS_IN_DOMAIN]}, moved, flows=True) == (None, False)

@@ -33,7 +33,7 @@ import sympy
 
 from mrverify.certify.assumption2.condition import Condition
 
-__all__ = ["DomainFact", "decide_domain", "NOT_NEEDED", "IMPLIED", "TRUSTED"]
+__all__ = ["DomainFact", "decide_domain", "flows_use_dropped_x", "NOT_NEEDED", "IMPLIED", "TRUSTED"]
 
 NOT_NEEDED, IMPLIED, TRUSTED = "not_needed", "implied_by_S_x", "trusted"
 
@@ -89,6 +89,17 @@ def positive_definite(P: list[list[Fraction]]) -> bool:
             for j in range(k, n):
                 M[i][j] -= f * M[k][j]
     return True
+
+
+def flows_use_dropped_x(cond: Condition) -> list[str]:
+    """The dropped x variables the flows of the kept variables involve (sorted).
+
+    The sampled-data margin bounds those flows over D, so for ``sampled_data`` D must
+    also hold on these; :func:`decide_domain` alone covers the kept variables only.
+    """
+    kept = set(cond.names)
+    used = set().union(*(cond.flow[n].free_symbols for n in cond.names if n in cond.flow))
+    return sorted(s.name for s in used if s.name.startswith("x_") and s.name not in kept)
 
 
 def decide_domain(cond: Condition) -> DomainFact:

@@ -35,7 +35,7 @@ from flint import arb
 from mrverify.certify.assumption2.arbeval import Enclosure, ball, point
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
 from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, Row, exact
-from mrverify.certify.assumption2.domain import decide_domain
+from mrverify.certify.assumption2.domain import decide_domain, flows_use_dropped_x
 
 __all__ = ["Margin", "auto_margin", "controller_margin", "design_margin", "sampled_margin", "sampled_data_claim"]
 
@@ -189,7 +189,7 @@ def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None 
     base = {"id": "sampled_data", "statement": _STATEMENT, "depends_on": ["assumption_2"],
             "trusted": [STAYS_IN_DOMAIN, TIGHTENING,
                         "v is held between planner updates", "python-flint's arb ball arithmetic is correct"]}
-    if cond is not None and decide_domain(cond).proved:      # I lies in D: the box covers all of I (domain.py)
+    if cond is not None and decide_domain(cond).proved and not flows_use_dropped_x(cond):   # domain.py
         base["trusted"] = [t for t in base["trusted"] if t != STAYS_IN_DOMAIN]
     if cond is None or len(cond.u_lower) != 1 or cond.u_lower[0] is None or cond.u_upper[0] is None:
         return {**base, "status": "inconclusive", "method": "none", "seconds": time.perf_counter() - start,

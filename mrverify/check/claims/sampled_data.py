@@ -119,7 +119,7 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     if u_max < max(abs(der.u_lower), abs(der.u_upper)):
         return False, "u_max does not bound U"
     root = [(Fraction(a), Fraction(b)) for a, b in ev["box"]]
-    why = root_problem(der, root) or check_domain(claim, der)[0]
+    why = root_problem(der, root) or check_domain(claim, der, flows=True)[0]
     if why:
         return False, why
     n = len(der.names)
