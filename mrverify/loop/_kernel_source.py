@@ -11,8 +11,11 @@ holds, for one design and one low level:
 * ``step``: the integrator, the very text :func:`mrverify.loop.integrate._source`
   generates for the scalar simulator;
 * in both, ``a ** b`` becomes ``_pow(a, b)``, the C library's ``pow`` that CPython
-  calls for ``float ** number`` (:func:`libm_pow`), so squares are not turned into
-  a multiplication that differs in the last bit;
+  calls for ``float ** number`` (:func:`libm_pow`), so powers are not turned into
+  multiplications that differ in the last bit; ``a ** 2`` becomes ``_sq(a)``,
+  which returns the product ``a * a`` where an exact remainder (fma) proves it
+  equal to glibc's pow (within 0.54 ULP of the exact square) and calls pow in
+  the other ~10 % of cases;
 * ``_qp``: the one-input closed form of
   :meth:`mrverify.control.cbf_qp.CbfQp._solve_closed_form` (interval, clip,
   least-violation fallback of :mod:`mrverify.control.cbf_closed_form`), written
@@ -61,6 +64,8 @@ class _Pow(ast.NodeTransformer):
     def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
         self.generic_visit(node)
         if isinstance(node.op, ast.Pow):
+            if isinstance(node.right, ast.Constant) and node.right.value == 2:
+                return ast.Call(func=ast.Name("_sq", ast.Load()), args=[node.left], keywords=[])
             return ast.Call(func=ast.Name("_pow", ast.Load()), args=[node.left, node.right],
                             keywords=[])
         return node
@@ -77,7 +82,9 @@ import math
 from math import *  # noqa: F403 (the printer writes sin, cos, sqrt, ...)
 
 import numpy as np
+from llvmlite import ir
 from numba import njit, types
+from numba.extending import intrinsic
 
 _pow = types.ExternalFunction("{pow}", types.float64(types.float64, types.float64))
 NAN = math.nan
@@ -85,6 +92,50 @@ INF = math.inf
 N, D, M = {n}, {d}, {m}
 ULO, UHI, C1 = {ulo!r}, {uhi!r}, {c1!r}
 QP = {qp}
+SQUARE_BY_PRODUCT = {exact_squares}
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """``a * b + c`` rounded once (LLVM's fma)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        f64 = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [f64], ir.FunctionType(f64, [f64] * 3))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@intrinsic
+def _ulp(typingctx, p):
+    """The spacing 2 ** (E - 52) of doubles at a normal ``p = 1.f * 2 ** E`` (from its bits)."""
+    sig = types.float64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        i64 = ir.IntType(64)
+        bits = builder.and_(builder.bitcast(args[0], i64), ir.Constant(i64, 0x7FF << 52))
+        return builder.bitcast(builder.sub(bits, ir.Constant(i64, 52 << 52)), ir.DoubleType())
+
+    return sig, codegen
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _sq(x):
+    """``pow(x, 2)`` as the C library gives it, by one product where that is provably the same.
+
+    The C library's pow is within 0.54 ULP of the exact x * x (glibc's bound); when the
+    exact product is within 0.45 ULP of its rounding p = x * x, the other neighbour
+    is more than 0.54 ULP away, so pow returns p. Else (or outside the normal range)
+    pow is called.
+    """
+    x = float(x)
+    p = x * x
+    if SQUARE_BY_PRODUCT and 1e-290 < p < 1e300:
+        if abs(_fma(x, x, -p)) <= 0.45 * _ulp(p):
+            return p
+    return _pow(x, 2.0)
 '''
 
 _JIT = '@njit(cache=True, nogil=True, error_model="numpy")'
@@ -288,7 +339,8 @@ def kernel_source(design: Design, rows: QpRows | None, *, c1: float, ulo: float,
             + ("no low level (u = 0)" if rows is None else f"CBF rows {list(rows.names)}, "
                f"margin {rows.margin!r}"))
     parts = [_HEADER.format(what=what, n=n, d=d, m=m, ulo=float(ulo), uhi=float(uhi),
-                            c1=float(c1), qp=rows is not None, pow=libm_pow())]
+                            c1=float(c1), qp=rows is not None, pow=libm_pow(),
+                            exact_squares=libm_pow() == "powf64")]
     parts.append(f"\n{_JIT}\n" + _libm_powers(step_source(design, integrator, substeps)))
     if rows is not None:
         if d != 1:

@@ -335,3 +335,23 @@ def test_closed_form_table(vals, code):
     got = module._qp(vals[0], vals[1], np.array(vals[2::2]), np.array(vals[3::2]))
     assert ref_code == code == got[2] and _same_float(got[0], u) and _same_float(got[1], gamma)
     assert -0.87 <= got[0] <= 0.87
+
+
+def test_powers_are_the_c_library_ones_bit_for_bit():
+    """``_sq`` (product where provably equal, else pow) and ``_pow`` against CPython's ``**``."""
+    _, module = _pair("segway")
+    rng = np.random.default_rng(7)
+    xs = np.concatenate([rng.normal(0.0, 1.0, 60000), rng.normal(0.0, 1e5, 20000),
+                         10.0 ** rng.uniform(-150, 150, 20000), [0.0, -0.0, 1.0, -3.0, 1e-300]])
+    xs = xs * np.where(rng.random(xs.size) < 0.5, -1.0, 1.0)
+    squares = [module._sq(x) for x in xs.tolist()]
+    assert sum(s != x**2 for s, x in zip(squares, xs.tolist(), strict=True)) == 0
+    pow_ = module._pow                  # an external function: callable from compiled code
+    from numba import njit
+
+    @njit
+    def cube(x):
+        return pow_(x, 3.0)
+
+    cubes = [cube(x) for x in xs[:20000].tolist()]
+    assert sum(c != x**3 for c, x in zip(cubes, xs[:20000].tolist(), strict=True)) == 0
