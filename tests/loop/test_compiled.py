@@ -355,3 +355,18 @@ def test_powers_are_the_c_library_ones_bit_for_bit():
 
     cubes = [cube(x) for x in xs[:20000].tolist()]
     assert sum(c != x**3 for c, x in zip(cubes, xs[:20000].tolist(), strict=True)) == 0
+
+
+def test_an_unwritable_cache_is_a_usage_error_for_numba_and_python_for_auto(monkeypatch, tmp_path,
+                                                                             caplog):
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    monkeypatch.setenv("MRVERIFY_CACHE_DIR", str(blocker))
+    design = variant(EX1_TEXT, ("c1 = 0.01", "c1 = 0.0125"))       # a kernel no other test built
+    low = CbfQp.from_design(design)
+    with pytest.raises(UsageError, match="engine 'numba': the kernel did not build: "):
+        simulate(design, FixedPlanner(0.5, 0.0), low, duration=0.1, engine="numba")
+    with caplog.at_level(logging.DEBUG, logger="mrverify.loop.hybrid"):
+        traj = simulate(design, FixedPlanner(0.5, 0.0), low, duration=0.1)
+    assert len(traj.t) == 100 and "not compiled yet" in caplog.text
+    assert blocker.read_text() == ""
