@@ -166,7 +166,13 @@ class TubeMpc:
             cold()
 
     def solve(self, x: Any) -> QpSolution:
-        """Solve the FTOCP from ``x`` without touching the planner's previous plan."""
+        """Solve the FTOCP from ``x`` without touching the planner's previous plan.
+
+        With DAQP the solve is cold and the next ``plan`` starts cold too, so that a
+        probe (e.g. a feasibility test of a candidate start) never seeds a plan's warm start.
+        """
+        if self.solver == "daqp":
+            return self._qp.solve(self._state(x), warm=False)
         return self._qp.solve(self._state(x))
 
     def plan(self, x: Any, t: float) -> PlanResult:

@@ -210,6 +210,18 @@ def test_warm_start_is_forgotten_on_reset(ex2):
         y = A_bar @ y + sets.B_K @ q.v
 
 
+def test_a_probe_solve_does_not_seed_the_next_plan(ex2):
+    design, sets, _ = ex2
+    probed = TubeMpc.from_design(design, sets, solver="daqp")
+    fresh = TubeMpc.from_design(design, sets, solver="daqp")
+    x = np.array(design.initial_state, dtype=float)
+    for y in _starts(sets, design.initial_state, seed=5)[:10]:
+        probed.solve(y)
+    r, q = probed.plan(x, 0.0), fresh.plan(x, 0.0)
+    np.testing.assert_array_equal(r.v, q.v)
+    np.testing.assert_array_equal(r.predicted, q.predicted)
+
+
 def test_plan_reports_the_solver(ex2):
     design, sets, _ = ex2
     x = np.array(design.initial_state, dtype=float)
