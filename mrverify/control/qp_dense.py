@@ -56,19 +56,11 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.control._qp_mpc import (
-    ClarabelMpcQp,
-    CvxpyMpcQp,
-    MpcWeights,
-    QpData,
-    QpSolution,
-    assemble_qp,
-    make_qp,
-)
+from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights, QpData, QpSolution, assemble_qp
 from mrverify.control.mpc_sets import MpcSets
 
 __all__ = ["AUTO_MAX_WORK", "FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "OPTIMALITY_TOL",
-           "SOLVERS", "DaqpUnsuitable", "DenseMpcQp", "daqp_installed", "dense_fit", "make_planner_qp", "plan_violation"]
+           "DaqpUnsuitable", "DenseMpcQp", "dense_fit", "plan_violation"]
 
 logger = logging.getLogger(__name__)
 
@@ -92,15 +84,6 @@ _DAQP_FLAGS = {2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounde
 
 class DaqpUnsuitable(ValueError):
     """The condensed QP does not suit DAQP (size, conditioning or setup); Clarabel takes it."""
-
-
-def daqp_installed() -> bool:
-    """True when the ``daqp`` package can be imported (extra ``fast``)."""
-    try:
-        import daqp  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def _prediction(data: QpData, A_K: np.ndarray, B_K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -316,47 +299,3 @@ class DenseMpcQp:
         return QpSolution(sol.status, sol.ok, sol.x, sol.v, sol.objective,
                           time.perf_counter() - start, "clarabel", f"{why}; Clarabel used")
 
-
-SOLVERS = ("auto", "clarabel", "daqp")
-
-
-def make_planner_qp(backend: str, solver: str, sets: MpcSets, weights: MpcWeights
-                    ) -> DenseMpcQp | ClarabelMpcQp | CvxpyMpcQp:
-    """The FTOCP of a planner: ``backend`` ``"clarabel"`` (direct) or ``"cvxpy"``, and ``solver``.
-
-    ``solver="clarabel"`` is the sparse QP on Clarabel; ``"daqp"`` the condensed
-    QP on DAQP (:class:`DenseMpcQp`, Clarabel when DAQP's answer is not used);
-    ``"auto"`` is ``"daqp"`` when ``daqp`` is importable and :func:`dense_fit`
-    accepts the QP, else ``"clarabel"``. The cvxpy backend solves with Clarabel
-    through cvxpy and takes ``"auto"`` or ``"clarabel"`` only.
-
-    Raises
-    ------
-    ValueError
-        On an unknown ``backend`` or ``solver``, ``solver="daqp"`` with the cvxpy
-        backend, or ``"daqp"`` for a QP :func:`dense_fit` rejects.
-    ImportError
-        ``solver="daqp"`` without the ``daqp`` package (extra ``fast``).
-    """
-    if solver not in SOLVERS:
-        raise ValueError(f"unknown MPC solver {solver!r}; accepted: {', '.join(SOLVERS)}")
-    if backend == "cvxpy":
-        if solver == "daqp":
-            raise ValueError("solver='daqp' needs backend='clarabel' (the cvxpy backend is "
-                             "the cross-check through cvxpy and Clarabel)")
-        return make_qp("cvxpy", sets, weights)
-    elif backend != "clarabel":
-        return make_qp(backend, sets, weights)  # raises with the accepted backends
-    if solver == "clarabel":
-        return ClarabelMpcQp(sets, weights)
-    elif solver == "daqp":
-        return DenseMpcQp(sets, weights)
-    elif not daqp_installed():
-        logger.info("daqp not installed (extra 'fast'): the MPC QP is solved by Clarabel")
-        return ClarabelMpcQp(sets, weights)
-    clar = ClarabelMpcQp(sets, weights)
-    fits, why = dense_fit(clar.data, sets, auto=True)
-    if not fits:
-        logger.info("MPC QP solved by Clarabel: %s", why)
-        return clar
-    return DenseMpcQp(sets, weights, fallback=clar)

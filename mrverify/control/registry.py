@@ -67,7 +67,7 @@ def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
         baselines) or ``"per-step"``; see :func:`mrverify.control.mpc_sets.stage_weights`.
     solver : {"auto", "clarabel", "daqp"}
         The QP solver of the tube MPC and of the linear MPC
-        (:func:`mrverify.control.qp_dense.make_planner_qp`); ``"auto"`` is DAQP
+        (:func:`mrverify.control.qp_dense_choice.make_planner_qp`); ``"auto"`` is DAQP
         when it is installed and the QP fits. The nonlinear MPC ignores it.
 
     Baselines use the tube of the design's planner period at the same times.
@@ -81,7 +81,7 @@ def build_controller(design: Any, name: str, *, rate_hz: float | None = None,
         When the strategy needs an optional dependency that is not installed
         (casadi, or daqp for ``solver="daqp"``) or ``solver="daqp"`` does not fit the QP.
     """
-    from mrverify.control.qp_dense import SOLVERS
+    from mrverify.control.qp_dense_choice import SOLVERS
 
     if solver not in SOLVERS:
         raise BadInput(f"solver {solver!r}: expected one of {', '.join(SOLVERS)}")

@@ -65,7 +65,7 @@ import numpy as np
 from mrverify.control._qp_mpc import MpcWeights, QpSolution, project_onto_polytope
 from mrverify.control.base import PlanResult
 from mrverify.control.mpc_sets import MpcSets, compute_mpc_sets
-from mrverify.control.qp_dense import make_planner_qp
+from mrverify.control.qp_dense_choice import make_planner_qp
 
 __all__ = ["TubeMpc"]
 
@@ -96,7 +96,7 @@ class TubeMpc:
     solver : {"auto", "clarabel", "daqp"}
         With the direct backend: the sparse QP on Clarabel, or the condensed QP
         on DAQP with Clarabel whenever DAQP's answer is not used
-        (:mod:`mrverify.control.qp_dense`); ``"auto"`` (default) is DAQP when it
+        (:mod:`mrverify.control.qp_dense_choice`); ``"auto"`` (default) is DAQP when it
         is installed and the QP fits. :attr:`solver` names the one chosen; a
         plan's ``status`` is ``"optimal"`` with ``note`` ``"solver: daqp"`` when
         DAQP produced it, Clarabel's own status otherwise.

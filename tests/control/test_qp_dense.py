@@ -17,17 +17,12 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from mrverify.control import qp_dense
+from mrverify.control import qp_dense, qp_dense_choice
 from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights
 from mrverify.control.baselines import LinearMpc
 from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.qp_dense import (
-    DaqpUnsuitable,
-    DenseMpcQp,
-    dense_fit,
-    make_planner_qp,
-    plan_violation,
-)
+from mrverify.control.qp_dense import DaqpUnsuitable, DenseMpcQp, dense_fit, plan_violation
+from mrverify.control.qp_dense_choice import make_planner_qp
 from mrverify.control.registry import build_controller
 from mrverify.control.tube_mpc import TubeMpc
 from mrverify.design import load_design
@@ -246,7 +241,7 @@ def test_auto_selection(ex2, monkeypatch):
     assert LinearMpc.from_design(pub2, rate_hz=100, horizon=100, tightening="design-time",
                                  solver="daqp").solver == "daqp"
     monkeypatch.setitem(sys.modules, "daqp", None)  # import daqp raises ImportError
-    assert not qp_dense.daqp_installed()
+    assert not qp_dense_choice.daqp_installed()
     assert TubeMpc.from_design(design, sets).solver == "clarabel"
     with pytest.raises(ImportError):
         TubeMpc.from_design(design, sets, solver="daqp")
