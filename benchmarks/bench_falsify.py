@@ -8,7 +8,8 @@
    process, compiling into an empty cache and then loading from it.
 2. Campaigns on Example 2 (published-code parameters), proposed strategy:
    simulated seconds per wall second, serial unbatched (``loop.hybrid``, one
-   trial after the other) against batched (``loop.batch``) in one process and
+   trial after the other) against batched (``loop.batch``) in one process, each
+   with the low-level flow in Python and compiled (numba), and
    a campaign (``falsify.campaign``, random trials) on ``--workers`` processes,
    with its start-up (imports, sets, planners per worker) and marginal
    (the difference between 3N and N trials, so start-up cancels).
@@ -23,6 +24,7 @@ Run: ``python benchmarks/bench_falsify.py [--trials 64] [--workers 2] [--batch 3
 from __future__ import annotations
 
 import argparse
+import inspect
 import logging
 import os
 import subprocess
@@ -37,6 +39,7 @@ from mrverify.control.registry import build_controller
 from mrverify.design import load_design
 from mrverify.falsify.campaign import run_campaign
 from mrverify.falsify.evaluate import Evaluator, Setup, default_attacked
+from mrverify.loop import compiled
 from mrverify.loop.batch import simulate_batch
 from mrverify.loop.hybrid import simulate
 
@@ -119,30 +122,49 @@ def campaigns(trials: int, workers: int, batch: int) -> None:
     x0 = _starts(design, trials)
     planner, low, _ = build_controller(design, "proposed")
     lanes = Evaluator(Setup(str(EX2), "proposed", T, batch, 1e-6, default_attacked("proposed")))
-    serial = _wall(lambda: [(planner.reset(), simulate(design, planner, low, duration=T, x0=x))
-                            for x in x0])
-    one = _wall(lambda: [simulate_batch(design, lanes.planners, low, x0[s:s + batch], duration=T,
-                                        vector_min=1) for s in range(0, trials, batch)])
+    compiled.kernel(design, low)                    # compile (or load) outside the timings
 
-    def campaign(count):
+    def serial(engine):
+        return _wall(lambda: [(planner.reset(), simulate(design, planner, low, duration=T, x0=x,
+                                                         engine=engine)) for x in x0])
+
+    def batched(engine):
+        return _wall(lambda: [simulate_batch(design, lanes.planners, low, x0[s:s + batch],
+                                             duration=T, vector_min=1, engine=engine)
+                              for s in range(0, trials, batch)])
+
+    has_engine = "engine" in inspect.signature(run_campaign).parameters
+
+    def campaign(count, engine):
+        extra = {"engine": engine} if has_engine else {}
         return _wall(lambda: run_campaign(str(EX2), controller="proposed", trials=count, seed=0,
                                           workers=workers, batch=batch, optimiser="none",
-                                          duration=T))
+                                          duration=T, **extra))
 
-    small, large = campaign(trials), campaign(3 * trials)
-    print(f"2. Example 2 proposed, trials of {T:g} s")
-    base = trials * T / serial
-    for name, sims, wall in (
-            (f"serial unbatched (loop.hybrid), {trials} trials", trials, serial),
-            (f"batched, 1 process, batch {batch}, {trials} trials", trials, one),
-            (f"campaign, {workers} workers, {trials} trials, with start-up", trials, small),
-            (f"campaign, {workers} workers, marginal ({3 * trials} - {trials})", 2 * trials,
-             large - small)):
+    rows = [(f"serial unbatched (loop.hybrid) python, {trials} trials", trials, serial("python")),
+            (f"serial unbatched (loop.hybrid) numba, {trials} trials", trials, serial("numba")),
+            (f"batched python, 1 process, batch {batch}, {trials} trials", trials,
+             batched("python")),
+            (f"batched numba, 1 process, batch {batch}, {trials} trials", trials,
+             batched("numba"))]
+    for engine in (("python", "numba") if has_engine else ("python",)):
+        small, large = campaign(trials, engine), campaign(3 * trials, engine)
+        rows += [(f"campaign {engine}, {workers} workers, {trials} trials, with start-up", trials,
+                  small),
+                 (f"campaign {engine}, {workers} workers, marginal ({3 * trials} - {trials})",
+                  2 * trials, large - small)]
+    print(f"2. Example 2 proposed, trials of {T:g} s (ratios to serial unbatched python)")
+    base = trials * T / rows[0][2]
+    for name, sims, wall in rows:
         rate = sims * T / wall
-        print(f"   {name:52s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x")
-    traj = simulate(design, planner, low, duration=T, x0=x0[0])
-    print(f"   one trial's planner calls: {traj.plan_call_time.sum():.3f} s of {traj.wall_time:.3f} s "
-          f"({len(traj.plan_t)} Clarabel solves per {T:g} s)")
+        print(f"   {name:60s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x")
+    if not has_engine:
+        print("   (run_campaign has no engine option here: campaigns run the Python flow)")
+    for engine in ("python", "numba"):
+        planner.reset()
+        traj = simulate(design, planner, low, duration=T, x0=x0[0], engine=engine)
+        print(f"   one trial ({engine}): planner calls {traj.plan_call_time.sum():.3f} s of "
+              f"{traj.wall_time:.3f} s ({len(traj.plan_t)} planner solves per {T:g} s)")
 
 
 def scaling(batch: int) -> None:
@@ -170,6 +192,8 @@ def main() -> None:
     logging.getLogger("mrverify").setLevel(logging.ERROR)
     if args.only == "1":
         return one_trial()
+    if args.only == "2":
+        return campaigns(args.trials, args.workers, args.batch)
     one_trial()
     campaigns(args.trials, args.workers, args.batch)
     scaling(args.batch // 2)

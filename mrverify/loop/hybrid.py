@@ -146,7 +146,7 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
     if x_init.shape != (n,) or not np.all(np.isfinite(x_init)):
         raise ValueError(f"x0 must be a finite vector of shape ({n},), got {x_init.tolist()}")
     step = make_step(design, integrator=integrator, substeps=substeps)
-    flow = PlanningFlow(design.A, design.B, dt, m)
+    flow = _planning_flow(design, dt, m)
     kern = _kernel(engine, design, low_level, integrator, substeps, total)
     solve, table = _low_level_fn(low_level, n, d) if kern is None else (None, kern.table)
     T_r, p_r = design.reset_T, design.reset_p
@@ -249,6 +249,24 @@ def _flow(x: tuple, seq: list[tuple], vt: tuple, i0: int, i1: int, dt: float, so
                                 np.array(xs[-1])))
             return x, i + 1, reason
     return x, i1, ""
+
+
+_FLOWS: dict[tuple, PlanningFlow] = {}
+
+
+def _planning_flow(design: Design, dt: float, m: int) -> PlanningFlow:
+    """The planning model's exact flow, kept per (A, B, dt, m): its expm is most of a short run."""
+    A, B = np.asarray(design.A, dtype=float), np.asarray(design.B, dtype=float)
+    key = (A.shape, A.tobytes(), B.shape, B.tobytes(), float(dt), int(m))
+    flow = _FLOWS.get(key)
+    if flow is None:
+        if len(_FLOWS) >= 32:
+            _FLOWS.pop(next(iter(_FLOWS)))
+        flow = _FLOWS[key] = PlanningFlow(A, B, dt, m)
+        for value in vars(flow).values():           # shared between runs: read-only
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+    return flow
 
 
 #: Fewest samples for which engine="auto" compiles a kernel that is not yet in the cache
