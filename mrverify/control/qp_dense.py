@@ -18,8 +18,10 @@ with ``x(t_k)``. DAQP (Arnström, Bemporad & Axehill, a dual active-set solver
 for small dense QPs) is set up once; a solve passes the two vectors.
 
 Rows of ``G`` that are zero (the state rows at ``k = 0``, which involve
-``x_0 = x`` only) are not given to DAQP; the other rows are scaled to unit
-norm so that DAQP's absolute tolerances mean the same for every row.
+``x_0 = x`` only; in practice below ``1e-12`` of the largest row) are not given
+to DAQP: a start that violates one goes to Clarabel at once, and the recheck
+below covers them all. The other rows are scaled to unit norm so that DAQP's
+absolute tolerances mean the same for every row.
 
 Soundness
 ---------
@@ -125,9 +127,10 @@ def dense_fit(data: QpData, sets: MpcSets, *, auto: bool = False) -> tuple[bool,
 
     It must have at most :data:`MAX_VARIABLES` inputs and :data:`MAX_CONSTRAINTS`
     inequality rows (for ``auto``, also inputs x rows at most :data:`AUTO_MAX_WORK`,
-    beyond which Clarabel was measured faster), at least one row on the inputs, and a positive definite ``H`` with condition number at
-    most :data:`MAX_CONDITION` (a singular ``H``, ``R`` only semidefinite, would
-    need DAQP's proximal regularisation, which solves a nearby problem).
+    beyond which Clarabel was measured faster), at least one row on the inputs,
+    and a positive definite ``H`` with condition number at most
+    :data:`MAX_CONDITION` (a singular ``H``, ``R`` only semidefinite, would need
+    DAQP's proximal regularisation, which solves a nearby problem).
     """
     N1, n, d = data.shape
     m = data.A.shape[0] - data.n_eq
@@ -210,12 +213,13 @@ class DenseMpcQp:
         self._fb0 = np.concatenate([self._f0, self._Eb[1]])
         self._sense0 = np.zeros(self._G.shape[0], dtype=np.int32)
         self._model = daqp.Model()
+        # rows have unit norm, so primal_tol is a distance; no proximal term (H > 0 checked)
+        self._model.settings = {"primal_tol": 1e-11, "eps_prox": 0.0, "iter_limit": 2000}
         self._lower = np.full(self._G.shape[0], -1e30)
         flag, _ = self._model.setup(self._H, np.array(self._f0), self._G, self._Eb[1].copy(),
                                     self._lower)
         if flag < 0:
             raise DaqpUnsuitable(f"DAQP setup failed (exit flag {flag})")
-        self._model.settings = {"primal_tol": 1e-11, "eps_prox": 0.0, "iter_limit": 2000}
         self.cold()
 
     @property
