@@ -36,9 +36,13 @@ set; the steps ``k = N`` and ``X_F`` are kept here).
 Backends
 --------
 ``"clarabel"``
-    Sparse ``P, q, A, b`` assembled once; the state ``x`` enters ``b`` only and
+    Sparse ``P, q, A, b`` assembled once (:func:`assemble_qp`, the one assembly
+    every direct solver reads); the state ``x`` enters ``b`` only and
     is changed with Clarabel's data update (presolve is disabled so that the
     update is allowed; otherwise the solver is rebuilt from the cached matrices).
+    The same matrices condensed to the inputs are solved by DAQP in
+    :mod:`mrverify.control.qp_dense` (chosen by ``solver=``, see
+    :mod:`mrverify.control.qp_dense_choice`).
 ``"cvxpy"``
     The same problem written independently with cvxpy expressions, ``x`` a
     ``cp.Parameter`` (DPP), solved by Clarabel through cvxpy. Kept as the
