@@ -7,7 +7,8 @@ Targets (issue 10): certify < 60 s and check < 10 s per Segway design on 2 cores
 growth study uses chains of n = 2..5 integrators (planning model equal to the system,
 U = R) with the error ellipsoid of the repair LMI, where the condition holds with a
 margin, and branch and bound alone (no SOS). Ratios (1 worker, 2 workers, a local Dask
-cluster of 2 workers) are measured in one run.
+cluster of 2 workers) for certify's branch and bound and for the checker's leaves are
+measured in one run, on the n = 4 chain with a binding box budget (``--only workers``).
 """
 
 from __future__ import annotations
@@ -99,9 +100,7 @@ def growth_table(ns, budget: Budget) -> dict:
     print("|---|---|---|---|---|---|---|")
     conds = {}
     for n in ns:
-        text = chain(n)
-        base = load_design_bytes(text.encode(), f"chain{n}.toml")
-        design = load_design_bytes(repaired_toml(text, repair_error_set(base, lam=0.2)).encode(), f"chain{n}r.toml")
+        design = _chain_design(n)
         cond = derive_condition(design)
         conds[n] = (design, cond)
         t0 = time.perf_counter()
@@ -126,35 +125,63 @@ def _claim_of(cond, res, status):
             "evidence": {"condition": _condition_json(cond), "tree": list(res.nodes), "witness": None}}
 
 
-def workers_table(cond, budget: Budget) -> None:
+def _chain_design(n: int):
+    text = chain(n)
+    base = load_design_bytes(text.encode(), f"chain{n}.toml")
+    return load_design_bytes(repaired_toml(text, repair_error_set(base, lam=0.2)).encode(), f"chain{n}r.toml")
+
+
+def workers_table(design, budget: Budget) -> dict:
+    """Certify's branch and bound and the checker's leaves: 1 worker, 2 workers, Dask local:2.
+
+    Every run starts its own pool or cluster, so the ratios include the start-up. The
+    tree must be the same in every run (the box budget binds, not the time) and so must
+    the checker's verdict.
+    """
     import importlib.util
 
-    times = {}
+    cond = derive_condition(design)
     runs = [("1 worker", {"workers": 1}), ("2 workers", {"workers": 2})]
     if importlib.util.find_spec("distributed") is not None:
         runs.append(("Dask local:2", {"dask": "local:2"}))
+    out = {}
     for label, kw in runs:
         t0 = time.perf_counter()
         res = branch_and_bound(cond, budget, **kw)
-        times[label] = (time.perf_counter() - t0, res.nodes)
-    base_t, base_nodes = times["1 worker"]
-    print("\n| run | seconds | ratio to 1 worker | same tree |")
-    print("|---|---|---|---|")
-    for label, (t, nodes) in times.items():
-        print(f"| {label} | {t:.2f} | {t / base_t:.2f} | {nodes == base_nodes} |")
+        t1 = time.perf_counter()
+        status = "proved" if res.counts["open"] == 0 and res.witness is None else "inconclusive"
+        claim = _claim_of(cond, res, status)
+        t2 = time.perf_counter()
+        verdict = check(claim, design, **kw)
+        out[label] = (t1 - t0, time.perf_counter() - t2, res.nodes, verdict)
+    b_bnb, b_chk, b_nodes, b_verdict = out["1 worker"]
+    leaves = sum(1 for node in b_nodes if "leaf" in node)
+    print(f"\n{cond.dim} variables, {leaves} leaves, verdict: {b_verdict[1][:60]}")
+    print("\n| run | certify B&B (s) | ratio | check (s) | ratio | same tree | same verdict |")
+    print("|---|---|---|---|---|---|---|")
+    for label, (t_b, t_c, nodes, verdict) in out.items():
+        print(f"| {label} | {t_b:.2f} | {t_b / b_bnb:.2f} | {t_c:.2f} | {t_c / b_chk:.2f} | "
+              f"{nodes == b_nodes} | {verdict == b_verdict} |")
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="n = 2..3 and a small budget")
+    parser.add_argument("--only", choices=["segway", "growth", "workers"], help="one table only")
+    parser.add_argument("--workers-n", type=int, default=4, help="chain length of the workers table (4)")
+    parser.add_argument("--workers-boxes", type=int, default=40_000, help="its box budget (40000)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
     logging.getLogger("distributed").setLevel(logging.WARNING)
-    segway_table()
-    ns = (2, 3) if args.quick else (2, 3, 4, 5)
-    budget = Budget(boxes=20_000 if args.quick else 100_000, seconds=60 if args.quick else 300)
-    conds = growth_table(ns, budget)
-    workers_table(conds[max(ns)][1], budget)
+    if args.only in (None, "segway"):
+        segway_table()
+    if args.only in (None, "growth"):
+        ns = (2, 3) if args.quick else (2, 3, 4, 5)
+        growth_table(ns, Budget(boxes=20_000 if args.quick else 100_000, seconds=60 if args.quick else 300))
+    if args.only in (None, "workers"):
+        n, boxes = (3, 5_000) if args.quick else (args.workers_n, args.workers_boxes)
+        workers_table(_chain_design(n), Budget(boxes=boxes, seconds=3600))
 
 
 if __name__ == "__main__":

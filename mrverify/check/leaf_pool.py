@@ -15,8 +15,6 @@ imported only when asked for.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 __all__ = ["parse_dask", "run_leaves"]
 
 #: Trees with fewer closed leaves than this are checked in the calling process.
@@ -46,38 +44,54 @@ def parse_dask(spec: str) -> tuple[str, int | None]:
     return spec, None
 
 
-def _init(der) -> None:
+class _Job:
+    """The checker's derivation and the ``(index, node)`` pairs of the closed leaves (one per run)."""
+
+    def __init__(self, der, pairs: list) -> None:
+        self.der, self.pairs = der, pairs
+
+
+def _init(job: _Job) -> None:
     from mrverify.check.assumption2_leaves import Evaluator
 
-    _WORKER["der"], _WORKER["ev"] = der, Evaluator(der)
+    _WORKER["job"], _WORKER["ev"] = job, Evaluator(job.der)
 
 
-def _chunk(chunk: Sequence) -> list[tuple[int, str]]:
+def _slice(part: tuple[int, int, int]) -> list[tuple[int, str]]:
+    """The first failing leaf of ``pairs[start:stop:step]`` of the worker's job, as a list.
+
+    A leaf's box is read from the node's own text, which the caller has already found
+    equal to the box its place in the tree implies.
+    """
+    from fractions import Fraction
+
     from mrverify.check.assumption2_leaves import leaf_problem
 
-    ev = _WORKER["ev"]
-    for idx, node, box in chunk:
+    ev, job = _WORKER["ev"], _WORKER["job"]
+    for idx, node in job.pairs[slice(*part)]:
+        box = [(Fraction(lo), Fraction(hi)) for lo, hi in node["box"]]
         why = leaf_problem(ev, idx, node, box)
         if why is not None:
             return [(idx, why)]
     return []
 
 
-def _dask_chunk(der, chunk: Sequence) -> list[tuple[int, str]]:
-    if _WORKER.get("der") is not der:       # one Evaluator per worker process and derivation
-        _init(der)
-    return _chunk(chunk)
+def _dask_slice(job: _Job, part: tuple[int, int, int]) -> list[tuple[int, str]]:
+    if _WORKER.get("job") is not job:       # one Evaluator per worker process and job
+        _init(job)
+    return _slice(part)
 
 
-def _on_processes(der, closed: list, workers: int) -> list[tuple[int, str]]:
+def _on_processes(job: _Job, workers: int) -> list[tuple[int, str]]:
     from concurrent.futures import ProcessPoolExecutor
 
-    chunks = [closed[j::workers] for j in range(workers)]
-    with ProcessPoolExecutor(max_workers=workers, initializer=_init, initargs=(der,)) as pool:
-        return [w for part in pool.map(_chunk, chunks) for w in part]
+    # the job goes to each worker once (inherited where processes fork); a task is a stride
+    parts = [(j, len(job.pairs), workers) for j in range(workers)]
+    with ProcessPoolExecutor(max_workers=workers, initializer=_init, initargs=(job,)) as pool:
+        return [w for found in pool.map(_slice, parts) for w in found]
 
 
-def _on_dask(der, closed: list, spec: str) -> list[tuple[int, str]]:
+def _on_dask(job: _Job, spec: str) -> list[tuple[int, str]]:
     from distributed import Client, LocalCluster
 
     where, n = parse_dask(spec)
@@ -86,11 +100,11 @@ def _on_dask(der, closed: list, spec: str) -> list[tuple[int, str]]:
     client = Client(cluster if cluster is not None else where)
     try:
         k = max(1, len(client.scheduler_info().get("workers", {}))) * TASKS_PER_WORKER
-        size = -(-len(closed) // k)
-        remote = client.scatter(der, broadcast=True)
-        futures = [client.submit(_dask_chunk, remote, closed[i:i + size], pure=False)
-                   for i in range(0, len(closed), size)]
-        return [w for part in client.gather(futures) for w in part]
+        size = -(-len(job.pairs) // k)
+        remote = client.scatter(job, broadcast=True)          # one copy per worker
+        futures = [client.submit(_dask_slice, remote, (i, min(i + size, len(job.pairs)), 1), pure=False)
+                   for i in range(0, len(job.pairs), size)]
+        return [w for found in client.gather(futures) for w in found]
     finally:
         client.close()
         if cluster is not None:
@@ -102,7 +116,8 @@ def run_leaves(ev, closed: list, *, workers: int = 1, dask: str | None = None) -
     from mrverify.check.assumption2_leaves import leaf_problem
 
     if len(closed) > MIN_PARALLEL and (dask is not None or workers > 1):
-        found = _on_dask(ev.der, closed, dask) if dask is not None else _on_processes(ev.der, closed, workers)
+        job = _Job(ev.der, [(idx, node) for idx, node, _ in closed])
+        found = _on_dask(job, dask) if dask is not None else _on_processes(job, workers)
         return min(found)[1] if found else None
     for idx, node, box in closed:
         why = leaf_problem(ev, idx, node, box)
