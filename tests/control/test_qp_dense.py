@@ -134,9 +134,9 @@ def test_daqp_and_clarabel_agree_on_random_starts(case):
         assert counts["infeasible"] >= 15, counts
     else:
         # only input rows on v_k + K x_k with v_k free: feasible from every x. Clarabel's
-        # default tolerances call a few far starts (plans of size ~1e6) infeasible; DAQP
-        # never does (it declines those: its plan misses the 1e-9 recheck by roundoff,
-        # and Clarabel's status is reported as the planner reports it today)
+        # default tolerances call a few far, badly scaled starts (plans of size ~1e6)
+        # infeasible; DAQP never does (it declines those: its plan misses the 1e-9
+        # recheck by roundoff, and Clarabel's status is reported as the planner's today)
         assert counts["infeasible"] == counts["declined_infeasible"], counts
     assert counts["declined"] <= 0.05 * SAMPLES, counts
 
