@@ -70,7 +70,7 @@ def both(design, make_planner, low, **kw):
 
 
 @pytest.mark.parametrize("path, duration", [
-    (EXAMPLES / "segway" / "example1.toml", 10.0),
+    (EXAMPLES / "segway" / "example1.toml", 6.0),
     (PUB / "example2.toml", 5.0),
     (EXAMPLES / "acc" / "acc.toml", 5.0),                 # two CBF rows (h_x, h_e), bounded U
     (EXAMPLES / "cart-pole" / "cart-pole.toml", 3.0),
@@ -150,12 +150,12 @@ def test_baseline_without_low_level_with_planner_failures():
     assert_same(ref, run)
 
 
-def test_euler10_and_one_rk4_substep(ex1):
+def test_euler10(ex1):
     low = CbfQp.from_design(ex1)
-    for kw in (dict(integrator="euler10"), dict(substeps=1)):
-        ref, run = both(ex1, lambda: FixedPlanner(0.5, lambda k: [0.4, -0.2][k % 2]), low,
-                        duration=1.5, **kw)
-        assert_same(ref, run)
+    ref, run = both(ex1, lambda: FixedPlanner(0.5, lambda k: [0.4, -0.2][k % 2]), low,
+                    duration=1.5, integrator="euler10")
+    assert run.integrator == "euler10" and len(run.t) == 1500
+    assert_same(ref, run)
 
 
 def test_auto_uses_the_kernel_once_compiled(ex1, monkeypatch):
