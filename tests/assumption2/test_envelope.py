@@ -343,3 +343,20 @@ def test_tampered_refutation_is_rejected(repaired, tamper, match):
     tamper(bad["evidence"]["refuted"])
     ok, msg = check(bad, design)
     assert not ok and match in msg, msg
+
+
+def test_segway_scaling_v_alone_is_refuted_at_v_0_with_d_full():
+    design = load_design(DESIGNS.parent / "segway" / "example1.toml")
+    claim = envelope_claim(design, scale="V", **_BUDGET)
+    ev = claim["evidence"]
+    assert claim["status"] == "failed" and ev["scaled"] == ["v_w"] and ev["s_failed"] == "0"
+    names = ev["condition"]["variables"]
+    w = ev["witness"]
+    zs = [w["z"]] if w["kind"] == "point" else [w["z0"], w["z1"]]
+    assert all(z[names.index("v_w")] == "0" for z in zs)
+    assert check(claim, design) == (True, f"at s = 0: {w['kind']} witness verified (the QP is infeasible there)")
+    bad = copy.deepcopy(claim)
+    key = "z" if w["kind"] == "point" else "z0"
+    bad["evidence"]["witness"][key][names.index("v_w")] = "1"  # v = 1 is in V, not in V scaled at 0
+    ok, msg = check(bad, design)
+    assert not ok and "outside the domain and V" in msg, msg
