@@ -48,7 +48,7 @@ def test_pendulum_envelope_is_proved_for_theta_up_to_105_64_and_refuted_at_27_16
         ("9/16", "failed"), ("17/32", "proved"), ("35/64", "proved")]
     assert "tree" in ev["proof"] and ev["proof"]["counts"]["open"] == 0
     assert ev["proof"]["box"][0] == ["-105/64", "105/64"]
-    assert "x_theta in [-105/64, 105/64]" in claim["statement"]["words"]
+    assert "x_theta in [-105/64, 105/64] (about [-1.641, 1.641]) (s = 35/64" in claim["statement"]["words"]
     ok, msg = check(claim, design)
     assert ok, msg
     assert msg.startswith(f"at s = 35/64: {sum(1 for n in ev['proof']['tree'] if 'leaf' in n)} leaves verified")

@@ -103,7 +103,9 @@ def _proof(cond: Condition, names, step: Step) -> dict:
 
 
 def _says(cond: Condition, names, s: Fraction) -> str:
-    return ", ".join(f"{n} in [{a}, {b}]" for n, (a, b) in _ranges(cond, names, s).items())
+    """``x_theta in [-105/64, 105/64] (about [-1.641, 1.641])``: exact, then in decimals."""
+    return ", ".join(f"{n} in [{a}, {b}] (about [{float(Fraction(a)):.4g}, {float(Fraction(b)):.4g}])"
+                     for n, (a, b) in _ranges(cond, names, s).items())
 
 
 def _claim(status: str, words: str, method: str, evidence: dict, remaining: str | None, start: float,
