@@ -131,29 +131,42 @@ def _chain_design(n: int):
     return load_design_bytes(repaired_toml(text, repair_error_set(base, lam=0.2)).encode(), f"chain{n}r.toml")
 
 
+def _timed(design, cond, budget: Budget, kw: dict) -> tuple:
+    t0 = time.perf_counter()
+    res = branch_and_bound(cond, budget, **kw)
+    t1 = time.perf_counter()
+    status = "proved" if res.counts["open"] == 0 and res.witness is None else "inconclusive"
+    claim = _claim_of(cond, res, status)
+    t2 = time.perf_counter()
+    verdict = check(claim, design, **kw)
+    return t1 - t0, time.perf_counter() - t2, res.nodes, verdict
+
+
 def workers_table(design, budget: Budget) -> dict:
     """Certify's branch and bound and the checker's leaves: 1 worker, 2 workers, Dask local:2.
 
-    Every run starts its own pool or cluster, so the ratios include the start-up. The
+    Every run but the last starts its own pool or cluster, so its ratio includes the
+    start-up; the last uses a cluster started beforehand (the steady state). The
     tree must be the same in every run (the box budget binds, not the time) and so must
     the checker's verdict.
     """
+    import contextlib
     import importlib.util
 
     cond = derive_condition(design)
     runs = [("1 worker", {"workers": 1}), ("2 workers", {"workers": 2})]
+    stack = contextlib.ExitStack()
     if importlib.util.find_spec("distributed") is not None:
-        runs.append(("Dask local:2", {"dask": "local:2"}))
+        from distributed import LocalCluster
+
+        runs.append(("Dask local:2 (started per run)", {"dask": "local:2"}))
+        running = stack.enter_context(LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                                   dashboard_address=":0"))
+        runs.append(("Dask, a running cluster of 2", {"dask": running.scheduler_address}))
     out = {}
-    for label, kw in runs:
-        t0 = time.perf_counter()
-        res = branch_and_bound(cond, budget, **kw)
-        t1 = time.perf_counter()
-        status = "proved" if res.counts["open"] == 0 and res.witness is None else "inconclusive"
-        claim = _claim_of(cond, res, status)
-        t2 = time.perf_counter()
-        verdict = check(claim, design, **kw)
-        out[label] = (t1 - t0, time.perf_counter() - t2, res.nodes, verdict)
+    with stack:
+        for label, kw in runs:
+            out[label] = _timed(design, cond, budget, kw)
     b_bnb, b_chk, b_nodes, b_verdict = out["1 worker"]
     leaves = sum(1 for node in b_nodes if "leaf" in node)
     print(f"\n{cond.dim} variables, {leaves} leaves, verdict: {b_verdict[1][:60]}")

@@ -83,12 +83,18 @@ def _dask_slice(job: _Job, part: tuple[int, int, int]) -> list[tuple[int, str]]:
 
 
 def _on_processes(job: _Job, workers: int) -> list[tuple[int, str]]:
+    import gc
     from concurrent.futures import ProcessPoolExecutor
 
-    # the job goes to each worker once (inherited where processes fork); a task is a stride
+    # the job goes to each worker once (inherited where processes fork); a task is a stride.
+    # gc.freeze: the children's collector leaves the parent's objects (shared pages) alone.
     parts = [(j, len(job.pairs), workers) for j in range(workers)]
-    with ProcessPoolExecutor(max_workers=workers, initializer=_init, initargs=(job,)) as pool:
-        return [w for found in pool.map(_slice, parts) for w in found]
+    gc.freeze()
+    try:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_init, initargs=(job,)) as pool:
+            return [w for found in pool.map(_slice, parts) for w in found]
+    finally:
+        gc.unfreeze()
 
 
 def _on_dask(job: _Job, spec: str) -> list[tuple[int, str]]:
