@@ -3,8 +3,9 @@
 Between planner times the closed loop is, per 1 ms sample, the one-input
 CLF-CBF QP in closed form, a log entry and the RK4 (or Euler) steps of the
 plant. In CPython that is most of a trial's time (Example 1: about 85x real
-time). Here the same arithmetic is generated as source from the design's sympy
-expressions (:mod:`mrverify.loop._kernel_source`: the controller's own
+time unloaded; compiled, over 300x on a loaded machine, see
+``benchmarks/bench_falsify.py``). Here the same arithmetic is generated as
+source from the design's sympy expressions (:mod:`mrverify.loop._kernel_source`: the controller's own
 :class:`~mrverify.control.lie.QpRows`, the scalar simulator's integrator
 text, the closed form statement for statement), written to a cache directory
 under its SHA-256 and imported, so that numba's ``cache=True`` compiles it once
@@ -20,10 +21,12 @@ Scope (:func:`available` says why when it does not apply):
 
 Agreement with the Python path (``tests/loop/test_compiled.py``): the step and
 the rows are the same text as the scalar simulator's, the closed form the same
-operations, and numba calls the same C library for ``sin``, ``cos``, ... ; LLVM
-may still evaluate a power such as ``y**3`` by multiplications where CPython
-calls ``pow``, so runs are asserted equal to 1e-9 on every logged signal, not
-bit for bit. Where Python
+operations, numba calls the same C library for ``sin``, ``cos``, ... and powers
+go through the C library's ``pow`` as in CPython
+(:func:`~mrverify.loop._kernel_source.libm_pow`). On glibc the runs are the
+same bit for bit (every example design, every signal); the tests assert 1e-9,
+the issue's bar, so that a C library without the ``powf64`` alias, where
+LLVM may turn ``y**3`` into multiplications, still passes. Where Python
 *raises* (``ZeroDivisionError``, a math domain or overflow error) numba yields
 inf or NaN (``error_model="numpy"``); both paths then see a non-finite value
 and give the same status code or stop, except for a value that turns finite
