@@ -326,3 +326,61 @@ def test_closed_loop_with_daqp_follows_the_clarabel_one(key, controller):
     # the planner inputs differ by Clarabel's default accuracy (measured up to 3.2e-6 on
     # the published Example 2; the random-start test compares with a tight Clarabel)
     assert np.abs(ours.v_plan - ref.v_plan).max() <= 1e-5
+
+
+def _exact(a):
+    from fractions import Fraction
+
+    import flint
+
+    def q(v):
+        f = Fraction(float(v))
+        return flint.fmpq(f.numerator, f.denominator)
+
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    return flint.fmpq_mat(a.shape[0], a.shape[1], [q(v) for v in a.ravel()])
+
+
+@pytest.mark.parametrize("case", ["tube-example2-published", "tube-acc", "tube-double-integrator"])
+def test_daqp_answer_is_the_exact_kkt_point_of_its_active_set(case):
+    """DAQP's active set, solved as a KKT system in rationals (python-flint) on the float
+    data DAQP was given: the multipliers are >= 0 exactly and the point meets every row
+    exactly or within DAQP's primal tolerance 1e-11 (then the exact optimum has that row
+    active too); DAQP's V is within 1e-9 of that point."""
+    design, sets, weights = CASES[case]()
+    dense = DenseMpcQp(sets, weights)
+    H, G = dense._H, dense._G
+    nV = H.shape[0]
+    checked = exactly_feasible = 0
+    for x in _starts(sets, design.initial_state, seed=11)[:40]:
+        sol = dense.solve(x, warm=False)
+        if sol.solver != "daqp":
+            continue
+        fb = dense._FE @ x + dense._fb0
+        f, bu = fb[:nV], fb[nV:]
+        dense._model.update(f=f, bupper=bu, sense=dense._sense0)
+        V, _, flag, info = dense._model.solve()
+        assert flag == 1
+        act = np.flatnonzero(np.asarray(info["lam"]) != 0.0)
+        k = nV + act.size
+        K = np.zeros((k, k))
+        K[:nV, :nV], K[:nV, nV:], K[nV:, :nV] = H, G[act].T, G[act]
+        Kq = _exact(K)
+        if Kq.rank() < k:
+            continue  # degenerate active set: not decided here
+        rhs = _exact(np.concatenate([-f, bu[act]]).reshape(-1, 1))
+        w = Kq.solve(rhs)
+        Vq = _exact(np.zeros((nV, 1)))
+        for i in range(nV):
+            Vq[i, 0] = w[i, 0]
+        assert all(w[nV + j, 0] >= 0 for j in range(act.size))            # dual feasible
+        slack = _exact(bu.reshape(-1, 1)) - _exact(G) * Vq
+        # primal feasible exactly, or within DAQP's primal tolerance 1e-11 (unit rows)
+        worst = min(slack[i, 0] for i in range(G.shape[0]))
+        exactly_feasible += worst >= 0
+        assert worst >= 0 or float(worst) >= -1e-11, float(worst)
+        exact_v = np.array([float(w[i, 0]) for i in range(nV)])
+        assert np.abs(V - exact_v).max() <= 1e-9 * max(1.0, np.abs(exact_v).max())
+        np.testing.assert_array_equal(V, sol.v.ravel())
+        checked += 1
+    assert checked >= 10, (checked, exactly_feasible)
