@@ -180,6 +180,14 @@ def test_tampered_envelope_is_rejected(pendulum, tamper, match):
     assert match in msg, msg
 
 
+def test_a_proved_envelope_must_take_staying_in_d_s_on_trust(pendulum):
+    design, claim = pendulum
+    bad = copy.deepcopy(claim)
+    bad["trusted"] = [t for t in bad["trusted"] if "D_s" not in t]
+    assert check(bad, design) == (False, "a proved envelope must list under trusted that the loop stays in "
+                                  "D_s and V_s")
+
+
 STATUS_TAMPERS = [
     ("proved", "failed", "a failed claim carries no s_proved, ranges or proof"),
     ("proved", "inconclusive", "a inconclusive claim carries no s_proved, ranges or proof"),

@@ -9,6 +9,7 @@ point of [lo, hi] nearest 0. Then, with the checker's own functions of ``assumpt
   root box contains D_s x (box of S_e) x V_s and its tree has every leaf closed and verified,
   or its SOS identity verifies with the scaled box constraints; below 1, s_failed lies in
   (s_proved, 1], and a witness there, if given, is proved within D_{s_failed} x V_{s_failed};
+  ``trusted`` must say that the closed loop stays in D_s and V_s (nothing proves it);
 * ``failed``: s_failed = 0 and the witness is proved with every scaled variable at its centre;
 * ``inconclusive``: a ``remaining`` text, no proof, and a witness (if any) proved at s_failed > 0.
 
@@ -126,6 +127,8 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
     if status == "proved":
         if s_p is None or not 0 < s_p <= 1 or proof is None:
             return False, "proved needs 0 < s_proved <= 1 and its proof"
+        if not any("D_s" in t and "V_s" in t for t in claim.get("trusted", [])):
+            return False, "a proved envelope must list under trusted that the loop stays in D_s and V_s"
         if s_p == 1 and (s_f is not None or witness is not None):
             return False, "s_proved = 1 leaves no s_failed and no witness"
         if s_p < 1 and (s_f is None or not s_p < s_f <= 1):
