@@ -29,7 +29,7 @@ __all__ = ["PolyRows", "polynomial_rows", "rational_str"]
 
 log = logging.getLogger(__name__)
 
-#: Bisection depth of the sign proof of a denominator (boxes halved on their widest side).
+#: Most boxes bisected (halved on their widest side) to prove the sign of one denominator.
 _SIGN_BOXES = 4096
 
 
