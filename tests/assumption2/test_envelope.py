@@ -368,3 +368,12 @@ def test_segway_scaling_v_alone_is_refuted_at_v_0_with_d_full():
     bad["evidence"]["witness"][key][names.index("v_w")] = "1"  # v = 1 is in V, not in V scaled at 0
     ok, msg = check(bad, design)
     assert not ok and "outside the domain and V" in msg, msg
+
+
+def test_checker_leaves_on_two_workers_give_the_same_verdicts(pendulum):
+    design, claim = pendulum
+    assert check(claim, design, workers=2) == check(claim, design)
+    bad = copy.deepcopy(claim)
+    _wrong_u(bad["evidence"])
+    assert check(bad, design, workers=2) == check(bad, design)
+    assert not check(bad, design, workers=2)[0]

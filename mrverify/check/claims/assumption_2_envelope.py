@@ -70,14 +70,14 @@ def _witness_problem(der: Derived, witness: dict) -> str | None:
                          witness["row"], int(witness["pieces"]), domain)
 
 
-def _proof_problem(der: Derived, proof: dict, design, workers: int) -> tuple[str | None, str]:
+def _proof_problem(der: Derived, proof: dict, workers: int, dask: str | None) -> tuple[str | None, str]:
     root = [(Fraction(lo), Fraction(hi)) for lo, hi in proof["box"]]
     why = root_problem(der, root)
     if why:
         return f"proof.box: {why}", ""
     said = []
     if "tree" in proof:
-        why, leaves, opened = walk_tree(Evaluator(der), proof["tree"], root, workers=workers, design=design)
+        why, leaves, opened = walk_tree(Evaluator(der), proof["tree"], root, workers=workers, dask=dask)
         if why:
             return f"proof.tree: {why}", ""
         if opened:
@@ -106,8 +106,8 @@ def _scaled_names(ev: dict, der: Derived) -> tuple[str | None, list[str]]:
     return None, names
 
 
-def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
-    """``(ok, message)`` for an ``assumption_2_envelope`` claim against ``design``."""
+def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> tuple[bool, str]:
+    """``(ok, message)`` for an ``assumption_2_envelope`` claim against ``design`` (leaves on ``workers`` or ``dask``)."""
     status, ev = claim.get("status"), claim.get("evidence", {})
     if status == "inconclusive" and not ev:
         return bool(claim.get("remaining")), "inconclusive with no evidence"
@@ -146,7 +146,7 @@ def check(claim: dict, design, *, workers: int = 1) -> tuple[bool, str]:
         got = {n: [_q(Fraction(a)), _q(Fraction(b))] for n, (a, b) in ev["ranges"].items()}
         if got != want:
             return False, f"ranges {ev['ranges']} are not the ranges at s_proved = {_q(s_p)} ({want})"
-        why, msg = _proof_problem(scaled, proof, design, workers)
+        why, msg = _proof_problem(scaled, proof, workers, dask)
         if why:
             return False, f"at s_proved = {_q(s_p)}: {why}"
         said.append(f"at s = {_q(s_p)}: {msg}")
@@ -175,7 +175,8 @@ def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
     start = time.perf_counter()
     try:
-        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1))
+        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
+                        dask=getattr(ctx, "dask", None))
     except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
         ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
     status = claim.get("status", "inconclusive")
