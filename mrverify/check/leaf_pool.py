@@ -76,10 +76,13 @@ def _slice(part: tuple[int, int, int]) -> list[tuple[int, str]]:
     return []
 
 
-def _dask_slice(job: _Job, part: tuple[int, int, int]) -> list[tuple[int, str]]:
-    if _WORKER.get("job") is not job:       # one Evaluator per worker process and job
-        _init(job)
-    return _slice(part)
+def _dask_slice(der, pairs: list) -> list[tuple[int, str]]:
+    """A Dask task: the leaves ``pairs`` (their own slice of the tree, sent with the task)."""
+    if _WORKER.get("der") is not der:       # one Evaluator per worker process and derivation
+        _init(_Job(der, []))
+        _WORKER["der"] = der
+    _WORKER["job"] = _Job(der, pairs)
+    return _slice((0, len(pairs), 1))
 
 
 def _on_processes(job: _Job, workers: int) -> list[tuple[int, str]]:
@@ -107,8 +110,9 @@ def _on_dask(job: _Job, spec: str) -> list[tuple[int, str]]:
     try:
         k = max(1, len(client.scheduler_info().get("workers", {}))) * TASKS_PER_WORKER
         size = -(-len(job.pairs) // k)
-        remote = client.scatter(job, broadcast=True)          # one copy per worker
-        futures = [client.submit(_dask_slice, remote, (i, min(i + size, len(job.pairs)), 1), pure=False)
+        # the derivation once per worker; each task carries its own leaves (each sent once)
+        remote = client.scatter(job.der, broadcast=True)
+        futures = [client.submit(_dask_slice, remote, job.pairs[i:i + size], pure=False)
                    for i in range(0, len(job.pairs), size)]
         return [w for found in client.gather(futures) for w in found]
     finally:
