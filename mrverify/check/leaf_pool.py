@@ -1,10 +1,12 @@
 """Checker: the closed leaves of a bisection tree re-evaluated on local processes or on Dask.
 
 The checker's own small pool, sharing nothing with the generator (which has its own in
-``mrverify.parallel`` and ``mrverify.certify.assumption2.bnb``). Every worker receives the
-checker's derivation (:class:`~mrverify.check.assumption2_derive.Derived`, with any
-row shift already applied) and builds its own :class:`Evaluator` once; a task is a list
-of ``(index, node, box)`` leaves and returns the first one that fails. The verdict is the
+``mrverify.parallel`` and ``mrverify.certify.assumption2.bnb``). Every worker builds its own
+:class:`Evaluator` from the checker's derivation
+(:class:`~mrverify.check.assumption2_derive.Derived`, with any row shift already applied).
+Local processes receive the derivation and the closed leaves once (inherited on fork) and
+a task is a stride of the leaves; on Dask the derivation is scattered once per worker and
+each task carries its own slice. A task returns its first failing leaf. The verdict is the
 failing leaf of least index over all tasks, which is the one a serial walk reports first,
 so the verdict and its message do not depend on the number of workers or on Dask.
 
