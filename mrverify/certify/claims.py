@@ -160,7 +160,7 @@ def _solvers() -> list:
 
 def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] | None = None,
             design_path: str | None = None, assumption2: bool = True, envelope: bool = False,
-            envelope_scale: str = "all", dask: str | None = None) -> dict:
+            envelope_scale: str = "all", envelope_seconds: float = 20.0, dask: str | None = None) -> dict:
     """The certificate (a dict in the ``mrverify-certificate/1`` format) of ``design``.
 
     Parameters
@@ -178,7 +178,8 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
     envelope : bool
         Also the claim ``assumption_2_envelope`` (last in the list; no claim depends on it),
         scaling the variables ``envelope_scale`` names (see
-        :func:`mrverify.certify.assumption2.envelope_claim.resolve_scaled`).
+        :func:`mrverify.certify.assumption2.envelope_claim.resolve_scaled`), with
+        ``envelope_seconds`` per bisection step (:func:`~mrverify.certify.assumption2.envelope_claim.step_budget`).
     dask : str, optional
         A Dask scheduler address (or ``"local:N"``) for Assumption 2's branch and bound,
         which otherwise runs on ``workers`` processes.
@@ -232,10 +233,11 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
         add(_derived(cid, by_id), 0.0)
     ids = list(CLAIM_IDS)
     if envelope:
-        from mrverify.certify.assumption2.envelope_claim import envelope_claim
+        from mrverify.certify.assumption2.envelope_claim import envelope_claim, step_budget
 
         t1 = time.perf_counter()
-        add(envelope_claim(design, scale=envelope_scale, workers=workers, dask=dask), time.perf_counter() - t1)
+        add(envelope_claim(design, scale=envelope_scale, workers=workers, dask=dask,
+                           **step_budget(envelope_seconds)), time.perf_counter() - t1)
         ids.append(ENVELOPE)
     from mrverify import __version__
 

@@ -42,6 +42,9 @@ def add_parser(sub: argparse._SubParsersAction, positive_int) -> None:
     c.add_argument("--envelope-scale", metavar="WHAT", default=None,
                    help="with --envelope, what is scaled: all (every x and v variable of the "
                         "condition, default), V, D, or names such as x_theta,v_w")
+    c.add_argument("--envelope-seconds", metavar="S", type=float, default=None,
+                   help="with --envelope, seconds per bisection step (default 20; 1,000 "
+                        "branch-and-bound boxes a second; 3 S in all)")
 
 
 def default_output(name: str) -> Path:
@@ -100,8 +103,12 @@ def run_certify(args: argparse.Namespace) -> int:
     from mrverify.format import write_certificate
 
     check_output_file(args.output, "-o")
-    if args.envelope_scale is not None and not args.envelope:
-        raise UsageError("--envelope-scale: only with --envelope")
+    for option, value in (("--envelope-scale", args.envelope_scale), ("--envelope-seconds", args.envelope_seconds)):
+        if value is not None and not args.envelope:
+            raise UsageError(f"{option}: only with --envelope")
+    seconds = 20.0 if args.envelope_seconds is None else args.envelope_seconds
+    if not 0 < seconds < float("inf"):
+        raise UsageError(f"--envelope-seconds: expected a positive number of seconds, got {seconds}")
     if args.dask is not None:
         _check_dask(args.dask)
     design = load_design(args.design)
@@ -120,7 +127,7 @@ def run_certify(args: argparse.Namespace) -> int:
 
     logger.info("certifying %s (%s)", design.name, args.design)
     cert = certify(design, workers=args.workers, progress=progress, design_path=args.design,
-                   envelope=args.envelope, envelope_scale=scale, dask=args.dask)
+                   envelope=args.envelope, envelope_scale=scale, envelope_seconds=seconds, dask=args.dask)
     write_certificate(out, cert)
     sys.stdout.write(claims_table(cert) + "\n")
     env = next((c for c in cert["claims"] if c["id"] == "assumption_2_envelope"), None)

@@ -111,6 +111,9 @@ BAD = [
     (PENDULUM, ["--envelope", "--envelope-scale", "x_omega"], "--envelope-scale x_omega: expected 'all', 'V', 'D'"),
     (PENDULUM, ["--envelope", "--envelope-scale", "V"], "the condition depends on none of these variables"),
     (PENDULUM, ["--envelope", "--dask", "local:x"], "--dask"),
+    (PENDULUM, ["--envelope-seconds", "5"], "--envelope-seconds: only with --envelope"),
+    (PENDULUM, ["--envelope", "--envelope-seconds", "0"], "--envelope-seconds: expected a positive number"),
+    (PENDULUM, ["--envelope", "--envelope-seconds", "nan"], "--envelope-seconds: expected a positive number"),
     (ROOT / "examples" / "assumption2" / "di-positive.toml", ["--envelope"], "kept: none"),
 ]
 
@@ -165,3 +168,24 @@ def test_certify_passes_workers_and_dask_to_assumption_2(monkeypatch):
                    dask="tcp://127.0.0.1:1")
     assert seen == [(2, "tcp://127.0.0.1:1")]
     assert next(c for c in cert["claims"] if c["id"] == "assumption_2")["status"] == "proved"
+
+
+def test_envelope_seconds_sets_the_step_budget(monkeypatch):
+    import importlib
+
+    from mrverify.certify import certify
+    from mrverify.certify.assumption2.bnb import Budget
+    from mrverify.design import load_design
+
+    mod = importlib.import_module("mrverify.certify.assumption2.envelope_claim")
+    seen = []
+    real = mod.envelope_claim
+
+    def spy(design, **kw):
+        seen.append((kw["budget"], kw["seconds"]))
+        return real(design, **kw)
+
+    monkeypatch.setattr(mod, "envelope_claim", spy)
+    cert = certify(load_design(SEGWAY), envelope=True, envelope_seconds=2.5)
+    assert seen == [(Budget(boxes=2_500, seconds=2.5), 7.5)]
+    assert _env(cert)["status"] == "failed"

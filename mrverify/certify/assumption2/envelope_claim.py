@@ -28,7 +28,7 @@ from mrverify.certify.assumption2.envelope import Bisection, Step, envelope, sca
 from mrverify.certify.assumption2.witness import Witness
 from mrverify.errors import UnsupportedDesign, UsageError
 
-__all__ = ["CLAIM_ID", "envelope_claim", "resolve_scaled"]
+__all__ = ["CLAIM_ID", "envelope_claim", "resolve_scaled", "step_budget"]
 
 log = logging.getLogger(__name__)
 
@@ -46,6 +46,17 @@ _TRUSTED = [
 
 def _q(x: Fraction) -> str:
     return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+
+
+def step_budget(seconds: float = 20.0) -> dict:
+    """The budget of ``seconds`` per step: 1,000 boxes a second, and three steps' time in all.
+
+    The boxes bind first on this machine, so the bisection does not depend on its speed then.
+    """
+    if not seconds > 0:
+        raise UsageError(f"--envelope-seconds: expected a positive number of seconds, got {seconds}")
+    return {"budget": Budget(boxes=max(1, int(1000 * seconds)), seconds=float(seconds)),
+            "seconds": 3.0 * float(seconds)}
 
 
 def resolve_scaled(cond: Condition, what: str = "all") -> tuple[str, ...]:
@@ -136,7 +147,7 @@ def envelope_claim(design, *, scale: str = "all", steps: int = 6, budget: Budget
         return _inconclusive(str(exc), start)
     names = resolve_scaled(cond, scale)
     log.info("%s: bisecting the scaling of %s (%d steps)", CLAIM_ID, ", ".join(names), steps)
-    bis = envelope(cond, names=names, steps=steps, budget=budget or Budget(boxes=20_000, seconds=20),
+    bis = envelope(cond, names=names, steps=steps, budget=budget or step_budget()["budget"],
                    seconds=seconds, workers=workers, dask=dask)
     return _from_bisection(cond, bis, steps, start)
 
