@@ -162,6 +162,14 @@ def test_strategies_draw_the_declared_uncertainty():
     assert all(isinstance(t.seed, int) and t.sensor_noise == ((-0.001,), (0.001,)) and t.jitter == 0.0001
                for t in seen)
     assert design.parameters.names == ("tau", "k")
+    from mrverify.testing import assert_properties
+
+    inner = dataclasses.replace(seen[0], x0=(0.5,), e0=(0.0,))   # (at x0 = -1, on X_d's boundary,
+    rob = assert_properties(LAG, inner, duration=0.5)             # the noise may put the MPC's x outside)
+    assert rob.properties["property_2"].margin > 0.0
+    big = dataclasses.replace(inner, sensor_noise=((-0.2,), (0.2,)))
+    with pytest.raises(AssertionError, match="property_2 violated"):
+        assert_properties(LAG, big, duration=0.5)
 
 
 def test_cli_replay_of_a_parameter_counterexample(tmp_path, capsys):
