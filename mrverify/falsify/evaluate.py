@@ -9,7 +9,10 @@ module-level cache, so a pool builds it once per worker.
 Every trial is simulated with :func:`~mrverify.loop.batch.simulate_batch` on
 the vectorised path (``vector_min=1``) in a batch whose composition depends
 only on the trial indices, so a trial's numbers are the same whatever the
-number of workers.
+number of workers, on the low-level engine :attr:`Setup.engine` names
+(``"python"`` unless asked), so that its replay takes the same path. The
+model uncertainty a trial carries (:class:`~mrverify.falsify.attack.TrialInput`:
+disturbance, parameters, the seed of its noise and jitter) is passed on as is.
 """
 
 from __future__ import annotations
