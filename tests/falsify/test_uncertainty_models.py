@@ -187,3 +187,20 @@ def test_cli_replay_of_a_parameter_counterexample(tmp_path, capsys):
     tau = dict(report.worst_violation("property_2").inputs.parameters)["tau"]
     assert f"'tau': {tau!r}" in out and "seed = " in out
     assert csv.is_file()
+
+
+def test_theta_ends_with_the_disturbance_then_the_parameters(tmp_path):
+    from mrverify.falsify.attack import AttackSpace
+
+    path = _with(LAG, tmp_path, "input_disturbance = { lower = [-1.0], upper = [3.0] }\n"
+                                "[uncertainty.parameters]\nk = { lower = 0.5, upper = 1.5 }\n"
+                                "tau = { relative = 0.5 }")
+    ev = _evaluator(path)
+    design = ev.design
+    assert AttackSpace.dimension(design, errors=True) == 3 * 1 + 1 + 1 + 2 == ev.space.dim
+    theta = np.full(ev.space.dim, 0.5)
+    theta[-3:] = [0.25, 1.0, 0.0]               # d, k, tau
+    trial = ev.space.decode(theta)
+    assert trial.disturbance == (0.0,) and trial.parameters == (("k", 1.5), ("tau", 0.5))
+    assert trial.seed is None and trial.sensor_noise is None and trial.jitter is None
+    assert TrialInput.from_json(trial.to_json()) == trial
