@@ -40,6 +40,8 @@ DESIGNS = {
     "example2": "segway/example2.toml",
     "acc": "acc/acc.toml",
     "double-integrator": "double-integrator/double-integrator.toml",
+    "planar-double-integrator": "planar-double-integrator/planar-double-integrator.toml",  # d = 2
+    "cart-pole": "cart-pole/cart-pole.toml",
 }
 
 
