@@ -21,7 +21,10 @@ needs no more than a box-constrained minimiser.
 Trials are run in fixed batches of ``batch`` consecutive jobs; with
 ``workers > 1`` the batches go to a process pool (one evaluator per worker,
 built once), or with ``dask`` to a Dask distributed cluster (extra ``dask``).
-The same seed gives the same trials and the same report, serial or parallel. A KeyboardInterrupt stops the campaign after the trials
+The same seed gives the same trials and the same report, serial or parallel,
+for a given low-level engine (``engine``: ``"auto"``, the default, is the
+compiled kernel wherever numba is installed and the design allows it,
+compiled once before any worker starts; the report records which). A KeyboardInterrupt stops the campaign after the trials
 already done; the report says so (``interrupted``).
 
 A campaign is evidence: a violation it reports replays (see
@@ -40,7 +43,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mrverify.falsify.attack import AttackSpace
-from mrverify.falsify.evaluate import Setup, TrialResult, default_attacked, evaluate
+from mrverify.falsify.evaluate import (
+    Setup,
+    TrialResult,
+    campaign_engine,
+    default_attacked,
+    evaluate,
+)
 from mrverify.loop.properties import DEFAULT_TOL
 from mrverify.parallel import dask_installed, open_dask_client
 
@@ -125,7 +134,7 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
                  batch: int = 16, random_fraction: float = 0.5, optimiser: str = "auto",
                  attacked: tuple[str, ...] | None = None, tol: float = DEFAULT_TOL,
                  stop_on_violation: bool = False, errors: bool | None = None,
-                 dask: str | None = None, progress: Callable[[CampaignReport], None] | None = None) -> CampaignReport:
+                 dask: str | None = None, engine: str = "auto", progress: Callable[[CampaignReport], None] | None = None) -> CampaignReport:
     """Run a falsification campaign of ``trials`` trials on the design file ``design_path``.
 
     Parameters
@@ -158,6 +167,10 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
     dask : str, optional
         A Dask scheduler address, or ``"local[:N]"`` for a local cluster of N processes;
         replaces ``workers``. The report is the same.
+    engine : {"auto", "python", "numba"}
+        The low-level flow (:func:`~mrverify.falsify.evaluate.campaign_engine`: ``"auto"``
+        is the compiled kernel where it applies and numba is installed); the report records
+        it (:attr:`Setup.engine`) and the same seed and engine give the same report.
     progress : callable, optional
         Called with the report after every round of batches.
     """
@@ -175,7 +188,8 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
     design = load_design(design_path)
     duration = float(design.duration if duration is None else duration)
     setup = Setup(str(design_path), controller, duration, batch, float(tol),
-                  tuple(attacked) if attacked else default_attacked(controller), errors)
+                  tuple(attacked) if attacked else default_attacked(controller), errors,
+                  engine=campaign_engine(design, controller, engine))
     report = CampaignReport(setup, int(seed), int(trials), optimiser)
     runner = _Runner(setup, workers, dask)
     try:

@@ -33,9 +33,59 @@ from mrverify.falsify.robustness import PROPERTIES, Robustness, robustness
 from mrverify.loop.batch import simulate_batch
 from mrverify.loop.trajectory import Trajectory
 
-__all__ = ["Evaluator", "Setup", "TrialResult", "default_attacked", "evaluate", "trajectory_digest"]
+__all__ = ["ENGINES", "Evaluator", "Setup", "TrialResult", "campaign_engine", "default_attacked",
+           "evaluate", "trajectory_digest"]
 
 logger = logging.getLogger(__name__)
+
+
+#: what a campaign may ask for (``"auto"`` is resolved by :func:`campaign_engine`)
+ENGINES = ("auto", "python", "numba")
+
+
+def campaign_engine(design, controller: str, requested: str = "auto") -> str:
+    """The low-level engine a campaign on ``design`` runs, ``"python"`` or ``"numba"``.
+
+    ``"auto"`` is ``"numba"`` when the compiled flow applies
+    (:func:`mrverify.loop.compiled.available`: numba importable, the low level a closed-form
+    CBF QP or none) and the design declares no parameters, sensor noise or jitter (which
+    the kernel does not model), else ``"python"``: the choice depends on the installation
+    and the design only, never on the kernel cache. For ``"numba"`` the kernel is compiled
+    (or loaded from the cache) here, once, so that workers started afterwards load it.
+
+    Raises
+    ------
+    UsageError
+        ``requested`` is not one of :data:`ENGINES`, or is ``"numba"`` where the compiled
+        flow does not apply or does not build.
+    """
+    from mrverify.control.cbf_qp import CbfQp
+    from mrverify.design.uncertainty import uncertainty_of
+    from mrverify.errors import UsageError, excerpt
+    from mrverify.loop import compiled
+
+    if requested not in ENGINES:
+        raise UsageError(f"engine: expected one of {', '.join(ENGINES)}, got {excerpt(requested)}")
+    if requested == "python":
+        return "python"
+    unc = uncertainty_of(design)
+    # the low level build_controller gives (the proposed strategy's CBF QP; baselines: none)
+    low = (CbfQp.from_design(design, margin=controller_margin(design, controller))
+           if controller == "proposed" else None)
+    ok, reason = compiled.available(design, low)
+    if ok and (unc.parameters or unc.random):
+        ok, reason = False, "the design declares parameters, sensor noise or jitter"
+    if ok:
+        try:
+            compiled.kernel(design, low)
+        except Exception as exc:  # noqa: BLE001 -- a kernel that does not build is not a result
+            ok, reason = False, f"the kernel did not build: {type(exc).__name__}: {excerpt(str(exc))}"
+    if ok:
+        return "numba"
+    if requested == "numba":
+        raise UsageError(f"engine numba: {reason}")
+    logger.info("campaign low-level flow in Python: %s", reason)
+    return "python"
 
 
 def default_attacked(controller: str) -> tuple[str, ...]:

@@ -1,0 +1,80 @@
+"""Campaign engine: "auto" is the compiled flow where it applies; the report is the same
+serial and on 2 workers for a given engine, and agrees across engines to 1e-9."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+
+from mrverify.design import load_design
+from mrverify.errors import UsageError
+from mrverify.falsify.campaign import run_campaign
+from mrverify.falsify.evaluate import campaign_engine
+
+ROOT = Path(__file__).resolve().parents[2] / "examples"
+EX2 = str(ROOT / "segway" / "published-code" / "example2.toml")
+DI = ROOT / "double-integrator" / "double-integrator.toml"
+NUMBA = importlib.util.find_spec("numba") is not None
+needs_numba = pytest.mark.skipif(not NUMBA, reason="numba not installed (extra 'fast')")
+
+
+def _variant(tmp_path, table: str) -> str:
+    path = tmp_path / "di-uncertain.toml"
+    path.write_text(DI.read_text() + "\n[uncertainty]\n" + table + "\n")
+    return str(path)
+
+
+def _margins(report) -> list[tuple[int, str, float]]:
+    return [(t.index, p, m.margin) for t in report.trials
+            for p, m in sorted(t.robustness.properties.items())]
+
+
+@pytest.mark.parametrize("controller", ["proposed", "linear-mpc"])
+def test_auto_is_numba_where_the_kernel_applies(controller):
+    design = load_design(EX2)
+    assert campaign_engine(design, controller, "auto") == ("numba" if NUMBA else "python")
+    assert campaign_engine(design, controller, "python") == "python"
+
+
+@pytest.mark.parametrize("table", [
+    "sensor_noise = { lower = [-0.01, -0.01], upper = [0.01, 0.01] }",
+    "low_level_jitter = 0.0002",
+])
+def test_auto_is_python_for_noise_or_jitter_and_numba_is_refused(tmp_path, table):
+    design = load_design(_variant(tmp_path, table))
+    assert campaign_engine(design, "proposed", "auto") == "python"
+    with pytest.raises(UsageError, match="engine numba: .*(numba|noise)"):
+        campaign_engine(design, "proposed", "numba")
+
+
+@pytest.mark.parametrize("bad", ["Auto", "compiled", "", "numba "])
+def test_an_unknown_engine_is_usage_error(bad):
+    with pytest.raises(UsageError, match="engine: expected one of auto, python, numba"):
+        campaign_engine(load_design(DI), "proposed", bad)
+
+
+@needs_numba
+def test_campaign_reports_its_engine_same_serial_and_on_two_workers():
+    kw = dict(controller="proposed", trials=8, seed=4, batch=4, duration=0.5, optimiser="none")
+    serial = run_campaign(EX2, **kw)
+    pool = run_campaign(EX2, workers=2, **kw)
+    assert serial.setup.engine == pool.setup.engine == "numba"
+    assert [t.digest for t in serial.trials] == [t.digest for t in pool.trials]
+    assert _margins(serial) == _margins(pool)
+
+
+@needs_numba
+def test_numba_and_python_campaigns_agree_to_1e9():
+    kw = dict(controller="proposed", trials=6, seed=7, batch=3, duration=0.5, optimiser="none")
+    fast = run_campaign(EX2, engine="numba", **kw)
+    slow = run_campaign(EX2, engine="python", **kw)
+    assert (fast.setup.engine, slow.setup.engine) == ("numba", "python")
+    assert [t.inputs for t in fast.trials] == [t.inputs for t in slow.trials]
+    a, b = _margins(fast), _margins(slow)
+    assert [k[:2] for k in a] == [k[:2] for k in b] and len(a) == 6 * 4
+    # equal (infinite margins included) or within 1e-9
+    assert all(x[2] == y[2] or abs(x[2] - y[2]) <= 1e-9 for x, y in zip(a, b, strict=True))
+    assert sum(math.isfinite(x[2]) for x in a) >= 12
