@@ -32,6 +32,10 @@ def add_arguments(parser, positive_int) -> None:
                    help="run the checker's Assumption 2 leaves and the trials on a Dask cluster "
                         "(scheduler address, or local[:N] for N local worker processes); needs "
                         "the 'dask' extra")
+    g.add_argument("--engine", choices=("auto", "python", "numba"), default="auto",
+                   help="the trials' low-level flow: auto (default: compiled with numba where "
+                        "installed and the design allows it), python, or numba (exit 2 where it "
+                        "does not apply); the report names it")
     g.add_argument("--junit", metavar="FILE", help="write JUnit XML (one case per property)")
     g.add_argument("--falsify-json", metavar="FILE", help="write the full campaign report")
     g.add_argument("--falsify-duration", type=float, metavar="S",
@@ -59,7 +63,7 @@ def run_falsify(args, design_path: str, code: int) -> tuple[dict, int]:
         raise UsageError(f"--falsify-duration: expected a positive number of seconds, got {duration}")
     report = run_campaign(design_path, controller=args.controller, trials=args.falsify,
                           seed=args.seed, workers=args.workers, duration=duration,
-                          dask=getattr(args, "dask", None),
+                          dask=getattr(args, "dask", None), engine=getattr(args, "engine", "auto"),
                           progress=_progress if sys.stderr.isatty() else None)
     files = write_counterexamples(report, args.counterexamples)
     data = report_json(report, files)
@@ -78,7 +82,7 @@ def run_falsify(args, design_path: str, code: int) -> tuple[dict, int]:
 def summary(data: dict) -> str:
     """The campaign as a few lines of text."""
     head = (f"falsification ({data['controller']}, seed {data['seed']}, {data['trials_run']} of "
-            f"{data['trials_requested']} trials, {data['optimiser']}"
+            f"{data['trials_requested']} trials, {data['optimiser']}, engine {data['engine']}"
             f"{', INTERRUPTED' if data['interrupted'] else ''}): {data['violating_trials']} "
             f"violating trials (evidence, not proof)")
     lines = [head]

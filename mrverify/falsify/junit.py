@@ -36,7 +36,7 @@ def report_json(report: CampaignReport, counterexamples: dict[str, str] | None =
     return {"schema": REPORT_SCHEMA, "design": s.design_path, "controller": s.controller,
             "seed": report.seed, "trials_requested": report.requested,
             "trials_run": len(report.trials), "interrupted": report.interrupted,
-            "optimiser": report.optimiser, "batch": s.lanes, "duration": s.duration,
+            "optimiser": report.optimiser, "engine": s.engine, "batch": s.lanes, "duration": s.duration,
             "tolerance": s.tol, "attacked": list(s.attacked),
             "violating_trials": len(report.violations), "properties": props,
             "trials": [{"index": t.index, "source": t.source,

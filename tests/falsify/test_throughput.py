@@ -78,3 +78,41 @@ def test_numba_and_python_campaigns_agree_to_1e9():
     # equal (infinite margins included) or within 1e-9
     assert all(x[2] == y[2] or abs(x[2] - y[2]) <= 1e-9 for x, y in zip(a, b, strict=True))
     assert sum(math.isfinite(x[2]) for x in a) >= 12
+
+
+def _args(**kw):
+    import argparse
+
+    base = dict(controller="proposed", falsify=2, seed=0, workers=1, dask=None,
+                falsify_duration=0.2, junit=None, falsify_json=None, counterexamples=".",
+                engine="auto")
+    return argparse.Namespace(**{**base, **kw})
+
+
+@pytest.mark.parametrize("engine", ["python"] + (["numba"] if NUMBA else []))
+def test_check_falsify_engine_option_reaches_the_report(tmp_path, capsys, engine):
+    from mrverify.commands.falsify import run_falsify
+
+    data, code = run_falsify(_args(engine=engine, counterexamples=str(tmp_path)), str(DI), 0)
+    assert data["engine"] == engine and data["trials_run"] == 2 and code in (0, 1)
+    assert f"engine {engine}" in capsys.readouterr().out
+
+
+def test_engine_numba_where_the_kernel_does_not_apply_is_usage_error(tmp_path):
+    from mrverify.commands.falsify import run_falsify
+
+    planar = ROOT / "planar-double-integrator" / "planar-double-integrator.toml"
+    with pytest.raises(UsageError, match="engine numba: .*(numba|solver)"):
+        run_falsify(_args(engine="numba", counterexamples=str(tmp_path)), str(planar), 0)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("bad", ["compiled", "NUMBA"])
+def test_check_refuses_an_unknown_engine_exit_2(bad, capsys):
+    from mrverify.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["check", "x.json", "--falsify", "2", "--engine", bad])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--engine" in err and "Traceback" not in err
