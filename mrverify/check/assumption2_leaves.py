@@ -14,6 +14,7 @@ from flint import arb
 
 from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2_derive import Derived
+from mrverify.check.leaf_pool import run_leaves
 
 __all__ = ["Evaluator", "walk_tree", "leaf_problem", "check_point", "check_segment", "root_problem"]
 
@@ -152,8 +153,6 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str |
     sampled-data margin, is already in it). The result does not depend on either.
     ``design`` and ``shift`` are accepted for older callers and not used.
     """
-    from mrverify.check.leaf_pool import run_leaves
-
     stack = [list(root)]
     leaves = opened = 0
     closed: list = []
@@ -182,7 +181,7 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str |
         closed.append((idx, node, box))
     if stack:
         return f"the tree ends with {len(stack)} boxes of the domain not covered", leaves, opened
-    return run_leaves(ev, closed, workers=workers, dask=dask), leaves, opened
+    return run_leaves(ev, closed, Evaluator, leaf_problem, workers=workers, dask=dask), leaves, opened
 
 
 def _in_box(z, domain) -> bool:

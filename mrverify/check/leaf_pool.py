@@ -17,6 +17,8 @@ imported only when asked for.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 __all__ = ["parse_dask", "run_leaves"]
 
 #: Trees with fewer closed leaves than this are checked in the calling process.
@@ -47,16 +49,16 @@ def parse_dask(spec: str) -> tuple[str, int | None]:
 
 
 class _Job:
-    """The checker's derivation and the ``(index, node)`` pairs of the closed leaves (one per run)."""
+    """One run: the derivation, the ``(index, node)`` pairs of the closed leaves, and the
+    caller's ``make(der) -> evaluator`` and ``check(ev, idx, node, box) -> problem or None``
+    (module-level functions, so they travel by name; this module imports neither)."""
 
-    def __init__(self, der, pairs: list) -> None:
-        self.der, self.pairs = der, pairs
+    def __init__(self, der, pairs: list, make: Callable, check: Callable) -> None:
+        self.der, self.pairs, self.make, self.check = der, pairs, make, check
 
 
 def _init(job: _Job) -> None:
-    from mrverify.check.assumption2_leaves import Evaluator
-
-    _WORKER["job"], _WORKER["ev"] = job, Evaluator(job.der)
+    _WORKER["job"], _WORKER["ev"] = job, job.make(job.der)
 
 
 def _slice(part: tuple[int, int, int]) -> list[tuple[int, str]]:
@@ -67,23 +69,21 @@ def _slice(part: tuple[int, int, int]) -> list[tuple[int, str]]:
     """
     from fractions import Fraction
 
-    from mrverify.check.assumption2_leaves import leaf_problem
-
     ev, job = _WORKER["ev"], _WORKER["job"]
     for idx, node in job.pairs[slice(*part)]:
         box = [(Fraction(lo), Fraction(hi)) for lo, hi in node["box"]]
-        why = leaf_problem(ev, idx, node, box)
+        why = job.check(ev, idx, node, box)
         if why is not None:
             return [(idx, why)]
     return []
 
 
-def _dask_slice(der, pairs: list) -> list[tuple[int, str]]:
+def _dask_slice(der, pairs: list, make: Callable, check: Callable) -> list[tuple[int, str]]:
     """A Dask task: the leaves ``pairs`` (their own slice of the tree, sent with the task)."""
-    if _WORKER.get("der") is not der:       # one Evaluator per worker process and derivation
-        _init(_Job(der, []))
+    if _WORKER.get("der") is not der:       # one evaluator per worker process and derivation
+        _init(_Job(der, [], make, check))
         _WORKER["der"] = der
-    _WORKER["job"] = _Job(der, pairs)
+    _WORKER["job"] = _Job(der, pairs, make, check)
     return _slice((0, len(pairs), 1))
 
 
@@ -114,7 +114,7 @@ def _on_dask(job: _Job, spec: str) -> list[tuple[int, str]]:
         size = -(-len(job.pairs) // k)
         # the derivation once per worker; each task carries its own leaves (each sent once)
         remote = client.scatter(job.der, broadcast=True)
-        futures = [client.submit(_dask_slice, remote, job.pairs[i:i + size], pure=False)
+        futures = [client.submit(_dask_slice, remote, job.pairs[i:i + size], job.make, job.check, pure=False)
                    for i in range(0, len(job.pairs), size)]
         return [w for found in client.gather(futures) for w in found]
     finally:
@@ -123,16 +123,19 @@ def _on_dask(job: _Job, spec: str) -> list[tuple[int, str]]:
             cluster.close()
 
 
-def run_leaves(ev, closed: list, *, workers: int = 1, dask: str | None = None) -> str | None:
-    """The problem of the first failing leaf of ``closed`` (``(index, node, box)``), or None."""
-    from mrverify.check.assumption2_leaves import leaf_problem
+def run_leaves(ev, closed: list, make: Callable, check: Callable, *, workers: int = 1,
+               dask: str | None = None) -> str | None:
+    """The problem of the first failing leaf of ``closed`` (``(index, node, box)``), or None.
 
+    ``check(ev, idx, node, box)`` judges one leaf with the evaluator ``ev``; a worker builds
+    its own as ``make(ev.der)``. Both must be module-level functions (they are sent by name).
+    """
     if len(closed) > MIN_PARALLEL and (dask is not None or workers > 1):
-        job = _Job(ev.der, [(idx, node) for idx, node, _ in closed])
+        job = _Job(ev.der, [(idx, node) for idx, node, _ in closed], make, check)
         found = _on_dask(job, dask) if dask is not None else _on_processes(job, workers)
         return min(found)[1] if found else None
     for idx, node, box in closed:
-        why = leaf_problem(ev, idx, node, box)
+        why = check(ev, idx, node, box)
         if why is not None:
             return why
     return None
