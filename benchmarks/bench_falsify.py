@@ -9,10 +9,12 @@
 2. Campaigns on Example 2 (published-code parameters), proposed strategy:
    simulated seconds per wall second, serial unbatched (``loop.hybrid``, one
    trial after the other) against batched (``loop.batch``) in one process, each
-   with the low-level flow in Python and compiled (numba), and
-   a campaign (``falsify.campaign``, random trials) on ``--workers`` processes,
-   with its start-up (imports, sets, planners per worker) and marginal
-   (the difference between 3N and N trials, so start-up cancels).
+   with the low-level flow in Python and compiled (numba), and campaigns
+   (``falsify.campaign``, random trials: decoding and the property monitors
+   included) in Python on 1 process, numba on 1 and on ``--workers``
+   processes, each with its start-up (imports, sets, planners per worker) and
+   marginal (the difference between 3N and N trials, so start-up cancels);
+   the load average before and after each of ``--repeats`` runs.
 3. Cost per trial-second as the planner rate and the horizon grow (batched).
 
 The machine's cores may be shared: every figure is a ratio measured in the
@@ -24,7 +26,6 @@ Run: ``python benchmarks/bench_falsify.py [--trials 64] [--workers 2] [--batch 3
 from __future__ import annotations
 
 import argparse
-import inspect
 import logging
 import os
 import subprocess
@@ -116,7 +117,7 @@ def _starts(design, count, seed=0):
     return x0
 
 
-def campaigns(trials: int, workers: int, batch: int) -> None:
+def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
     design = load_design(EX2)
     T = design.duration
     x0 = _starts(design, trials)
@@ -133,33 +134,38 @@ def campaigns(trials: int, workers: int, batch: int) -> None:
                                              duration=T, vector_min=1, engine=engine)
                               for s in range(0, trials, batch)])
 
-    has_engine = "engine" in inspect.signature(run_campaign).parameters
-
-    def campaign(count, engine):
-        extra = {"engine": engine} if has_engine else {}
+    def campaign(count, engine, procs):
         return _wall(lambda: run_campaign(str(EX2), controller="proposed", trials=count, seed=0,
-                                          workers=workers, batch=batch, optimiser="none",
-                                          duration=T, **extra))
+                                          workers=procs, batch=batch, optimiser="none",
+                                          duration=T, engine=engine))
 
-    rows = [(f"serial unbatched (loop.hybrid) python, {trials} trials", trials, serial("python")),
-            (f"serial unbatched (loop.hybrid) numba, {trials} trials", trials, serial("numba")),
-            (f"batched python, 1 process, batch {batch}, {trials} trials", trials,
-             batched("python")),
-            (f"batched numba, 1 process, batch {batch}, {trials} trials", trials,
-             batched("numba"))]
-    for engine in (("python", "numba") if has_engine else ("python",)):
-        small, large = campaign(trials, engine), campaign(3 * trials, engine)
-        rows += [(f"campaign {engine}, {workers} workers, {trials} trials, with start-up", trials,
-                  small),
-                 (f"campaign {engine}, {workers} workers, marginal ({3 * trials} - {trials})",
-                  2 * trials, large - small)]
-    print(f"2. Example 2 proposed, trials of {T:g} s (ratios to serial unbatched python)")
-    base = trials * T / rows[0][2]
-    for name, sims, wall in rows:
-        rate = sims * T / wall
-        print(f"   {name:60s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x")
-    if not has_engine:
-        print("   (run_campaign has no engine option here: campaigns run the Python flow)")
+    print(f"2. Example 2 proposed, trials of {T:g} s, planner QP {type(planner._qp).__name__} "
+          f"(ratios to serial unbatched python in the same run)")
+    for rep in range(repeats):
+        load = os.getloadavg()
+        rows = [(f"serial unbatched (loop.hybrid) python, {trials} trials", trials,
+                 serial("python")),
+                (f"serial unbatched (loop.hybrid) numba, {trials} trials", trials, serial("numba")),
+                (f"batched python, 1 process, batch {batch}, {trials} trials", trials,
+                 batched("python")),
+                (f"batched numba, 1 process, batch {batch}, {trials} trials", trials,
+                 batched("numba"))]
+        for engine, procs in (("python", 1), ("numba", 1), ("numba", workers)):
+            small, large = campaign(trials, engine, procs), campaign(3 * trials, engine, procs)
+            rows += [(f"campaign {engine}, {procs} worker(s), {trials} trials, with start-up",
+                      trials, small),
+                     (f"campaign {engine}, {procs} worker(s), marginal ({3 * trials} - {trials})",
+                      2 * trials, large - small)]
+        print(f"   run {rep + 1}/{repeats}, load average {load[0]:.2f} before, "
+              f"{os.getloadavg()[0]:.2f} after ({os.cpu_count()} cores)")
+        base = trials * T / rows[0][2]
+        for name, sims, wall in rows:
+            rate = sims * T / wall
+            print(f"   {name:60s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x")
+        head = rows[-1][1] * T / rows[-1][2]
+        print(f"   => campaign numba on {workers} workers, batched (marginal): {head:.0f} sim-s/s, "
+              f"{head / base:.1f}x serial unbatched python ({base:.0f} sim-s/s); issue 9's target "
+              f"is 1000 sim-s/s")
     for engine in ("python", "numba"):
         planner.reset()
         traj = simulate(design, planner, low, duration=T, x0=x0[0], engine=engine)
@@ -188,14 +194,15 @@ def main() -> None:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--batch", type=int, default=32)
     p.add_argument("--only", choices=("1", "2", "3"), help="run one section")
+    p.add_argument("--repeats", type=int, default=1, help="runs of section 2 (load varies)")
     args = p.parse_args()
     logging.getLogger("mrverify").setLevel(logging.ERROR)
     if args.only == "1":
         return one_trial()
     if args.only == "2":
-        return campaigns(args.trials, args.workers, args.batch)
+        return campaigns(args.trials, args.workers, args.batch, args.repeats)
     one_trial()
-    campaigns(args.trials, args.workers, args.batch)
+    campaigns(args.trials, args.workers, args.batch, args.repeats)
     scaling(args.batch // 2)
 
 
