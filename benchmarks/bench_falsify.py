@@ -104,7 +104,7 @@ def one_trial() -> None:
                   "real time")
         wall, traj = single(10.0, False, engine)
         print(f"   engine {engine:6s} 10 s run: planner calls {traj.plan_call_time.sum():.3f} s of "
-              f"{wall:.3f} s ({len(traj.plan_t)} Clarabel solves)")
+              f"{wall:.3f} s ({len(traj.plan_t)} solves, {type(planner._qp).__name__})")
     compile_s, hit_s = kernel_startup()
     print(f"   numba kernel start-up in a new process: compile {compile_s:.2f} s (empty cache), "
           f"cache hit {hit_s:.2f} s (numba's import included)")
