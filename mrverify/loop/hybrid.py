@@ -25,19 +25,19 @@ import numpy as np
 from mrverify.control.base import LowLevel, Planner
 from mrverify.control.cbf_qp import STATUSES
 from mrverify.design.schema import Design
-from mrverify.errors import UsageError, excerpt
-from mrverify.loop import compiled
+from mrverify.loop._kernel_engine import AUTO_COMPILE_SAMPLES, flow_compiled, joined, planning_flow
+from mrverify.loop._kernel_engine import select_kernel as _kernel
 from mrverify.loop.barriers import (
     constraint_labels,
     h_e_function,
     h_x_function,
     halfspace_margins,
 )
-from mrverify.loop.integrate import PlanningFlow, make_step
+from mrverify.loop.integrate import make_step
 from mrverify.loop.trajectory import Event, Trajectory
 from mrverify.timing import whole_steps
 
-__all__ = ["simulate"]
+__all__ = ["AUTO_COMPILE_SAMPLES", "simulate"]
 
 logger = logging.getLogger(__name__)
 
@@ -146,7 +146,7 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
     if x_init.shape != (n,) or not np.all(np.isfinite(x_init)):
         raise ValueError(f"x0 must be a finite vector of shape ({n},), got {x_init.tolist()}")
     step = make_step(design, integrator=integrator, substeps=substeps)
-    flow = _planning_flow(design, dt, m)
+    flow = planning_flow(design, dt, m)
     kern = _kernel(engine, design, low_level, integrator, substeps, total)
     solve, table = _low_level_fn(low_level, n, d) if kern is None else (None, kern.table)
     T_r, p_r = design.reset_T, design.reset_p
@@ -186,7 +186,8 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
             break
         if kern is not None:
             seq = flow.sequence(xbar_plus, v)
-            x, i1, stop_reason = _flow_compiled(kern, x_plus, seq, v, i0, i1, dt, log, events)
+            x, i1, stop_reason = flow_compiled(kern, x_plus, seq, v, i0, i1, dt, log, events,
+                                                _qp_event)
             xbs.append(seq[:i1 - i0])
             xbar_end = seq[i1 - i0]
             if progress is not None:
@@ -213,7 +214,7 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
     if stop_reason:
         logger.warning("run stopped: %s", stop_reason)
     if kern is not None:        # blocks of arrays, one per planner period
-        xs, us, gs, codes, qtimes, xbs = (_joined(b, w) for b, w in
+        xs, us, gs, codes, qtimes, xbs = (joined(b, w) for b, w in
                                           ((xs, n), (us, d), (gs, 0), (codes, 0), (qtimes, 0),
                                            (xbs, n)))
     n_bad = int(np.array([not ok for _, ok in table] + [False])[np.asarray(codes, dtype=int)].sum())
@@ -249,84 +250,6 @@ def _flow(x: tuple, seq: list[tuple], vt: tuple, i0: int, i1: int, dt: float, so
                                 np.array(xs[-1])))
             return x, i + 1, reason
     return x, i1, ""
-
-
-_FLOWS: dict[tuple, PlanningFlow] = {}
-
-
-def _planning_flow(design: Design, dt: float, m: int) -> PlanningFlow:
-    """The planning model's exact flow, kept per (A, B, dt, m): its expm is most of a short run."""
-    A, B = np.asarray(design.A, dtype=float), np.asarray(design.B, dtype=float)
-    key = (A.shape, A.tobytes(), B.shape, B.tobytes(), float(dt), int(m))
-    flow = _FLOWS.get(key)
-    if flow is None:
-        if len(_FLOWS) >= 32:
-            _FLOWS.pop(next(iter(_FLOWS)))
-        flow = _FLOWS[key] = PlanningFlow(A, B, dt, m)
-        for value in vars(flow).values():           # shared between runs: read-only
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
-    return flow
-
-
-#: Fewest samples for which engine="auto" compiles a kernel that is not yet in the cache
-#: (about 2 s of compiling against about 10 us per sample of the scalar loop).
-AUTO_COMPILE_SAMPLES = 200_000
-
-
-def _kernel(engine: str, design: Design, low_level, integrator: str, substeps: int, total: int):
-    """The compiled flow for ``engine`` ("auto", "python", "numba"), or None for the scalar loop."""
-    if engine not in ("auto", "python", "numba"):
-        raise ValueError(f"engine must be 'auto', 'python' or 'numba', got {engine!r}")
-    if engine == "python":
-        return None
-    ok, reason = compiled.available(design, low_level, integrator)
-    if ok:
-        build = engine == "numba" or total >= AUTO_COMPILE_SAMPLES
-        try:
-            k = compiled.kernel(design, low_level, integrator, substeps, build=build)
-        except Exception as exc:  # noqa: BLE001 -- a kernel that fails to build is not a result
-            reason = f"the kernel did not build: {type(exc).__name__}: {excerpt(str(exc))}"
-        else:
-            if k is not None:
-                return k
-            reason = (f"the kernel is not compiled yet and {total} samples are fewer than the "
-                      f"{AUTO_COMPILE_SAMPLES} that pay for compiling it (engine='numba' does)")
-    if engine == "numba":
-        raise UsageError(f"engine 'numba': {reason}")
-    logger.debug("low-level flow in Python: %s", reason)
-    return None
-
-
-def _flow_compiled(kern, x_plus: np.ndarray, seq: np.ndarray, v: np.ndarray, i0: int, i1: int,
-                   dt: float, log: tuple[list, ...], events: list[Event]):
-    """:func:`_flow` by the compiled kernel: the same logs (as array blocks) and events."""
-    xs, us, gs, codes, qtimes = log
-    res = kern.batch_flow(x_plus[None], seq[None], v[None], steps=i1 - i0)
-    js = int(res.stop[0])
-    X, U, C = res.x[0, :js], res.u[0, :js], res.code[0, :js]
-    xs.append(X)
-    us.append(U)
-    gs.append(res.gamma[0, :js])
-    codes.append(C)
-    qtimes.append(np.full(js, res.wall / js))
-    table = kern.table
-    for j in np.flatnonzero(~np.array([ok for _, ok in table])[C]):
-        _qp_event(events, (i0 + j) * dt, table[C[j]][0], tuple(X[j].tolist()),
-                  tuple(seq[j].tolist()), tuple(U[j].tolist()))
-    x = tuple(res.x_end[0].tolist())
-    if js < i1 - i0:
-        i = i0 + js - 1
-        reason = f"non-finite state after the step from t = {i * dt:g}"
-        events.append(Event(i * dt, "nonfinite_state", reason + " (state before it)", X[-1].copy()))
-        return x, i + 1, reason
-    return x, i1, ""
-
-
-def _joined(blocks: list[np.ndarray], width: int) -> np.ndarray:
-    if blocks:
-        return np.concatenate(blocks)
-    return np.zeros((0, width) if width else 0)
 
 
 def _qp_event(events: list[Event], t: float, status: str, x: tuple, xb: tuple, u: tuple) -> None:

@@ -238,7 +238,7 @@ def test_where_the_kernel_does_not_apply(case, reason, ex1, monkeypatch, caplog)
     planner = FixedPlanner(design.planner_period, [0.0] * design.d)
     with pytest.raises(UsageError, match="engine 'numba': .*" + reason.split("(")[0].strip()):
         simulate(design, planner, low, duration=0.2, engine="numba")
-    with caplog.at_level(logging.DEBUG, logger="mrverify.loop.hybrid"):
+    with caplog.at_level(logging.DEBUG, logger="mrverify.loop"):
         traj = simulate(design, planner, low, duration=0.2, engine="auto")
     assert len(traj.t) == 200 and reason.split("(")[0].strip() in caplog.text
 
@@ -366,7 +366,7 @@ def test_an_unwritable_cache_is_a_usage_error_for_numba_and_python_for_auto(monk
     low = CbfQp.from_design(design)
     with pytest.raises(UsageError, match="engine 'numba': the kernel did not build: "):
         simulate(design, FixedPlanner(0.5, 0.0), low, duration=0.1, engine="numba")
-    with caplog.at_level(logging.DEBUG, logger="mrverify.loop.hybrid"):
+    with caplog.at_level(logging.DEBUG, logger="mrverify.loop"):
         traj = simulate(design, FixedPlanner(0.5, 0.0), low, duration=0.1)
     assert len(traj.t) == 100 and "not compiled yet" in caplog.text
     assert blocker.read_text() == ""
