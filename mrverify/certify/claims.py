@@ -237,7 +237,8 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
 
         t1 = time.perf_counter()
         add(envelope_claim(design, scale=envelope_scale, workers=workers, dask=dask,
-                           **step_budget(envelope_seconds)), time.perf_counter() - t1)
+                           assumption_2=by_id["assumption_2"], **step_budget(envelope_seconds)),
+            time.perf_counter() - t1)
         ids.append(ENVELOPE)
     from mrverify import __version__
 

@@ -377,3 +377,24 @@ def test_checker_leaves_on_two_workers_give_the_same_verdicts(pendulum):
     _wrong_u(bad["evidence"])
     assert check(bad, design, workers=2) == check(bad, design)
     assert not check(bad, design, workers=2)[0]
+
+
+def test_a_proved_assumption_2_is_the_envelope_s_1_without_bisecting(di):
+    design, a2 = di("pendulum")
+    assert a2["status"] == "proved"
+    claim = envelope_claim(design, assumption_2=a2, **_BUDGET)
+    ev = claim["evidence"]
+    assert claim["status"] == "proved" and (ev["s_proved"], ev["s_failed"]) == ("1", None)
+    assert ev["steps"] == [{"s": "1", "status": "proved", "method": "the assumption_2 claim's sum of squares",
+                            "seconds": 0.0}]
+    assert ev["proof"]["sos"] == a2["evidence"]["sos"] and ev["condition"] == a2["evidence"]["condition"]
+    ok, msg = check(claim, design)
+    assert ok and msg == "at s = 1: the SOS identity and Gram matrices verified exactly", msg
+    tree_only = copy.deepcopy(a2)
+    del tree_only["evidence"]["sos"]
+    claim = envelope_claim(design, assumption_2=tree_only, **_BUDGET)
+    assert claim["evidence"]["proof"]["tree"] == a2["evidence"]["tree"]
+    assert check(claim, design)[0]
+    not_proved = {**a2, "status": "inconclusive"}
+    steps = envelope_claim(design, assumption_2=not_proved, **_BUDGET)["evidence"]["steps"]
+    assert [st["s"] for st in steps] == ["0", "1"]                 # bisected (proved at 1 by its own SOS)

@@ -21,7 +21,7 @@ import logging
 import time
 from fractions import Fraction
 
-from mrverify.certify.assumption2.bnb import Budget
+from mrverify.certify.assumption2.bnb import Budget, SearchResult
 from mrverify.certify.assumption2.claims import _condition_json, _witness_json
 from mrverify.certify.assumption2.condition import Condition, derive_condition
 from mrverify.certify.assumption2.envelope import Bisection, Step, envelope, scaled_box
@@ -135,9 +135,34 @@ def _inconclusive(why: str, start: float) -> dict:
                   f"the envelope was not computed: {why}", start, list(_TRUSTED))
 
 
+def _from_assumption_2(cond: Condition, a2: dict | None) -> Step | None:
+    """The step s = 1 proved by a proved ``assumption_2`` claim of the same condition, or None.
+
+    Its branch and bound has a larger budget than a bisection step, so reusing its proof
+    keeps the two claims consistent (the envelope is then all of D x V).
+    """
+    if a2 is None or a2.get("status") != "proved":
+        return None
+    ev = a2.get("evidence", {})
+    if ev.get("condition", {}).get("variables") != list(cond.names) or ev["condition"].get("box") != [
+            [_q(lo), _q(hi)] for lo, hi in zip(cond.lower, cond.upper, strict=True)]:
+        return None
+    if "sos" in ev:
+        return Step(Fraction(1), "proved", "the assumption_2 claim's sum of squares", 0.0, sos=ev["sos"])
+    if "tree" in ev and ev.get("counts", {}).get("open", 1) == 0:
+        res = SearchResult(nodes=tuple(ev["tree"]), counts=dict(ev["counts"]), witness=None, seconds=0.0)
+        return Step(Fraction(1), "proved", "the assumption_2 claim's branch and bound", 0.0, search=res)
+    return None
+
+
 def envelope_claim(design, *, scale: str = "all", steps: int = 6, budget: Budget | None = None,
-                   seconds: float = 60.0, workers: int = 1, dask: str | None = None) -> dict:
-    """The ``assumption_2_envelope`` claim of ``design`` (see the module docstring)."""
+                   seconds: float = 60.0, workers: int = 1, dask: str | None = None,
+                   assumption_2: dict | None = None) -> dict:
+    """The ``assumption_2_envelope`` claim of ``design`` (see the module docstring).
+
+    ``assumption_2``: the certificate's ``assumption_2`` claim; when it is proved (SOS or a
+    closed tree of the same condition) the envelope is s = 1 with that proof, not bisected.
+    """
     start = time.perf_counter()
     try:
         cond = derive_condition(design)
@@ -146,6 +171,10 @@ def envelope_claim(design, *, scale: str = "all", steps: int = 6, budget: Budget
     except UnsupportedDesign as exc:
         return _inconclusive(str(exc), start)
     names = resolve_scaled(cond, scale)
+    whole = _from_assumption_2(cond, assumption_2)
+    if whole is not None:
+        log.info("%s: assumption_2 is proved on all of D x V: s = 1", CLAIM_ID)
+        return _from_bisection(cond, Bisection(names, whole, None, (whole,)), steps, start)
     log.info("%s: bisecting the scaling of %s (%d steps)", CLAIM_ID, ", ".join(names), steps)
     bis = envelope(cond, names=names, steps=steps, budget=budget or step_budget()["budget"],
                    seconds=seconds, workers=workers, dask=dask)
