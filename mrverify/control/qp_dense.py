@@ -231,14 +231,26 @@ class DenseMpcQp:
         """Forget the working set: the next solve starts from an empty one."""
         self._cold_next = True
 
-    def solve(self, x0: Any, *, warm: bool | None = None) -> QpSolution:
-        """Solve from the initial state ``x0``; Clarabel when DAQP's answer is not used."""
+    def solve(self, x0: Any, *, warm: bool | None = None, fallback: bool = True) -> QpSolution:
+        """Solve from the initial state ``x0``; Clarabel when DAQP's answer is not used.
+
+        With ``fallback=False`` Clarabel is not called: a start DAQP does not solve to a
+        verified optimum gets ``ok=False`` with status ``"not solved by daqp"`` (no claim
+        that the QP is infeasible; a caller that needs the status asks again with Clarabel).
+        """
+        if not fallback:
+            return self._solve(x0, warm, lambda x, why, t0: QpSolution(
+                "not solved by daqp", False, None, None, float("nan"),
+                time.perf_counter() - t0, "daqp", why))
+        return self._solve(x0, warm, self._clarabel)
+
+    def _solve(self, x0: Any, warm: bool | None, other) -> QpSolution:
         start = time.perf_counter()
         x0 = np.asarray(x0, dtype=float)
         warm = self.warm if warm is None else warm
         Ec, bc = self._const_rows
         if bc.size and not (Ec @ x0 - bc).max() <= 0.0:
-            return self._clarabel(x0, "a constraint on x_0 alone is violated", start)
+            return other(x0, "a constraint on x_0 alone is violated", start)
         fb = self._FE @ x0 + self._fb0
         f, bu = fb[: self._nV], fb[self._nV:]
         if self._cold_next or not warm:
@@ -249,7 +261,7 @@ class DenseMpcQp:
         self._cold_next = not warm
         if flag != _DAQP_OPTIMAL:
             self._cold_next = True
-            return self._clarabel(x0, f"daqp exit flag {flag} ({_DAQP_FLAGS.get(flag, 'unknown')})",
+            return other(x0, f"daqp exit flag {flag} ({_DAQP_FLAGS.get(flag, 'unknown')})",
                                   start)
         z = self._M @ V + self._C @ x0
         self._b[: x0.shape[0]] = x0
@@ -261,12 +273,12 @@ class DenseMpcQp:
             viol = plan_violation(self._A, self._b, n_eq, z)
             if not viol <= FEASIBILITY_TOL:
                 self._cold_next = True
-                return self._clarabel(x0, f"daqp plan violates the QP's constraints by "
+                return other(x0, f"daqp plan violates the QP's constraints by "
                                           f"{viol:.3g} (scaled) > {FEASIBILITY_TOL:g}", start)
         kkt = self._kkt_residual(V, f, bu, np.asarray(info["lam"], dtype=float))
         if not kkt <= OPTIMALITY_TOL:
             self._cold_next = True
-            return self._clarabel(x0, f"daqp plan misses the optimality conditions by {kkt:.3g} "
+            return other(x0, f"daqp plan misses the optimality conditions by {kkt:.3g} "
                                       f"(scaled) > {OPTIMALITY_TOL:g}", start)
         # DAQP's fval is 0.5 V'HV + f'V at its V
         obj = float(fval) + float(x0 @ (0.5 * (self._W @ x0) + self._w)) + self._const

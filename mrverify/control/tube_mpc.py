@@ -165,14 +165,16 @@ class TubeMpc:
         if cold is not None:
             cold()
 
-    def solve(self, x: Any) -> QpSolution:
+    def solve(self, x: Any, *, fallback: bool = True) -> QpSolution:
         """Solve the FTOCP from ``x`` without touching the planner's previous plan.
 
         With DAQP the solve is cold and the next ``plan`` starts cold too, so that a
-        probe (e.g. a feasibility test of a candidate start) never seeds a plan's warm start.
+        probe (e.g. a feasibility test of a candidate start) never seeds a plan's warm start;
+        ``fallback=False``: DAQP's verified optimum or ``ok=False`` without asking Clarabel
+        (:meth:`~mrverify.control.qp_dense.DenseMpcQp.solve`; other backends ignore it).
         """
         if self.solver == "daqp":
-            return self._qp.solve(self._state(x), warm=False)
+            return self._qp.solve(self._state(x), warm=False, fallback=fallback)
         return self._qp.solve(self._state(x))
 
     def plan(self, x: Any, t: float) -> PlanResult:
