@@ -135,12 +135,26 @@ class AttackSpace:
         baseline without a low level, where S_e plays no part.
     box : (lower, upper), optional
         A further box on the initial states (a region of interest).
+    quick : callable, optional
+        ``quick(x) -> bool``: a cheaper test, True only where ``feasible`` is True (DAQP's
+        verified optimum without the Clarabel answer for the starts it does not solve).
+
+    Notes
+    -----
+    With ``quick``, the bisection of a start runs on it, and only the last start it
+    refused (the nearest to the centre) is asked of ``feasible``; where that refuses it
+    too, the result is the bisection on ``feasible`` alone: the starts from which the
+    FTOCP is feasible form a convex set containing the centre, so along the segment they
+    are an interval from the centre, and every start ``quick`` refused beyond the nearest
+    infeasible one is infeasible as well. Where ``feasible`` accepts it, the bisection is
+    run again on ``feasible``. (Taken on trust: that ``feasible``'s answers are those of
+    the exact problem at starts farther out than one it refused.)
     """
 
     def __init__(self, design: Design, feasible, *, resets: int, errors: bool = True,
-                 box: tuple | None = None) -> None:
+                 box: tuple | None = None, quick=None) -> None:
         self.design, self.n = design, design.n
-        self._feasible = feasible
+        self._feasible, self._quick = feasible, quick
         self._h_e, self._h_x = h_e_function(design), h_x_function(design)
         lo = np.array(design.domain_lower, dtype=float)
         hi = np.array(design.domain_upper, dtype=float)
@@ -211,14 +225,29 @@ class AttackSpace:
         raw = self.lo + theta * (self.hi - self.lo)
         if self._admissible(raw):
             return raw
-        good, bad = 0.0, 1.0
+        if self._quick is not None:
+            good, unsure = self._bisect(raw, self._quick)
+            # the last start the quick test refused is the nearest to the centre: where the
+            # full test refuses it too, so would it every farther one (see the class notes)
+            if unsure is None or not self._feasible(unsure):
+                return self.centre + good * (raw - self.centre)
+        good, _ = self._bisect(raw, self._feasible)
+        return self.centre + good * (raw - self.centre)
+
+    def _bisect(self, raw: np.ndarray, feasible) -> tuple[float, np.ndarray | None]:
+        """Bisection of ``[centre, raw]`` with ``feasible`` as the MPC test: (the last
+        admissible fraction, the last start in X_d ∩ S_x that ``feasible`` refused or None)."""
+        good, bad, refused = 0.0, 1.0, None
         for _ in range(_BISECT):
             mid = 0.5 * (good + bad)
-            if self._admissible(self.centre + mid * (raw - self.centre)):
+            x = self.centre + mid * (raw - self.centre)
+            if not self._in_X_d_S_x(x):
+                bad = mid
+            elif feasible(x):
                 good = mid
             else:
-                bad = mid
-        return self.centre + good * (raw - self.centre)
+                bad, refused = mid, x
+        return good, refused
 
     def _in_X_d_S_x(self, x: np.ndarray) -> bool:
         m = halfspace_margins(self.design.X_d, x[None, :])

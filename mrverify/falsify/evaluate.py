@@ -167,7 +167,8 @@ class Evaluator:
             total = int(round(self.setup.duration / design.low_level_period))
             self._space = AttackSpace(design, lambda x: probe.solve(x).ok,
                                       resets=(total + m - 1) // m,
-                                      errors=self.setup.attacks_errors, box=self.setup.box)
+                                      errors=self.setup.attacks_errors, box=self.setup.box,
+                                      quick=_quick_probe(probe))
         return self._space
 
     def simulate(self, inputs: list[TrialInput], *, vector_min: int = 1) -> list[Trajectory]:
@@ -245,6 +246,16 @@ def _model_uncertainty(design, inputs: list[TrialInput]) -> dict:
             raise ValueError("a trial with sensor noise or jitter needs its seed")
         kw.update(sensor_noise=noise, jitter=float(jitter or 0.0), seeds=[t.seed for t in inputs])
     return kw
+
+
+def _quick_probe(planner):
+    """DAQP's answer alone (no Clarabel for the starts it does not solve) for the tube MPC on
+    DAQP, else None."""
+    from mrverify.control.tube_mpc import TubeMpc
+
+    if type(planner) is TubeMpc and planner.solver == "daqp":
+        return lambda x: planner.solve(x, fallback=False).ok
+    return None
 
 
 def _clone(planner, design, controller: str):

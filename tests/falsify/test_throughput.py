@@ -135,3 +135,55 @@ def test_numba_campaign_is_at_least_1_5x_the_python_campaign_in_the_same_run():
     assert [t.inputs for t in a.trials] == [t.inputs for t in b.trials]
     # measured 2.2-3.5x (marginal, 64-192 trials, load 2.7-4.2 on 2 cores: bench_falsify section 2)
     assert slow / fast >= 1.5, (slow, fast)
+
+
+@pytest.mark.parametrize("path, count", [(EX2, 40), (str(ROOT / "cart-pole" / "cart-pole.toml"), 20)])
+def test_decode_with_the_quick_daqp_test_is_the_bisection_on_the_full_test(path, count):
+    from mrverify.falsify.attack import AttackSpace
+    from mrverify.falsify.campaign import _random_theta
+    from mrverify.falsify.evaluate import Evaluator, Setup, default_attacked
+
+    ev = Evaluator(Setup(path, "proposed", 1.0, 1, 1e-6, default_attacked("proposed")))
+    space = ev.space
+    assert space._quick is not None                  # the tube MPC on DAQP
+    calls = {"full": 0, "quick": 0}
+
+    def counted(name, fn):
+        def call(x):
+            calls[name] += 1
+            return fn(x)
+        return call
+
+    fast = AttackSpace(space.design, counted("full", space._feasible), resets=space.resets,
+                       errors=space.errors, quick=counted("quick", space._quick))
+    full_only = {"full": 0}
+
+    def full(x):
+        full_only["full"] += 1
+        return space._feasible(x)
+
+    slow = AttackSpace(space.design, full, resets=space.resets, errors=space.errors)
+    calls["full"] = full_only["full"] = 0           # the centres' checks
+    thetas = [_random_theta(3, i, space.dim) for i in range(count)]
+    assert [fast.decode(t) for t in thetas] == [slow.decode(t) for t in thetas]
+    # a start asks the full test for raw and the nearest refused start (twice), or once more
+    # per bisection step where DAQP refused a start Clarabel solves (Example 2: 1 of 40)
+    assert calls["quick"] > 0 and 3 * calls["full"] < full_only["full"], (calls, full_only)
+
+
+def test_daqp_probe_without_fallback_never_calls_clarabel_and_agrees_where_solved(monkeypatch):
+    import numpy as np
+
+    from mrverify.control.registry import build_controller
+
+    design = load_design(EX2)
+    planner = build_controller(design, "proposed", solver="daqp")[0]
+    inside, outside = np.zeros(4), np.array([9.0, 4.0, 0.7, 30.0])
+    full = planner.solve(inside)
+    assert planner.solve(outside).status == "PrimalInfeasible"     # Clarabel's answer
+    monkeypatch.setattr(planner._qp, "_clarabel", lambda *a: pytest.fail("Clarabel called"))
+    quick = planner.solve(inside, fallback=False)
+    assert quick.ok and quick.solver == "daqp" and np.array_equal(quick.v, full.v)
+    refused = planner.solve(outside, fallback=False)
+    assert (refused.ok, refused.status, refused.solver) == (False, "not solved by daqp", "daqp")
+    assert "daqp exit flag" in refused.note and refused.v is None
