@@ -10,7 +10,9 @@ Every trial is simulated with :func:`~mrverify.loop.batch.simulate_batch` on
 the vectorised path (``vector_min=1``) in a batch whose composition depends
 only on the trial indices, so a trial's numbers are the same whatever the
 number of workers, on the low-level engine :attr:`Setup.engine` names
-(``"python"`` unless asked), so that its replay takes the same path. The
+(``"python"`` unless asked; campaigns decide with :func:`campaign_engine`,
+``"numba"`` wherever the compiled flow applies), so that its replay takes the
+same path. The
 model uncertainty a trial carries (:class:`~mrverify.falsify.attack.TrialInput`:
 disturbance, parameters, the seed of its noise and jitter) is passed on as is.
 """
