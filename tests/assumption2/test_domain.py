@@ -199,3 +199,16 @@ def test_sampled_data_also_needs_the_x_its_flows_use(tmp_path, di):
     why, proved = check_domain(claim, moved, flows=True)
     assert not proved and "the flows use the range in D of x_y" in why
     assert check_domain({**claim, "trusted": [STAYS_IN_DOMAIN]}, moved, flows=True) == (None, False)
+
+
+def test_an_ellipsoid_that_pokes_out_cannot_be_passed_off_as_inside(tmp_path):
+    """D = [-1.999, 2] with S_x = [-2, 2]: the generator says trusted; saying implied is rejected."""
+    design = scalar(tmp_path, "4 - x**2", "-1.999", "2.0")
+    claim = assumption_2_claim(design, budget=Budget(boxes=2000, seconds=10))
+    assert claim["status"] == "proved" and claim["evidence"]["domain"]["holds"] == "trusted"
+    assert STAYS_IN_DOMAIN in claim["trusted"] and check(claim, design)[0]
+    bad = copy.deepcopy(claim)
+    bad["evidence"]["domain"].update(holds="implied_by_S_x", r="4", center=["0"], half_width_sq=["4"])
+    bad["trusted"].remove(STAYS_IN_DOMAIN)
+    ok, msg = check(bad, design)
+    assert not ok and "the checker finds 'trusted' (S_x reaches beyond D on x_x)" in msg, msg
