@@ -163,9 +163,11 @@ def main(argv: list[str] | None = None) -> int:
         status = {c["id"]: c["status"] for c in cert["claims"]}
         rows.append((design.name, rel, status))
         sys.stdout.write(f"{out}: theorem_1 {status['theorem_1']}\n")
-    if not args.designs:
-        from mrverify.io import atomic_write_text
+    from mrverify.format import schema_files
+    from mrverify.io import atomic_write_text
 
+    atomic_write_text(root / "certificates" / "schema.json", schema_files()["mrverify-certificate-1.json"])
+    if not args.designs:
         atomic_write_text(root / "certificates" / "README.md", render_readme(rows))
     return 0
 
