@@ -1,7 +1,7 @@
 """Checker: a certificate's stated Assumption 2 condition against the checker's own derivation.
 
 The stated text is compared, never parsed (:mod:`mrverify.check.assumption2_derive`). Used by
-the ``assumption_2_envelope`` checker; the ``assumption_2`` checker does the same comparison.
+the ``assumption_2`` and ``assumption_2_envelope`` checkers.
 """
 
 from __future__ import annotations

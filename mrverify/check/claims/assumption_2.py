@@ -22,6 +22,7 @@ from fractions import Fraction
 
 import sympy
 
+from mrverify.check.assumption2_condition import condition_problem
 from mrverify.check.assumption2_derive import derive
 from mrverify.check.assumption2_domain import check_domain
 from mrverify.check.assumption2_leaves import (
@@ -44,10 +45,6 @@ def _witness_problem(evaluator, witness: dict, domain) -> str | None:
                          witness["row"], int(witness["pieces"]), domain)
 
 
-def _side(s) -> Fraction | None:
-    return None if s is None else Fraction(s)
-
-
 def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> tuple[bool, str]:
     """``(ok, message)`` for an ``assumption_2`` claim against ``design`` (leaves on ``workers`` or ``dask``)."""
     status, ev = claim.get("status"), claim.get("evidence", {})
@@ -60,18 +57,9 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     except (ValueError, ZeroDivisionError, TypeError) as exc:
         return False, f"the checker cannot re-derive the condition: {exc}"
     cond = ev["condition"]
-    if tuple(cond["variables"]) != der.names:
-        return False, f"condition.variables {cond['variables']} differ from the design's {list(der.names)}"
-    if [[_side(a), _side(b)] for a, b in cond["U"]] != [[der.u_lower, der.u_upper]]:
-        return False, "condition.U differs from the design's U"
-    rows = cond["rows"]
-    if tuple(r["name"] for r in rows) != der.row_names:
-        return False, "condition.rows name other rows than the design's"
-    for r, a, psi in zip(rows, der.row_a, der.row_psi, strict=True):
-        if r["a"] != [str(a)] or r["psi"] != str(psi):
-            return False, f"condition.rows[{r['name']}] is not the row the design gives"
-    if cond["h_e"] != str(der.h_e) or cond["h_x"] != (None if der.h_x is None else str(der.h_x)):
-        return False, "condition.h_e or h_x differs from the design's"
+    why = condition_problem(cond, der)
+    if why:
+        return False, why
     root = [(Fraction(lo), Fraction(hi)) for lo, hi in cond["box"]]
     why = root_problem(der, root)
     if why:
