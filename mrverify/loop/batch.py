@@ -163,13 +163,22 @@ class _PerLaneQp:
         return u, gamma, code
 
 
-class _Lane:
-    """One trial's state and logs."""
+class _Logs:
+    """Every trial's logs in arrays of shape (B, total, ...), written a period at a time."""
 
-    def __init__(self, n: int, d: int, total: int) -> None:
-        self.X, self.XB = np.zeros((total, n)), np.zeros((total, n))
-        self.U, self.G = np.zeros((total, d)), np.zeros(total)
-        self.C, self.Q = np.zeros(total, dtype=int), np.zeros(total)
+    def __init__(self, B: int, n: int, d: int, total: int) -> None:
+        self.X, self.XB = np.zeros((B, total, n)), np.zeros((B, total, n))
+        self.U, self.G = np.zeros((B, total, d)), np.zeros((B, total))
+        self.C, self.Q = np.zeros((B, total), dtype=int), np.zeros((B, total))
+
+
+class _Lane:
+    """One trial's state and logs (its rows of the batch's :class:`_Logs`)."""
+
+    def __init__(self, logs: _Logs, b: int, total: int) -> None:
+        self.logs = logs
+        self.X, self.XB, self.U = logs.X[b], logs.XB[b], logs.U[b]
+        self.G, self.C, self.Q = logs.G[b], logs.C[b], logs.Q[b]
         self.events: list[Event] = []
         self.plans: list[dict] = []
         self.T = np.zeros(total)                     # actual sample times (with jitter)
@@ -177,7 +186,8 @@ class _Lane:
         self.noise: np.ndarray | None = None        # (m, n): this period's sensor noise
         self.jit: np.ndarray | None = None          # (m + 1,): this period's sample offsets
         self.x: tuple = ()
-        self.seq: list | None = None
+        self.seq: np.ndarray | None = None          # (m + 1, n): this period's x_bar samples
+        self.v: np.ndarray | None = None            # this period's v
         self.xbar_end: tuple = ()
         self.i1, self.stop = 0, ""
 
@@ -295,7 +305,8 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     else:
         vqp = _PerLaneQp(solve, d)
     T_r, p_r = design.reset_T, design.reset_p
-    lanes = [_Lane(n, d, total) for _ in range(B)]
+    logs = _Logs(B, n, d, total)
+    lanes = [_Lane(logs, b, total) for b in range(B)]
     for b in range(B):
         if hasattr(planners[b], "reset"):
             planners[b].reset()
@@ -325,13 +336,14 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
             for b in live:
                 ln = lanes[b]
                 log = ([], [], [], [], [])
-                x, ln.i1, ln.stop = hybrid._flow(ln.x, ln.seq, tuple(ln.plans[-1]["v"].tolist()),
+                seq = [tuple(r) for r in ln.seq.tolist()]
+                x, ln.i1, ln.stop = hybrid._flow(ln.x, seq, tuple(ln.v.tolist()),
                                                  i0, i1, dt, solve, step, table, log, ln.events)
                 j = ln.i1 - i0
                 ln.X[i0:ln.i1], ln.U[i0:ln.i1] = log[0], log[1]
                 ln.G[i0:ln.i1], ln.C[i0:ln.i1], ln.Q[i0:ln.i1] = log[2], log[3], log[4]
                 ln.XB[i0:ln.i1] = ln.seq[:j]
-                ln.xbar_end, ln.x = tuple(ln.seq[j]), x
+                ln.xbar_end, ln.x = seq[j], x
     wall = clock() - start_wall
     label = integrator if integrator == "euler10" else f"rk4/{substeps}"
     out = []
@@ -351,7 +363,7 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
                flow: PlanningFlow, T_r, p_r, x0: np.ndarray, e_reset, clock) -> None:
     """The reset and planner call of one trial at ``t_k`` (as in the single-trial loop)."""
     n, d = design.n, design.d
-    xbar_minus = np.full(n, np.nan) if ln.seq is None else np.array(ln.seq[m])
+    xbar_minus = np.full(n, np.nan) if ln.seq is None else ln.seq[m].copy()
     if k > 0 and e_reset is not None and np.all(np.isfinite(e_reset)):
         x_minus = xbar_minus + np.asarray(e_reset, dtype=float)
     else:
@@ -377,30 +389,43 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
     if not (np.all(np.isfinite(v)) and np.all(np.isfinite(xbar_plus))):
         ln.stop = f"planner returned a non-finite v or xbar at t = {t_k:g}"
         ln.events.append(Event(t_k, "nonfinite_state", ln.stop, x_plus))
-        ln.i1, ln.xbar_end = i0, (ln.x if ln.seq is None else ln.seq[m])
+        ln.i1, ln.xbar_end = i0, (ln.x if ln.seq is None else tuple(ln.seq[m].tolist()))
         return
-    ln.seq = [tuple(r) for r in flow.sequence(xbar_plus, v).tolist()]
+    ln.seq, ln.v = flow.sequence(xbar_plus, v), v
     ln.x = tuple(x_plus.tolist())
 
 
 def _flow_kernel(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, kern,
                  D: np.ndarray | None) -> None:
     """Samples ``i0 .. i1 - 1`` of one planner period for the live trials, compiled."""
-    steps = i1 - i0
-    S = np.array([lanes[b].seq for b in live], dtype=float)
-    V = np.array([lanes[b].plans[-1]["v"] for b in live], dtype=float)
+    steps, logs = i1 - i0, lanes[live[0]].logs
+    S = np.stack([lanes[b].seq for b in live])
+    V = np.stack([lanes[b].v for b in live])
     res = kern.batch_flow(np.array([lanes[b].x for b in live], dtype=float), S, V, D, steps=steps)
     bad = np.array([not ok for _, ok in kern.table])
+    stops = res.stop.tolist()
+    L = np.array(live)
+    if min(stops) == steps:                       # every trial ran the whole period
+        logs.X[L, i0:i1], logs.XB[L, i0:i1] = res.x[:, :steps], S[:, :steps]
+        logs.U[L, i0:i1], logs.G[L, i0:i1] = res.u[:, :steps], res.gamma[:, :steps]
+        logs.C[L, i0:i1] = res.code[:, :steps]
+        logs.Q[L, i0:i1] = res.wall / max(1, len(live) * steps)
+    else:
+        for r, b in enumerate(live):
+            ln, js = lanes[b], stops[r]
+            ln.X[i0:i0 + js], ln.XB[i0:i0 + js], ln.U[i0:i0 + js] = (res.x[r, :js], S[r, :js],
+                                                                     res.u[r, :js])
+            ln.G[i0:i0 + js], ln.C[i0:i0 + js] = res.gamma[r, :js], res.code[r, :js]
+            ln.Q[i0:i0 + js] = res.wall / max(1, len(live) * steps)
+    flagged = bad[res.code[:, :steps]] & (np.arange(steps)[None, :] < res.stop[:, None])
+    for r, j in zip(*np.nonzero(flagged), strict=True):   # row-major: per trial, in time order
+        hybrid._qp_event(lanes[live[r]].events, (i0 + j) * dt, kern.table[res.code[r, j]][0],
+                         tuple(res.x[r, j].tolist()), tuple(S[r, j].tolist()),
+                         tuple(res.u[r, j].tolist()))
+    x_end, xbar_end = res.x_end.tolist(), S[np.arange(len(live)), res.stop].tolist()
     for r, b in enumerate(live):
-        ln, js = lanes[b], int(res.stop[r])
-        ln.X[i0:i0 + js], ln.XB[i0:i0 + js], ln.U[i0:i0 + js] = res.x[r, :js], S[r, :js], res.u[r, :js]
-        ln.G[i0:i0 + js], ln.C[i0:i0 + js] = res.gamma[r, :js], res.code[r, :js]
-        ln.Q[i0:i0 + js] = res.wall / max(1, len(live) * steps)
-        for j in np.flatnonzero(bad[res.code[r, :js]]):
-            hybrid._qp_event(ln.events, (i0 + j) * dt, kern.table[res.code[r, j]][0],
-                             tuple(res.x[r, j].tolist()), tuple(S[r, j].tolist()),
-                             tuple(res.u[r, j].tolist()))
-        ln.i1, ln.xbar_end, ln.x = i0 + js, tuple(S[r, js].tolist()), tuple(res.x_end[r].tolist())
+        ln, js = lanes[b], stops[r]
+        ln.i1, ln.xbar_end, ln.x = i0 + js, tuple(xbar_end[r]), tuple(x_end[r])
         if js < steps:
             i = i0 + js - 1
             ln.stop = f"non-finite state after the step from t = {i * dt:g}"
@@ -415,7 +440,7 @@ def _flow_vector(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: floa
     L = np.array(live)
     nL, n, steps = L.size, len(lanes[live[0]].x), i1 - i0
     S = np.array([lanes[b].seq for b in live], dtype=float)        # (L, m + 1, n)
-    V = np.array([lanes[b].plans[-1]["v"] for b in live], dtype=float)
+    V = np.array([lanes[b].v for b in live], dtype=float)
     d = V.shape[1]
     VD = V if D is None else V + D                                  # what the plant receives
     N = JT = None

@@ -31,7 +31,6 @@ from mrverify.loop.barriers import (
     constraint_labels,
     h_e_function,
     h_x_function,
-    halfspace_margins,
 )
 from mrverify.loop.integrate import make_step
 from mrverify.loop.trajectory import Event, Trajectory
@@ -259,9 +258,30 @@ def _qp_event(events: list[Event], t: float, status: str, x: tuple, xb: tuple, u
                         f"CLF-CBF QP {status}; applied u = {list(u)} (x_bar = {list(xb)})", np.array(x)))
 
 
+_ROWS: dict[int, tuple] = {}
+
+
+def _rows(H) -> tuple:
+    """``(H, A', b, |a_i|)`` of ``H``, computed once per set object (it is immutable)."""
+    hit = _ROWS.get(id(H))
+    if hit is None or hit[0] is not H:
+        if len(_ROWS) >= 64:
+            _ROWS.clear()
+        hit = _ROWS[id(H)] = (H, H.A.T, H.b[None, :], np.linalg.norm(H.A, axis=1)[None, :])
+    return hit
+
+
 def _outside(H, names, point: np.ndarray) -> str | None:
-    """``"by 0.0031: theta <= 0.78"`` for the most violated row of ``H``, or None when inside."""
-    margins = halfspace_margins(H, point[None, :])[0]
+    """``"by 0.0031: theta <= 0.78"`` for the most violated row of ``H``, or None when inside.
+
+    The margins are :func:`~mrverify.loop.barriers.halfspace_margins`'s expression with
+    the set's transpose and row norms computed once (the same floats).
+    """
+    if H.is_universe:
+        return None
+    _, At, b, norms = _rows(H)
+    with np.errstate(all="ignore"):
+        margins = ((b - point[None, :] @ At) / norms)[0]
     if not margins.size or margins.min() >= -1e-9:
         return None
     r = int(margins.argmin())
