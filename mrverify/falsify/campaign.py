@@ -104,15 +104,34 @@ class _Runner:
             self.pool = cf.ProcessPoolExecutor(max_workers=workers)
 
     def __call__(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
+        return self.gather(self.submit(jobs))
+
+    def submit(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> tuple:
+        """Start ``jobs`` (in batches of ``lanes``) on the pool or cluster; serially they wait
+        for :meth:`gather`, so a submitted round that is then dropped costs nothing."""
         L = self.setup.lanes
         chunks = [jobs[s:s + L] for s in range(0, len(jobs), L)]
         if self.client is not None:
-            futures = [self.client.submit(evaluate, self.setup, c, pure=False) for c in chunks]
-            return [r for part in self.client.gather(futures) for r in part]
+            return "dask", [self.client.submit(evaluate, self.setup, c, pure=False) for c in chunks]
         if self.pool is None:
-            return [r for c in chunks for r in evaluate(self.setup, c)]
-        futures = [self.pool.submit(evaluate, self.setup, c) for c in chunks]
-        return [r for f in futures for r in f.result()]
+            return "serial", chunks
+        return "pool", [self.pool.submit(evaluate, self.setup, c) for c in chunks]
+
+    def gather(self, handle: tuple) -> list[TrialResult]:
+        """The results of a :meth:`submit`, in job order."""
+        kind, parts = handle
+        if kind == "dask":
+            return [r for part in self.client.gather(parts) for r in part]
+        if kind == "serial":
+            return [r for c in parts for r in evaluate(self.setup, c)]
+        return [r for f in parts for r in f.result()]
+
+    def drop(self, handle: tuple | None) -> None:
+        """Cancel a submitted round whose results are not wanted (a batch already running
+        finishes and is ignored)."""
+        if handle is not None and handle[0] != "serial":
+            for f in handle[1]:
+                f.cancel()
 
     def close(self, cancel: bool = False) -> None:
         if self.pool is not None:
@@ -196,13 +215,24 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
         dim = AttackSpace.dimension(design, errors=setup.attacks_errors)
         n_random = trials if optimiser == "none" else max(1, math.ceil(random_fraction * trials))
         round_size = batch * max(1, workers)
-        for s in range(0, n_random, round_size):
-            jobs = [(i, "random", _random_theta(seed, i, dim))
+        starts = list(range(0, n_random, round_size))
+
+        def round_jobs(s: int) -> list:
+            return [(i, "random", _random_theta(seed, i, dim))
                     for i in range(s, min(s + round_size, n_random))]
-            report.trials.extend(runner(jobs))
+
+        # the next round is submitted before this one is gathered, so that a worker done
+        # with its batch starts one of the next round (the rounds, hence the report, are
+        # the same; a round after the one that stops the campaign is dropped)
+        pending = runner.submit(round_jobs(starts[0]))
+        for r in range(len(starts)):
+            ahead = runner.submit(round_jobs(starts[r + 1])) if r + 1 < len(starts) else None
+            report.trials.extend(runner.gather(pending))
             _progress(report, progress)
             if stop_on_violation and report.violations:
+                runner.drop(ahead)
                 return report
+            pending = ahead
         if n_random < trials:
             _optimise(report, runner, dim, n_random, trials, progress, stop_on_violation)
     except KeyboardInterrupt:
