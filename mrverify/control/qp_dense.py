@@ -80,6 +80,8 @@ OPTIMALITY_TOL = 1e-9
 #: Largest condition number of H accepted for the dense solve.
 MAX_CONDITION = 1e10
 _DAQP_OPTIMAL = 1
+# the reductions behind ndarray.max/min, called directly (the same values, NaN included)
+_MAX, _MIN = np.maximum.reduce, np.minimum.reduce
 _DAQP_FLAGS = {2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
                -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial active set"}
 
@@ -249,7 +251,7 @@ class DenseMpcQp:
         x0 = np.asarray(x0, dtype=float)
         warm = self.warm if warm is None else warm
         Ec, bc = self._const_rows
-        if bc.size and not (Ec @ x0 - bc).max() <= 0.0:
+        if bc.size and not _MAX(Ec @ x0 - bc) <= 0.0:
             return other(x0, "a constraint on x_0 alone is violated", start)
         fb = self._FE @ x0 + self._fb0
         f, bu = fb[: self._nV], fb[self._nV:]
@@ -269,7 +271,7 @@ class DenseMpcQp:
         n_eq = self._n_eq
         # the scale of plan_violation is >= 1, so a residual within the tolerance passes
         # (written so that NaN fails)
-        if not max(-r[:n_eq].min(), r.max()) <= FEASIBILITY_TOL:
+        if not max(-_MIN(r[:n_eq]), _MAX(r)) <= FEASIBILITY_TOL:
             viol = plan_violation(self._A, self._b, n_eq, z)
             if not viol <= FEASIBILITY_TOL:
                 self._cold_next = True
@@ -298,9 +300,9 @@ class DenseMpcQp:
         HGV = self._HG @ V
         HV, GV = HGV[: self._nV], HGV[self._nV:]
         GtL = self._G.T @ lam
-        stat = np.abs(HV + f + GtL).max()
-        dual = -lam.min()
-        comp = np.abs(lam * (bu - GV)).max()
+        stat = _MAX(np.abs(HV + f + GtL))
+        dual = -_MIN(lam)
+        comp = _MAX(np.abs(lam * (bu - GV)))
         if max(stat, dual, comp) <= OPTIMALITY_TOL:
             return float(max(stat, dual, comp, 0.0))
         stat /= 1.0 + max(np.abs(HV).max(), np.abs(f).max(), np.abs(GtL).max())

@@ -229,7 +229,7 @@ class TubeMpc:
 
     def _state(self, x: Any) -> np.ndarray:
         arr = np.array(x, dtype=float).reshape(-1)
-        if arr.shape != (self.sets.n,) or not np.all(np.isfinite(arr)):
+        if arr.shape != (self.sets.n,) or not np.isfinite(arr).all():
             raise ValueError(f"state x must be a finite vector of length {self.sets.n}, "
                              f"got {np.shape(x)}")
         return arr

@@ -364,7 +364,7 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
     """The reset and planner call of one trial at ``t_k`` (as in the single-trial loop)."""
     n, d = design.n, design.d
     xbar_minus = np.full(n, np.nan) if ln.seq is None else ln.seq[m].copy()
-    if k > 0 and e_reset is not None and np.all(np.isfinite(e_reset)):
+    if k > 0 and e_reset is not None and np.isfinite(e_reset).all():
         x_minus = xbar_minus + np.asarray(e_reset, dtype=float)
     else:
         x_minus = np.array(ln.x)
@@ -386,7 +386,7 @@ def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, 
                          call_time=call_time, note=str(res.note), x_minus=x_minus,
                          xbar_minus=xbar_minus, x_plus=x_plus, xbar_plus=xbar_plus, v=v))
     hybrid._check_plan(design, t_k, res, v, x_plus, ln.events)
-    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(xbar_plus))):
+    if not (np.isfinite(v).all() and np.isfinite(xbar_plus).all()):
         ln.stop = f"planner returned a non-finite v or xbar at t = {t_k:g}"
         ln.events.append(Event(t_k, "nonfinite_state", ln.stop, x_plus))
         ln.i1, ln.xbar_end = i0, (ln.x if ln.seq is None else tuple(ln.seq[m].tolist()))

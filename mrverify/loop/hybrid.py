@@ -259,15 +259,25 @@ def _qp_event(events: list[Event], t: float, status: str, x: tuple, xb: tuple, u
 
 
 _ROWS: dict[int, tuple] = {}
+_MAX = np.maximum.reduce
 
 
 def _rows(H) -> tuple:
-    """``(H, A', b, |a_i|)`` of ``H``, computed once per set object (it is immutable)."""
+    """``(H, A', b, |a_i|, nA, limit)`` of ``H``, computed once per set object (immutable).
+
+    ``|b_i - a_i . p| <= nA max|p| + max|b|`` with ``nA = n max|A|``; ``limit`` is
+    ``1e300 min(1, min_i |a_i|) - max|b|`` (``-inf`` with a zero row), so a point with
+    ``nA max|p| < limit`` gives margins without overflow or division by zero.
+    """
     hit = _ROWS.get(id(H))
     if hit is None or hit[0] is not H:
         if len(_ROWS) >= 64:
             _ROWS.clear()
-        hit = _ROWS[id(H)] = (H, H.A.T, H.b[None, :], np.linalg.norm(H.A, axis=1)[None, :])
+        norms = np.linalg.norm(H.A, axis=1)
+        low = float(norms.min())
+        limit = 1e300 * min(1.0, low) - float(np.abs(H.b).max()) if low > 0.0 else -math.inf
+        hit = _ROWS[id(H)] = (H, H.A.T, H.b[None, :], norms[None, :],
+                              H.A.shape[1] * float(np.abs(H.A).max()), limit)
     return hit
 
 
@@ -275,13 +285,17 @@ def _outside(H, names, point: np.ndarray) -> str | None:
     """``"by 0.0031: theta <= 0.78"`` for the most violated row of ``H``, or None when inside.
 
     The margins are :func:`~mrverify.loop.barriers.halfspace_margins`'s expression with
-    the set's transpose and row norms computed once (the same floats).
+    the set's transpose and row norms computed once (the same floats); floating-point
+    warnings are silenced (by ``np.errstate``) only where one can arise.
     """
     if H.is_universe:
         return None
-    _, At, b, norms = _rows(H)
-    with np.errstate(all="ignore"):
+    _, At, b, norms, nA, limit = _rows(H)
+    if nA * float(_MAX(np.abs(point))) < limit:     # finite, no overflow: no warning possible
         margins = ((b - point[None, :] @ At) / norms)[0]
+    else:
+        with np.errstate(all="ignore"):
+            margins = ((b - point[None, :] @ At) / norms)[0]
     if not margins.size or margins.min() >= -1e-9:
         return None
     r = int(margins.argmin())
@@ -301,7 +315,7 @@ def _check_plan(design: Design, t: float, res, v: np.ndarray, x_plus: np.ndarray
         events.append(Event(t, "planner_fallback", f"{res.status}: {res.note}", x_plus))
     elif not res.ok:
         events.append(Event(t, "planner_failure", f"{res.status}: {res.note}", x_plus))
-    outside = _outside(design.V, design.inputs, v) if np.all(np.isfinite(v)) else None
+    outside = _outside(design.V, design.inputs, v) if np.isfinite(v).all() else None
     if outside:
         events.append(Event(t, "v_outside_V", f"v = {v.tolist()} outside V {outside}", x_plus))
 
