@@ -14,7 +14,9 @@
    included) in Python on 1 process, numba on 1 and on ``--workers``
    processes, each with its start-up (imports, sets, planners per worker) and
    marginal (the difference between 3N and N trials, so start-up cancels);
-   the load average before and after each of ``--repeats`` runs.
+   the load average before and after each of ``--repeats`` runs, and per row the
+   simulated seconds per CPU second (this process and the pool's workers), which
+   other users of the cores disturb less than the wall rate.
 3. Cost per trial-second as the planner rate and the horizon grow (batched).
 
 The machine's cores may be shared: every figure is a ratio measured in the
@@ -117,6 +119,12 @@ def _starts(design, count, seed=0):
     return x0
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its waited-for children (a campaign's pool workers)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
     design = load_design(EX2)
     T = design.duration
@@ -125,17 +133,25 @@ def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
     lanes = Evaluator(Setup(str(EX2), "proposed", T, batch, 1e-6, default_attacked("proposed")))
     compiled.kernel(design, low)                    # compile (or load) outside the timings
 
+    spent: list[float] = []
+
+    def timed(fn):                      # wall seconds; the CPU seconds go to ``spent``
+        c0 = _cpu()
+        wall = _wall(fn)
+        spent.append(_cpu() - c0)
+        return wall
+
     def serial(engine):
-        return _wall(lambda: [(planner.reset(), simulate(design, planner, low, duration=T, x0=x,
+        return timed(lambda: [(planner.reset(), simulate(design, planner, low, duration=T, x0=x,
                                                          engine=engine)) for x in x0])
 
     def batched(engine):
-        return _wall(lambda: [simulate_batch(design, lanes.planners, low, x0[s:s + batch],
+        return timed(lambda: [simulate_batch(design, lanes.planners, low, x0[s:s + batch],
                                              duration=T, vector_min=1, engine=engine)
                               for s in range(0, trials, batch)])
 
     def campaign(count, engine, procs):
-        return _wall(lambda: run_campaign(str(EX2), controller="proposed", trials=count, seed=0,
+        return timed(lambda: run_campaign(str(EX2), controller="proposed", trials=count, seed=0,
                                           workers=procs, batch=batch, optimiser="none",
                                           duration=T, engine=engine))
 
@@ -143,6 +159,7 @@ def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
           f"(ratios to serial unbatched python in the same run)")
     for rep in range(repeats):
         load = os.getloadavg()
+        spent.clear()
         rows = [(f"serial unbatched (loop.hybrid) python, {trials} trials", trials,
                  serial("python")),
                 (f"serial unbatched (loop.hybrid) numba, {trials} trials", trials, serial("numba")),
@@ -156,12 +173,14 @@ def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
                       trials, small),
                      (f"campaign {engine}, {procs} worker(s), marginal ({3 * trials} - {trials})",
                       2 * trials, large - small)]
+            spent[-1] -= spent[-2]                  # the marginal CPU seconds
         print(f"   run {rep + 1}/{repeats}, load average {load[0]:.2f} before, "
               f"{os.getloadavg()[0]:.2f} after ({os.cpu_count()} cores)")
         base = trials * T / rows[0][2]
-        for name, sims, wall in rows:
+        for (name, sims, wall), cpu in zip(rows, spent, strict=True):
             rate = sims * T / wall
-            print(f"   {name:60s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x")
+            print(f"   {name:60s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x "
+                  f"{sims * T / cpu:6.0f} sim-s/CPU-s")
         head = rows[-1][1] * T / rows[-1][2]
         print(f"   => campaign numba on {workers} workers, batched (marginal): {head:.0f} sim-s/s, "
               f"{head / base:.1f}x serial unbatched python ({base:.0f} sim-s/s); issue 9's target "
