@@ -296,11 +296,26 @@ _CACHE: dict[tuple[Setup, int], Evaluator] = {}
 
 def evaluate(setup: Setup, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
     """Run ``jobs`` with this thread's evaluator for ``setup`` (built on first use; one per
-    thread, since planners keep state)."""
+    thread, since planners keep state), with BLAS on one thread (:func:`_one_blas_thread`)."""
     key = (setup, threading.get_ident())
     ev = _CACHE.get(key)
     if ev is None:
         for old in [k for k in _CACHE if k[1] == key[1]]:
             del _CACHE[old]
         ev = _CACHE[key] = Evaluator(setup)
-    return ev.run(jobs)
+    with _one_blas_thread():
+        return ev.run(jobs)
+
+
+def _one_blas_thread():
+    """BLAS limited to one thread (threadpoolctl, the ``fast`` extra; else nothing changes).
+
+    A trial's products are of matrices of tens of rows, too small for BLAS threads, whose
+    spinning took a quarter of a campaign's CPU time on 2 cores and more with 2 workers
+    each starting its own; each product is the same on one thread.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(1, user_api="blas")
