@@ -3,8 +3,8 @@
 At s = 1/16 .. 1/256 of the repaired Segway Example 1 the one row ``h_e`` is, after clearing
 its denominator q (cubic in c_theta), of degree 6 in 10 variables; u has degree 1, so the
 identity has degree 6 and sigma_0 alone would need a 286 x 286 Gram matrix. ``sos_certificate``
-refuses above ``max_degree = 4`` without calling a solver. (A pruned degree-6 SDP was tried by
-hand, see /work/coord/docs-h9.md: SCS reports optimal with a negative margin, so no certificate.)
+refuses above ``max_degree = 4`` without calling a solver. (Degree-6 SDPs were tried by hand,
+pruned and full, see the README: SCS reports optimal with a negative margin, so no certificate.)
 """
 
 from __future__ import annotations
