@@ -269,7 +269,7 @@ def _clone(planner, design, controller: str):
     def tube(p: TubeMpc) -> TubeMpc:
         w = p.weights
         return TubeMpc(p.sets, Q=w.Q, R=w.R, Q_F=w.Q_F, goal=w.goal, period=p.period,
-                       backend=p.backend, convention=w.convention, name=p.name)
+                       backend=p.backend, convention=w.convention, name=p.name, solver=p.solver)
 
     if type(planner) is TubeMpc:
         return tube(planner)

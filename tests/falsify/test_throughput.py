@@ -187,3 +187,15 @@ def test_daqp_probe_without_fallback_never_calls_clarabel_and_agrees_where_solve
     refused = planner.solve(outside, fallback=False)
     assert (refused.ok, refused.status, refused.solver) == (False, "not solved by daqp", "daqp")
     assert "daqp exit flag" in refused.note and refused.v is None
+
+
+@pytest.mark.parametrize("solver", ["clarabel", "daqp"])
+def test_a_cloned_planner_keeps_its_solver(solver):
+    from mrverify.control.registry import build_controller
+    from mrverify.design import load_design
+    from mrverify.falsify.evaluate import _clone
+
+    design = load_design(EX2)
+    planner = build_controller(design, "proposed", solver=solver)[0]
+    assert planner.solver == solver
+    assert _clone(planner, design, "proposed").solver == solver
