@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from mrverify.check.assumption2_derive import Derived
+from mrverify.check.assumption2_derive import Derived, derive
 
-__all__ = ["condition_problem"]
+__all__ = ["condition_problem", "derived_for"]
 
 
 def _side(s) -> Fraction | None:
@@ -32,3 +32,25 @@ def condition_problem(cond: dict, der: Derived) -> str | None:
     if cond["h_e"] != str(der.h_e) or cond["h_x"] != (None if der.h_x is None else str(der.h_x)):
         return "condition.h_e or h_x differs from the design's"
     return None
+
+
+def derived_for(claim: dict, design) -> tuple[tuple[bool, str] | None, Derived | None]:
+    """The checker's derivation for a claim that states ``evidence.condition``.
+
+    Returns ``(answer, None)`` when the answer is known at once (an inconclusive claim with
+    no evidence, a missing condition, a design the checker cannot derive, a stated condition
+    that is not the design's), else ``(None, derived)``.
+    """
+    status, ev = claim.get("status"), claim.get("evidence", {})
+    if status == "inconclusive" and not ev:
+        return (bool(claim.get("remaining")), "inconclusive with no evidence"), None
+    if "condition" not in ev:
+        return (False, f"a {status} claim needs evidence.condition"), None
+    try:
+        der = derive(design)
+    except (ValueError, ZeroDivisionError, TypeError) as exc:
+        return (False, f"the checker cannot re-derive the condition: {exc}"), None
+    why = condition_problem(ev["condition"], der)
+    if why:
+        return (False, why), None
+    return None, der

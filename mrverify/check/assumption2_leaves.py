@@ -16,7 +16,8 @@ from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2_derive import Derived
 from mrverify.check.leaf_pool import run_leaves
 
-__all__ = ["Evaluator", "walk_tree", "leaf_problem", "check_point", "check_segment", "root_problem"]
+__all__ = ["Evaluator", "walk_tree", "leaf_problem", "check_point", "check_segment", "witness_problem",
+           "root_problem"]
 
 
 class Evaluator:
@@ -247,6 +248,15 @@ def check_segment(ev: Evaluator, z0, z1, row: str, pieces: int, domain) -> str |
         if ev.der.h_x is not None and not bx.lin([(1, one)]) >= 0:
             return f"piece {j}: h_x >= 0 is not proved"
     return None
+
+
+def witness_problem(ev: Evaluator, witness: dict, domain) -> str | None:
+    """None when the stated point or segment ``witness`` is proved (:func:`check_point`,
+    :func:`check_segment`) within ``domain``; else what fails."""
+    if witness["kind"] == "point":
+        return check_point(ev, [Fraction(q) for q in witness["z"]], domain)
+    return check_segment(ev, [Fraction(q) for q in witness["z0"]], [Fraction(q) for q in witness["z1"]],
+                         witness["row"], int(witness["pieces"]), domain)
 
 
 def root_problem(der, root) -> str | None:

@@ -9,9 +9,26 @@ from typing import Any
 from mrverify.check._exact import CheckFailure, precision
 from mrverify.check.verdict import Verdict
 
-__all__ = ["run", "combine"]
+__all__ = ["run", "combine", "verdict_of"]
 
 Check = Callable[[dict, Any], str]
+
+
+def verdict_of(check: Callable[..., tuple[bool, str]], claim: dict, ctx: Any,
+               malformed: tuple[type[BaseException], ...]) -> Verdict:
+    """The Verdict of ``check(claim, design, workers=, dask=) -> (ok, message)``.
+
+    For the claims whose checkers answer ``(ok, message)`` rather than raise; an exception
+    of ``malformed`` (evidence of the wrong shape) is a rejection, not an internal error.
+    """
+    start = time.perf_counter()
+    try:
+        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
+                        dask=getattr(ctx, "dask", None))
+    except malformed as exc:
+        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
+    status = claim.get("status", "inconclusive")
+    return Verdict(ok, status if ok else "inconclusive", msg, time.perf_counter() - start)
 
 
 def run(claim: dict, ctx: Any, *, proved: Check | None = None, failed: Check | None = None,

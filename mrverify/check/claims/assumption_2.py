@@ -17,49 +17,27 @@
 
 from __future__ import annotations
 
-import time
 from fractions import Fraction
 
 import sympy
 
-from mrverify.check.assumption2_condition import condition_problem
-from mrverify.check.assumption2_derive import derive
+from mrverify.check.assumption2_condition import derived_for
 from mrverify.check.assumption2_domain import check_domain
-from mrverify.check.assumption2_leaves import (
-    Evaluator,
-    check_point,
-    check_segment,
-    root_problem,
-    walk_tree,
-)
+from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree, witness_problem
 from mrverify.check.assumption2_sos import check_sos
+from mrverify.check.claims._common import verdict_of
 from mrverify.check.verdict import Verdict
 
 __all__ = ["check", "verify"]
 
 
-def _witness_problem(evaluator, witness: dict, domain) -> str | None:
-    if witness["kind"] == "point":
-        return check_point(evaluator, [Fraction(s) for s in witness["z"]], domain)
-    return check_segment(evaluator, [Fraction(s) for s in witness["z0"]], [Fraction(s) for s in witness["z1"]],
-                         witness["row"], int(witness["pieces"]), domain)
-
-
 def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> tuple[bool, str]:
     """``(ok, message)`` for an ``assumption_2`` claim against ``design`` (leaves on ``workers`` or ``dask``)."""
-    status, ev = claim.get("status"), claim.get("evidence", {})
-    if status == "inconclusive" and not ev:
-        return bool(claim.get("remaining")), "inconclusive with no evidence"
-    if "condition" not in ev:
-        return False, f"a {status} claim needs evidence.condition"
-    try:
-        der = derive(design)
-    except (ValueError, ZeroDivisionError, TypeError) as exc:
-        return False, f"the checker cannot re-derive the condition: {exc}"
+    answer, der = derived_for(claim, design)
+    if answer is not None:
+        return answer
+    status, ev = claim.get("status"), claim["evidence"]
     cond = ev["condition"]
-    why = condition_problem(cond, der)
-    if why:
-        return False, why
     root = [(Fraction(lo), Fraction(hi)) for lo, hi in cond["box"]]
     why = root_problem(der, root)
     if why:
@@ -93,13 +71,13 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     if status == "failed":
         if not witness:
             return False, "failed needs a witness"
-        why = _witness_problem(evaluator, witness, domain)
+        why = witness_problem(evaluator, witness, domain)
         if why:
             return False, f"witness ({witness['kind']}): {why}"
         rest = ev.get("at_rest_witness")
         if rest is None:
             return True, f"{witness['kind']} witness verified: the QP is infeasible there"
-        why = _witness_problem(evaluator, rest, domain)
+        why = witness_problem(evaluator, rest, domain)
         zs = [rest["z"]] if rest["kind"] == "point" else [rest["z0"], rest["z1"]]
         if why is None and any(Fraction(q) != 0 for z in zs for n, q in zip(der.names, z, strict=True)
                                if n[0] in "xv"):
@@ -115,13 +93,10 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     return True, f"{leaves} leaves verified, {opened} open"
 
 
+#: Exceptions that mean evidence of the wrong shape (a rejection, not an internal error).
+_MALFORMED = (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError)
+
+
 def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
-    start = time.perf_counter()
-    try:
-        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
-                        dask=getattr(ctx, "dask", None))
-    except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
-        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
-    status = claim.get("status", "inconclusive")
-    return Verdict(ok, status if ok else "inconclusive", msg, time.perf_counter() - start)
+    return verdict_of(check, claim, ctx, _MALFORMED)

@@ -20,21 +20,15 @@ same way, within D and V scaled at its s.
 from __future__ import annotations
 
 import dataclasses
-import time
 from fractions import Fraction
 
 import sympy
 
-from mrverify.check.assumption2_condition import condition_problem
-from mrverify.check.assumption2_derive import Derived, derive
-from mrverify.check.assumption2_leaves import (
-    Evaluator,
-    check_point,
-    check_segment,
-    root_problem,
-    walk_tree,
-)
+from mrverify.check.assumption2_condition import derived_for
+from mrverify.check.assumption2_derive import Derived
+from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree, witness_problem
 from mrverify.check.assumption2_sos import check_sos
+from mrverify.check.claims._common import verdict_of
 from mrverify.check.verdict import Verdict
 
 __all__ = ["check", "scale", "verify"]
@@ -63,11 +57,7 @@ def _opt(s) -> Fraction | None:
 
 
 def _witness_problem(der: Derived, witness: dict) -> str | None:
-    ev, domain = Evaluator(der), list(zip(der.lower, der.upper, strict=True))
-    if witness["kind"] == "point":
-        return check_point(ev, [Fraction(q) for q in witness["z"]], domain)
-    return check_segment(ev, [Fraction(q) for q in witness["z0"]], [Fraction(q) for q in witness["z1"]],
-                         witness["row"], int(witness["pieces"]), domain)
+    return witness_problem(Evaluator(der), witness, list(zip(der.lower, der.upper, strict=True)))
 
 
 def _proof_problem(der: Derived, proof: dict, workers: int, dask: str | None) -> tuple[str | None, str]:
@@ -108,18 +98,10 @@ def _scaled_names(ev: dict, der: Derived) -> tuple[str | None, list[str]]:
 
 def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> tuple[bool, str]:
     """``(ok, message)`` for an ``assumption_2_envelope`` claim against ``design`` (leaves on ``workers`` or ``dask``)."""
-    status, ev = claim.get("status"), claim.get("evidence", {})
-    if status == "inconclusive" and not ev:
-        return bool(claim.get("remaining")), "inconclusive with no evidence"
-    if "condition" not in ev:
-        return False, f"a {status} claim needs evidence.condition"
-    try:
-        der = derive(design)
-    except (ValueError, ZeroDivisionError, TypeError) as exc:
-        return False, f"the checker cannot re-derive the condition: {exc}"
-    why = condition_problem(ev["condition"], der)
-    if why:
-        return False, why
+    answer, der = derived_for(claim, design)
+    if answer is not None:
+        return answer
+    status, ev = claim.get("status"), claim["evidence"]
     why, names = _scaled_names(ev, der)
     if why:
         return False, why
@@ -171,13 +153,10 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     return True, "; ".join(said)
 
 
+#: Exceptions that mean evidence of the wrong shape (a rejection, not an internal error).
+_MALFORMED = (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError)
+
+
 def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
-    start = time.perf_counter()
-    try:
-        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
-                        dask=getattr(ctx, "dask", None))
-    except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, sympy.SympifyError) as exc:
-        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
-    status = claim.get("status", "inconclusive")
-    return Verdict(ok, status if ok else "inconclusive", msg, time.perf_counter() - start)
+    return verdict_of(check, claim, ctx, _MALFORMED)

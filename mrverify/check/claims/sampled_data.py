@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import time
 from fractions import Fraction
 
 import sympy
@@ -27,6 +26,7 @@ from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2_derive import dec, derive
 from mrverify.check.assumption2_domain import check_domain
 from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree
+from mrverify.check.claims._common import verdict_of
 from mrverify.check.verdict import Verdict
 
 __all__ = ["check", "verify"]
@@ -158,13 +158,10 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     return True, f"margin verified; {leaves} leaves verified, {opened} open"
 
 
+#: Exceptions that mean evidence of the wrong shape (a rejection, not an internal error).
+_MALFORMED = (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, ArithmeticError)
+
+
 def verify(claim: dict, ctx) -> Verdict:
     """SPEC.md interface: the Verdict on ``claim`` (never raises for a bad certificate)."""
-    start = time.perf_counter()
-    try:
-        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
-                        dask=getattr(ctx, "dask", None))
-    except (KeyError, TypeError, ValueError, ZeroDivisionError, IndexError, ArithmeticError) as exc:
-        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
-    status = claim.get("status", "inconclusive")
-    return Verdict(ok, status if ok else "inconclusive", msg, time.perf_counter() - start)
+    return verdict_of(check, claim, ctx, _MALFORMED)
