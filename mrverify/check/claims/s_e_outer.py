@@ -7,26 +7,18 @@ Q_e Q_e^{-1} = I verified exactly.
 
 from __future__ import annotations
 
-from fractions import Fraction
-
-from mrverify.check._exact import CheckFailure, dot, fmt, matmul, matvec, qmat
+from mrverify.check._exact import CheckFailure, dot, fmt, matvec
 from mrverify.check.claims._common import run
+from mrverify.check.claims.tube import q_e_inverse
 from mrverify.check.verdict import Verdict
 
 __all__ = ["verify"]
 
 
 def _inverse(evidence: dict, ctx) -> tuple:
-    d = ctx.data
-    if d.Q_e is None:
-        raise CheckFailure("S_e is given by an expression: only 'inconclusive' is accepted here")
-    if "Q_e_inverse" not in evidence:
-        raise CheckFailure("evidence.Q_e_inverse is missing")
-    P = qmat(evidence["Q_e_inverse"], "evidence.Q_e_inverse", (d.n, d.n))
-    eye = tuple(tuple(Fraction(int(i == j)) for j in range(d.n)) for i in range(d.n))
-    if matmul(d.Q_e, P) != eye:
-        raise CheckFailure("evidence.Q_e_inverse: Q_e times it is not the identity")
-    return P
+    return q_e_inverse(evidence, ctx,
+                       no_ellipsoid="S_e is given by an expression: only 'inconclusive' is accepted here",
+                       missing="evidence.Q_e_inverse is missing")
 
 
 def _facet_ok(P, a, b) -> bool:

@@ -64,13 +64,19 @@ def stated_supports(evidence: dict, ctx) -> dict[tuple[str, int], tuple[Fraction
     return out
 
 
-def q_e_inverse(evidence: dict, ctx) -> Mat:
-    """``evidence.Q_e_inverse``, verified: Q_e times it is the identity, exactly."""
+def q_e_inverse(evidence: dict, ctx, *,
+                no_ellipsoid: str = "the ellipsoid form needs data.Q_e (S_e is given by an expression)",
+                missing: str = "evidence.Q_e_inverse is missing (the ellipsoid form needs it)") -> Mat:
+    """``evidence.Q_e_inverse``, verified: Q_e times it is the identity, exactly.
+
+    ``no_ellipsoid`` and ``missing`` are the rejections when S_e has no Q_e or the evidence
+    lacks the inverse (each claim words them for its own rule).
+    """
     d = ctx.data
     if d.Q_e is None:
-        raise CheckFailure("the ellipsoid form needs data.Q_e (S_e is given by an expression)")
+        raise CheckFailure(no_ellipsoid)
     if "Q_e_inverse" not in evidence:
-        raise CheckFailure("evidence.Q_e_inverse is missing (the ellipsoid form needs it)")
+        raise CheckFailure(missing)
     P = qmat(evidence["Q_e_inverse"], "evidence.Q_e_inverse", (d.n, d.n))
     eye = tuple(tuple(Fraction(int(i == j)) for j in range(d.n)) for i in range(d.n))
     if matmul(d.Q_e, P) != eye:
