@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -14,32 +13,10 @@ from mrverify.design import load_design
 from mrverify.loop.batch import simulate_batch
 from mrverify.loop.hybrid import simulate
 
+from ._compare import assert_same
 from ._doubles import FixedPlanner
 
 PUB = Path(__file__).resolve().parents[2] / "examples" / "segway" / "published-code"
-TIMING = {"wall_time", "qp_solve_time", "plan_call_time", "plan_wall_time", "plan_solve_time"}
-
-
-def _assert_same(ref, run, tol=1e-9):
-    """Every logged signal of ``run`` within ``tol`` of ``ref`` (timings excepted)."""
-    for f in dataclasses.fields(ref):
-        if f.name in TIMING:
-            continue
-        a, b = getattr(ref, f.name), getattr(run, f.name)
-        if isinstance(a, np.ndarray) and a.dtype.kind == "f":
-            assert a.shape == b.shape, f.name
-            assert np.array_equal(np.isnan(a), np.isnan(b)), f.name
-            assert np.nanmax(np.abs(a - b), initial=0.0) <= tol, f.name
-        elif f.name == "events":
-            assert [(e.t, e.kind, e.message) for e in a] == [(e.t, e.kind, e.message) for e in b]
-            for ea, eb in zip(a, b, strict=True):
-                np.testing.assert_allclose(ea.state, eb.state, atol=tol, rtol=0)
-        elif isinstance(a, np.ndarray):
-            assert np.array_equal(a, b), f.name
-        elif isinstance(a, float):
-            assert a == pytest.approx(b, abs=tol, nan_ok=True), f.name
-        else:
-            assert a == b, f.name
 
 
 def _starts(design, count, scale, seed=0):
@@ -62,12 +39,12 @@ def test_batch_agrees_with_single_trial_on_every_signal(file, controller, durati
     assert len(runs) == 5 and runs[0].x.shape == (int(round(duration * 1000)), 4)
     for b in (0, 3):                           # the design's start and a perturbed one
         planner.reset()
-        _assert_same(simulate(design, planner, low, duration=duration, x0=x0[b]), runs[b])
+        assert_same(simulate(design, planner, low, duration=duration, x0=x0[b]), runs[b])
     if controller == "linear-mpc":
         assert runs[0].events_of("planner_failure")[0].t == pytest.approx(0.3)
     # the per-trial loop (below vector_min) gives the same trajectories
     again = simulate_batch(design, lanes[:2], low, x0[:2], duration=duration, vector_min=4)
-    _assert_same(runs[1], again[1], tol=0.0 if controller == "linear-mpc" else 1e-9)
+    assert_same(runs[1], again[1], tol=0.0 if controller == "linear-mpc" else 1e-9)
 
 
 def test_batch_stops_a_diverging_trial_like_the_single_trial_loop(ex1):
@@ -79,9 +56,9 @@ def test_batch_stops_a_diverging_trial_like_the_single_trial_loop(ex1):
     runs = simulate_batch(ex1, planners, low, x0, duration=1.0, vector_min=2)
     ref = simulate(ex1, FixedPlanner(0.5, [1e300]), low, duration=1.0, x0=x0[0])
     assert ref.stopped and runs[0].stopped and len(runs[0].t) == len(ref.t) < 500
-    _assert_same(ref, runs[0])
+    assert_same(ref, runs[0])
     assert not runs[1].stopped and len(runs[1].t) == 1000
-    _assert_same(simulate(ex1, FixedPlanner(0.5, [0.1]), low, duration=1.0, x0=x0[1]), runs[1])
+    assert_same(simulate(ex1, FixedPlanner(0.5, [0.1]), low, duration=1.0, x0=x0[1]), runs[1])
 
 
 def test_initial_and_reset_errors_are_applied_where_documented(ex1):
@@ -114,10 +91,10 @@ def test_input_disturbance_enters_the_plant_only(ex1):
     planners = [FixedPlanner(0.5, [0.1]) for _ in range(2)]
     none = simulate_batch(ex1, planners, low, x0, duration=0.5, vector_min=1)
     zero = simulate_batch(ex1, planners, low, x0, duration=0.5, input_disturbance=np.zeros((2, 1)))
-    _assert_same(none[1], zero[1], tol=0.0)
+    assert_same(none[1], zero[1], tol=0.0)
     push = simulate_batch(ex1, planners, low, x0, duration=0.5,
                           input_disturbance=np.array([[0.0], [2.0]]))
-    _assert_same(none[0], push[0], tol=0.0)
+    assert_same(none[0], push[0], tol=0.0)
     assert np.abs(push[1].x - none[1].x).max() > 1e-3
     np.testing.assert_array_equal(push[1].w, push[1].u + push[1].v)   # w logged without d
 
@@ -135,6 +112,6 @@ def test_batch_agrees_with_single_trial_with_a_sampled_data_margin():
                           duration=0.5, vector_min=4)
     for b in (0, 2):
         ref = simulate(design, FixedPlanner(0.1, [0.3], offset=offset), low, duration=0.5, x0=x0[b])
-        _assert_same(ref, runs[b])
+        assert_same(ref, runs[b])
     other = simulate(design, FixedPlanner(0.1, [0.3], offset=offset), plain, duration=0.5, x0=x0[2])
     assert np.max(np.abs(other.u - ref.u)) > 1e-3                             # the margin binds here

@@ -11,7 +11,7 @@ from mrverify.control.registry import build_controller
 from mrverify.design import load_design
 from mrverify.loop.batch import simulate_batch
 
-from .test_batch import _assert_same
+from ._compare import assert_same
 
 ROOT = Path(__file__).resolve().parents[2]
 PUB = ROOT / "examples" / "segway" / "published-code"
@@ -44,7 +44,7 @@ def test_compiled_batch_equals_python_batch(controller, monkeypatch):
                                       reset_error=reset, input_disturbance=dist, engine=engine)
     assert len(calls) == round(1.0 / design.planner_period) and calls[0] == list(range(B))  # compiled
     for ref, run in zip(runs["python"], runs["numba"], strict=True):
-        _assert_same(ref, run)
+        assert_same(ref, run)
 
 
 def test_model_uncertainty_keeps_the_python_path_and_numba_refuses_it():
