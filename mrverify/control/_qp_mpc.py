@@ -248,6 +248,9 @@ class ClarabelMpcQp:
             setattr(self._settings, key, value)
         self._solver = self._new_solver()
         self.updates_in_place = bool(self._solver.is_data_update_allowed())
+        #: Clarabel's certificate ``y`` (``A' y = 0``, ``b' y < 0``, one entry per row of
+        #: ``A``) of the last solve when its status was ``PrimalInfeasible``, else None
+        self.certificate: np.ndarray | None = None
 
     def _new_solver(self) -> clarabel.DefaultSolver:
         return clarabel.DefaultSolver(self._P, self._q, self._A, self._b, self._cones,
@@ -272,6 +275,7 @@ class ClarabelMpcQp:
         # measured here: Clarabel's own solve_time also counts work outside this call
         elapsed = time.perf_counter() - start
         status = str(sol.status)
+        self.certificate = np.array(sol.z) if status == "PrimalInfeasible" else None
         if not SolverStatus.parse(status).ok:
             return QpSolution(status, False, None, None, float("nan"), elapsed)
         z = np.asarray(sol.x)
@@ -362,9 +366,12 @@ def make_qp(backend: str, sets: MpcSets, weights: MpcWeights) -> ClarabelMpcQp |
 
 
 def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Euclidean projection of ``y`` onto ``{u : G u <= h}`` (Clarabel).
+    """Euclidean projection of ``y`` onto ``{u : G u <= h}``.
 
-    Interior-point accuracy: the result may lie outside by about 1e-9.
+    When every row of ``G`` bounds one coordinate (a box, as for every
+    one-input design), the projection is the clip to the box, computed in
+    closed form; otherwise Clarabel solves the QP, to interior-point accuracy
+    (the result may lie outside by about 1e-9).
 
     Raises
     ------
@@ -377,6 +384,13 @@ def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.nda
     >>> np.round(u, 6).tolist()
     [20.0]
     """
+    box = _box_of(G, h)
+    if box is not None:
+        lo, hi = box
+        if not np.all(lo <= hi):
+            raise SolverError("the projection onto the input set", "closed form (a box)",
+                              "empty box")
+        return np.minimum(np.maximum(np.asarray(y, dtype=float), lo), hi)
     m = y.shape[0]
     settings = clarabel.DefaultSettings()
     settings.verbose = False
@@ -387,3 +401,27 @@ def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.nda
     if not SolverStatus.parse(sol.status).ok:
         raise SolverError("the projection onto the input set", "Clarabel", str(sol.status))
     return np.asarray(sol.x)
+
+
+def _box_of(G: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(lo, hi)`` when every row of ``G u <= h`` bounds one coordinate (zero rows: ``0 <= h``),
+    else None."""
+    G = np.asarray(G, dtype=float)
+    h = np.asarray(h, dtype=float)
+    nz = G != 0.0
+    counts = nz.sum(axis=1)
+    if np.any(counts > 1) or not np.all(np.isfinite(G)) or not np.all(np.isfinite(h)):
+        return None
+    lo, hi = np.full(G.shape[1], -np.inf), np.full(G.shape[1], np.inf)
+    for r in range(G.shape[0]):
+        if counts[r] == 0:
+            if h[r] < 0.0:
+                return np.ones(G.shape[1]), np.zeros(G.shape[1])      # empty
+            continue
+        i = int(np.flatnonzero(nz[r])[0])
+        bound = h[r] / G[r, i]
+        if G[r, i] > 0.0:
+            hi[i] = min(hi[i], bound)
+        else:
+            lo[i] = max(lo[i], bound)
+    return lo, hi

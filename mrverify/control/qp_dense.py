@@ -28,9 +28,14 @@ Soundness
 DAQP proposes; the answer is used only when
 
 * its exit flag is 1 (optimal), and
-* the plan ``z = M V + C x`` rebuilt from it satisfies every constraint of the
-  *sparse* QP, equalities and inequalities, to ``1e-9`` scaled
-  (``|row| <= 1e-9 (1 + |b_i| + |A_i| |z|)``, see :func:`plan_violation`), and
+* the plan meets every constraint of the sparse QP to ``1e-9``: its
+  inequality rows are the condensed rows ``G V <= b_in - E x``, checked on
+  DAQP's ``V`` (unit-norm rows, so the residual is a distance; where it exceeds
+  ``1e-9`` the scaled residual ``|row| <= 1e-9 (1 + |b_i| + |G_i| |V|)`` decides,
+  as :func:`plan_violation` does), the rows on ``x`` alone were checked before
+  the solve, and the equalities hold for every ``V`` by construction of
+  ``z = M V + C x`` (``A_eq M = 0`` and ``A_eq C = [I; 0]``, checked once when
+  the QP is set up), and
 * DAQP's multipliers ``lam`` satisfy the optimality conditions of the condensed
   QP to ``1e-9`` scaled: ``H V + f + G' lam = 0``, ``lam >= 0``, ``lam_i`` times
   the slack of row ``i`` zero (each residual over the size of its terms).
@@ -39,7 +44,16 @@ DAQP proposes; the answer is used only when
 Anything else (infeasible, iteration limit, a plan that fails the recheck)
 is handed to the Clarabel solve of the same sparse QP, whose status is
 reported as the Clarabel backend reports it; the ``note`` says why DAQP's
-answer was not used. So every infeasible start gets Clarabel's status.
+answer was not used. Two exceptions, both proofs of infeasibility checked
+here (status ``PrimalInfeasible``, ``solver`` ``"certificate"``):
+
+* a row on ``x_0`` alone violated by more than
+  :data:`~mrverify.control.qp_infeasible.MARGIN` (scaled): no solve at all;
+* DAQP's exit flag is infeasible and a certificate of an earlier infeasible
+  Clarabel solve of this QP proves the start infeasible
+  (:mod:`mrverify.control.qp_infeasible`). Only warm solves (a planner's
+  ``plan``) use and keep certificates, and :meth:`DenseMpcQp.cold` forgets them,
+  so a trial's answers depend on the trial alone.
 
 Warm start
 ----------
@@ -60,6 +74,7 @@ import numpy as np
 
 from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights, QpData, QpSolution, assemble_qp
 from mrverify.control.mpc_sets import MpcSets
+from mrverify.control.qp_infeasible import MARGIN, CertificatePool, input_bounds
 
 __all__ = ["AUTO_MAX_WORK", "FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "OPTIMALITY_TOL",
            "DaqpUnsuitable", "DenseMpcQp", "dense_fit", "plan_violation"]
@@ -79,7 +94,7 @@ FEASIBILITY_TOL = 1e-9
 OPTIMALITY_TOL = 1e-9
 #: Largest condition number of H accepted for the dense solve.
 MAX_CONDITION = 1e10
-_DAQP_OPTIMAL = 1
+_DAQP_OPTIMAL, _DAQP_INFEASIBLE = 1, -1
 # the reductions behind ndarray.max/min, called directly (the same values, NaN included)
 _MAX, _MIN = np.maximum.reduce, np.minimum.reduce
 _DAQP_FLAGS = {2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
@@ -122,6 +137,23 @@ def plan_violation(A: np.ndarray, b: np.ndarray, n_eq: int, z: np.ndarray) -> fl
     scale = 1.0 + np.abs(b) + np.abs(A) @ np.abs(z)
     viol = np.concatenate([np.abs(r[:n_eq]), np.maximum(r[n_eq:], 0.0)]) / scale
     return float(viol.max()) if viol.size else 0.0
+
+
+def _check_condensing(data: QpData, M: np.ndarray, C: np.ndarray) -> None:
+    """Raise :class:`DaqpUnsuitable` unless ``z = M V + C x`` meets the sparse QP's equalities
+    for every ``V`` and ``x``: ``A_eq M = 0`` and ``A_eq C = [I; 0]`` (the rows ``x_0 = x``,
+    then the dynamics), to 1e-12 of the sizes of the terms. Then a plan built from any ``V``
+    meets them up to the rounding of the products, and only the inequality rows (in ``V``)
+    are checked per solve."""
+    n_eq, n = data.n_eq, C.shape[1]
+    A_eq = data.A[:n_eq].toarray()
+    target = np.zeros((n_eq, n))
+    target[:n] = np.eye(n)
+    for prod, want, factor in ((A_eq @ M, 0.0, M), (A_eq @ C, target, C)):
+        scale = 1.0 + np.abs(A_eq) @ np.abs(factor)
+        if not np.all(np.abs(prod - want) <= 1e-12 * scale):
+            raise DaqpUnsuitable("the condensed QP's prediction matrices do not meet the "
+                                 "dynamics (a bug, or a model too badly scaled to condense)")
 
 
 def dense_fit(data: QpData, sets: MpcSets, *, auto: bool = False) -> tuple[bool, str]:
@@ -192,14 +224,13 @@ class DenseMpcQp:
         M, C = _prediction(data, sets.A_K, sets.B_K)
         P = data.P.toarray()
         A = data.A.toarray()
-        self._A, self._b, self._n_eq = A, np.array(data.b), data.n_eq
-        self._M, self._C = M, C
+        self._n_eq = data.n_eq
         H = M.T @ P @ M
         self._H = 0.5 * (H + H.T)
         self._F = M.T @ P @ C
         self._f0 = M.T @ data.q
         # objective constant in x: 0.5 x' C'PC x + q'C x + const
-        self._W = C.T @ P @ C
+        self._W2 = 0.5 * (C.T @ P @ C)
         self._w = C.T @ data.q
         self._const = data.const
         A_in, b_in = A[data.n_eq:], np.asarray(data.b[data.n_eq:])
@@ -209,7 +240,13 @@ class DenseMpcQp:
         self._G = G[keep] / norms[keep, None]
         self._Eb = (-E[keep] / norms[keep, None], b_in[keep] / norms[keep])
         self._const_rows = (E[~keep], b_in[~keep])  # rows in x alone: b - E x >= 0 needed
+        self._const_abs = (np.abs(E[~keep]), 1.0 + np.abs(b_in[~keep]))
+        self._pool_rows = (G, E, b_in)              # all inequality rows, unscaled
+        self._pool: CertificatePool | None = None
         self._nV = N1 * d
+        self._Gt = np.ascontiguousarray(self._G.T)
+        self._Su, self._Sx = np.ascontiguousarray(M[: N1 * n]), np.ascontiguousarray(C[: N1 * n])
+        _check_condensing(data, M, C)
         self._HG = np.vstack([self._H, self._G])
         self._FE = np.vstack([self._F, self._Eb[0]])
         self._fb0 = np.concatenate([self._f0, self._Eb[1]])
@@ -230,8 +267,19 @@ class DenseMpcQp:
         return self._G.shape[1], self._G.shape[0]
 
     def cold(self) -> None:
-        """Forget the working set: the next solve starts from an empty one."""
+        """Forget the working set (the next solve starts from an empty one) and the kept
+        certificates of infeasibility."""
         self._cold_next = True
+        if self._pool is not None:
+            self._pool.clear()
+
+    @property
+    def pool(self) -> CertificatePool:
+        """The certificates of infeasibility kept since :meth:`cold` (built on first use)."""
+        if self._pool is None:
+            G, E, b_in = self._pool_rows
+            self._pool = CertificatePool(G, E, b_in, input_bounds(G, E, b_in))
+        return self._pool
 
     def solve(self, x0: Any, *, warm: bool | None = None, fallback: bool = True) -> QpSolution:
         """Solve from the initial state ``x0``; Clarabel when DAQP's answer is not used.
@@ -251,8 +299,15 @@ class DenseMpcQp:
         x0 = np.asarray(x0, dtype=float)
         warm = self.warm if warm is None else warm
         Ec, bc = self._const_rows
-        if bc.size and not _MAX(Ec @ x0 - bc) <= 0.0:
-            return other(x0, "a constraint on x_0 alone is violated", start)
+        if bc.size:
+            over = Ec @ x0 - bc
+            if not _MAX(over) <= 0.0:
+                absE, b1 = self._const_abs
+                worst = float(_MAX(over / (b1 + absE @ np.abs(x0))))
+                if worst > MARGIN:    # NaN is not
+                    return _infeasible(f"a constraint on x_0 alone is violated by {worst:.3g} "
+                                       "(scaled): infeasible without a solve", start)
+                return other(x0, "a constraint on x_0 alone is violated", start)
         fb = self._FE @ x0 + self._fb0
         f, bu = fb[: self._nV], fb[self._nV:]
         if self._cold_next or not warm:
@@ -263,48 +318,62 @@ class DenseMpcQp:
         self._cold_next = not warm
         if flag != _DAQP_OPTIMAL:
             self._cold_next = True
-            return other(x0, f"daqp exit flag {flag} ({_DAQP_FLAGS.get(flag, 'unknown')})",
-                                  start)
-        z = self._M @ V + self._C @ x0
-        self._b[: x0.shape[0]] = x0
-        r = self._A @ z - self._b
-        n_eq = self._n_eq
-        # the scale of plan_violation is >= 1, so a residual within the tolerance passes
-        # (written so that NaN fails)
-        if not max(-_MIN(r[:n_eq]), _MAX(r)) <= FEASIBILITY_TOL:
-            viol = plan_violation(self._A, self._b, n_eq, z)
+            why = f"daqp exit flag {flag} ({_DAQP_FLAGS.get(flag, 'unknown')})"
+            if warm and flag == _DAQP_INFEASIBLE:
+                margin = self.pool.proves(x0)
+                if margin is not None:
+                    return _infeasible(f"{why}; proved by the certificate of an earlier "
+                                       f"Clarabel solve (margin {margin:.3g}, scaled)", start)
+                sol = other(x0, why, start)
+                if sol.status == "PrimalInfeasible" and self.fallback.certificate is not None:
+                    self.pool.add(self.fallback.certificate[self._n_eq:])
+                return sol
+            return other(x0, why, start)
+        HGV = self._HG @ V
+        HV, slack = HGV[: self._nV], bu - HGV[self._nV:]
+        # the condensed rows have unit norm: the slack is a distance (written so that NaN fails)
+        if not _MIN(slack) >= -FEASIBILITY_TOL:
+            viol = self._violation(V, bu)
             if not viol <= FEASIBILITY_TOL:
                 self._cold_next = True
                 return other(x0, f"daqp plan violates the QP's constraints by "
-                                          f"{viol:.3g} (scaled) > {FEASIBILITY_TOL:g}", start)
-        kkt = self._kkt_residual(V, f, bu, np.asarray(info["lam"], dtype=float))
+                                 f"{viol:.3g} (scaled) > {FEASIBILITY_TOL:g}", start)
+        kkt = self._kkt_residual(HV, slack, f, bu, np.asarray(info["lam"], dtype=float))
         if not kkt <= OPTIMALITY_TOL:
             self._cold_next = True
             return other(x0, f"daqp plan misses the optimality conditions by {kkt:.3g} "
-                                      f"(scaled) > {OPTIMALITY_TOL:g}", start)
+                             f"(scaled) > {OPTIMALITY_TOL:g}", start)
         # DAQP's fval is 0.5 V'HV + f'V at its V
-        obj = float(fval) + float(x0 @ (0.5 * (self._W @ x0) + self._w)) + self._const
+        obj = float(fval) + float(x0 @ (self._W2 @ x0 + self._w)) + self._const
         N1, n, d = self.data.shape
-        return QpSolution("optimal", True, z[: N1 * n].reshape(N1, n), V.reshape(N1, d), obj,
+        X = (self._Su @ V + self._Sx @ x0).reshape(N1, n)
+        return QpSolution("optimal", True, X, V.reshape(N1, d), obj,
                           time.perf_counter() - start, "daqp")
 
-    def _kkt_residual(self, V: np.ndarray, f: np.ndarray, bu: np.ndarray, lam: np.ndarray
-                      ) -> float:
+    def _violation(self, V: np.ndarray, bu: np.ndarray) -> float:
+        """Largest violation of the condensed rows ``G V <= bu``, each over ``1 + |bu_i| +
+        |G_i| |V|`` (as :func:`plan_violation`); NaN gives NaN."""
+        over = (self._G @ V - bu) / (1.0 + np.abs(bu) + np.abs(self._G) @ np.abs(V))
+        worst = float(_MAX(over, initial=0.0))
+        return worst if np.isfinite(worst) else float("nan")
+
+    def _kkt_residual(self, HV: np.ndarray, slack: np.ndarray, f: np.ndarray, bu: np.ndarray,
+                      lam: np.ndarray) -> float:
         """Largest scaled residual of stationarity, dual sign and complementarity.
 
         ``H V + f + G' lam = 0``, ``lam >= 0`` and ``lam_i (bu_i - G_i V) = 0`` for the
-        condensed rows (unit norm) given to DAQP; NaN gives NaN. Every scale is >= 1,
-        so residuals within :data:`OPTIMALITY_TOL` unscaled are returned as they are
-        (the fast path); only otherwise are the scales computed.
+        condensed rows (unit norm) given to DAQP, from ``HV = H V`` and ``slack = bu - G V``;
+        NaN gives NaN. Every scale is >= 1, so residuals within :data:`OPTIMALITY_TOL`
+        unscaled are returned as they are (the fast path); only otherwise are the scales
+        computed.
         """
-        HGV = self._HG @ V
-        HV, GV = HGV[: self._nV], HGV[self._nV:]
-        GtL = self._G.T @ lam
+        GtL = self._Gt @ lam
         stat = _MAX(np.abs(HV + f + GtL))
         dual = -_MIN(lam)
-        comp = _MAX(np.abs(lam * (bu - GV)))
+        comp = _MAX(np.abs(lam * slack))
         if max(stat, dual, comp) <= OPTIMALITY_TOL:
             return float(max(stat, dual, comp, 0.0))
+        GV = bu - slack
         stat /= 1.0 + max(np.abs(HV).max(), np.abs(f).max(), np.abs(GtL).max())
         lmax = 1.0 + np.abs(lam).max()
         comp /= lmax * (1.0 + max(np.abs(bu).max(), np.abs(GV).max()))
@@ -317,3 +386,8 @@ class DenseMpcQp:
         return QpSolution(sol.status, sol.ok, sol.x, sol.v, sol.objective,
                           time.perf_counter() - start, "clarabel", f"{why}; Clarabel used")
 
+
+def _infeasible(note: str, start: float) -> QpSolution:
+    """The answer for a start proved infeasible by a certificate (no solver's status)."""
+    return QpSolution("PrimalInfeasible", False, None, None, float("nan"),
+                      time.perf_counter() - start, "certificate", note)

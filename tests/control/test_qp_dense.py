@@ -100,14 +100,22 @@ def test_daqp_and_clarabel_agree_on_random_starts(case):
     planner_clarabel = ClarabelMpcQp(sets, weights)
     references = [ClarabelMpcQp(sets, weights, settings=t) for t in TIGHT]
     dense = DenseMpcQp(sets, weights)
-    counts = dict(daqp=0, infeasible=0, declined=0, declined_infeasible=0)
+    counts = dict(daqp=0, infeasible=0, declined=0, declined_infeasible=0, certified=0)
     for x in _starts(sets, design.initial_state, seed=7):
         ours, theirs = dense.solve(x), planner_clarabel.solve(x)
         assert (ours.ok, SolverStatus.parse(ours.status)) == \
             (theirs.ok, SolverStatus.parse(theirs.status)), (case, x, ours.note)
-        if ours.solver != "daqp":
-            # DAQP found it infeasible itself, x_0 violates a row on x alone, or DAQP's
-            # plan failed the recheck (declined: Clarabel decided)
+        if ours.solver == "certificate":
+            # x_0 violates a row on x alone by more than the margin, or a kept certificate
+            # of an earlier infeasible start proves this one: Clarabel agrees
+            assert not theirs.ok, ours.note
+            assert ours.note.startswith(("a constraint on x_0 alone",
+                                         "daqp exit flag -1 (infeasible); proved by the "
+                                         "certificate of an earlier Clarabel solve")), ours.note
+            counts["certified"] += 1
+        elif ours.solver != "daqp":
+            # DAQP found it infeasible itself, x_0 violates a row on x alone (within the
+            # margin), or DAQP's plan failed the recheck (declined: Clarabel decided)
             assert ours.note.endswith("; Clarabel used"), ours.note
             if ours.note.startswith("daqp plan violates"):
                 counts["declined" if theirs.ok else "declined_infeasible"] += 1
@@ -134,6 +142,7 @@ def test_daqp_and_clarabel_agree_on_random_starts(case):
     assert counts["daqp"] >= 15, counts
     if sets.state_rows.shape[0] or sets.terminal_rows is not None:
         assert counts["infeasible"] >= 15, counts
+        assert counts["certified"] >= 1, counts      # and proofs without Clarabel are too
     else:
         # only input rows on v_k + K x_k with v_k free: feasible from every x. Clarabel's
         # default tolerances call a few far, badly scaled starts (plans of size ~1e6)
