@@ -322,8 +322,7 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
             break
         for b in live:
             unc.draw(lanes[b], m, i1 - i0)
-            _plan_lane(lanes[b], planners[b], design, k, t_k, i0, m, flow, T_r, p_r,
-                       X0[b], None if RE is None or k >= RE.shape[1] else RE[b, k], clock)
+        _plan_period(lanes, live, planners, design, k, t_k, i0, m, flow, T_r, p_r, X0, RE, clock)
         live = [b for b in live if not lanes[b].stop]
         if not live:
             break
@@ -359,40 +358,70 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     return out
 
 
-def _plan_lane(ln: _Lane, planner, design: Design, k: int, t_k: float, i0: int, m: int,
-               flow: PlanningFlow, T_r, p_r, x0: np.ndarray, e_reset, clock) -> None:
-    """The reset and planner call of one trial at ``t_k`` (as in the single-trial loop)."""
+def _plan_period(lanes: list[_Lane], live: list[int], planners, design: Design, k: int,
+                 t_k: float, i0: int, m: int, flow: PlanningFlow, T_r, p_r, X0: np.ndarray,
+                 RE: np.ndarray | None, clock) -> None:
+    """The resets and planner calls of the live trials at ``t_k``, as in the single-trial loop.
+
+    Per trial: the left limit, the reset, the planner call and its events, in the
+    single-trial loop's order. Over all trials at once: whether each ``x+`` is in
+    X_c and X_d and each ``v`` in V (:func:`~mrverify.loop.hybrid._clearly_inside`; a
+    trial near or beyond a facet gets the single-trial check and its events), and the
+    ``x_bar`` samples (:meth:`PlanningFlow.sequences`, the same floats per trial
+    whatever the batch).
+    """
     n, d = design.n, design.d
-    xbar_minus = np.full(n, np.nan) if ln.seq is None else ln.seq[m].copy()
-    if k > 0 and e_reset is not None and np.isfinite(e_reset).all():
-        x_minus = xbar_minus + np.asarray(e_reset, dtype=float)
-    else:
-        x_minus = np.array(ln.x)
-    x_plus = x_minus if k == 0 else T_r @ x_minus + p_r
-    x_plan = np.array(x0, dtype=float) if k == 0 else x_plus
-    if ln.noise is not None:                 # the planner measures x + n (the sample at t_k)
-        x_plan = x_plan + ln.noise[0]
-    hybrid._check_reset(design, t_k, x_plus, ln.events)
-    tic = clock()
-    res = planner.plan(x_plan.copy(), t_k)
-    call_time = clock() - tic
-    v = np.asarray(res.v, dtype=float).reshape(-1)
-    xbar_plus = np.asarray(res.xbar, dtype=float).reshape(-1)
-    if v.shape != (d,) or xbar_plus.shape != (n,):
-        raise ValueError(f"planner returned v of shape {v.shape} (expected ({d},)) and xbar of "
-                         f"shape {xbar_plus.shape} (expected ({n},)) at t = {t_k}")
-    ln.plans.append(dict(t=t_k, index=i0, status=str(res.status), ok=bool(res.ok),
-                         solve_time=float(res.solve_time), wall_time=float(res.wall_time),
-                         call_time=call_time, note=str(res.note), x_minus=x_minus,
-                         xbar_minus=xbar_minus, x_plus=x_plus, xbar_plus=xbar_plus, v=v))
-    hybrid._check_plan(design, t_k, res, v, x_plus, ln.events)
-    if not (np.isfinite(v).all() and np.isfinite(xbar_plus).all()):
-        ln.stop = f"planner returned a non-finite v or xbar at t = {t_k:g}"
-        ln.events.append(Event(t_k, "nonfinite_state", ln.stop, x_plus))
-        ln.i1, ln.xbar_end = i0, (ln.x if ln.seq is None else tuple(ln.seq[m].tolist()))
+    x_minus, xbar_minus, x_plus = [], [], []
+    for b in live:
+        ln = lanes[b]
+        xbm = np.full(n, np.nan) if ln.seq is None else ln.seq[m].copy()
+        e_reset = None if RE is None or k >= RE.shape[1] else RE[b, k]
+        if k > 0 and e_reset is not None and np.isfinite(e_reset).all():
+            xm = xbm + np.asarray(e_reset, dtype=float)
+        else:
+            xm = np.array(ln.x)
+        x_minus.append(xm)
+        xbar_minus.append(xbm)
+        x_plus.append(xm if k == 0 else T_r @ xm + p_r)
+    XP = np.array(x_plus).reshape(len(live), n)
+    suspect = ~(hybrid._clearly_inside(design.X_c, XP) & hybrid._clearly_inside(design.X_d, XP))
+    planned: list[tuple[_Lane, np.ndarray, np.ndarray, np.ndarray]] = []
+    for r, b in enumerate(live):
+        ln, xp = lanes[b], x_plus[r]
+        if suspect[r]:
+            hybrid._check_reset(design, t_k, xp, ln.events)
+        x_plan = np.array(X0[b], dtype=float) if k == 0 else xp
+        if ln.noise is not None:             # the planner measures x + n (the sample at t_k)
+            x_plan = x_plan + ln.noise[0]
+        tic = clock()
+        res = planners[b].plan(x_plan.copy(), t_k)
+        call_time = clock() - tic
+        v = np.asarray(res.v, dtype=float).reshape(-1)
+        xbar_plus = np.asarray(res.xbar, dtype=float).reshape(-1)
+        if v.shape != (d,) or xbar_plus.shape != (n,):
+            raise ValueError(f"planner returned v of shape {v.shape} (expected ({d},)) and xbar "
+                             f"of shape {xbar_plus.shape} (expected ({n},)) at t = {t_k}")
+        ln.plans.append(dict(t=t_k, index=i0, status=str(res.status), ok=bool(res.ok),
+                             solve_time=float(res.solve_time), wall_time=float(res.wall_time),
+                             call_time=call_time, note=str(res.note), x_minus=x_minus[r],
+                             xbar_minus=xbar_minus[r], x_plus=xp, xbar_plus=xbar_plus, v=v))
+        hybrid._check_status(t_k, res, xp, ln.events)
+        if not (np.isfinite(v).all() and np.isfinite(xbar_plus).all()):
+            ln.stop = f"planner returned a non-finite v or xbar at t = {t_k:g}"
+            ln.events.append(Event(t_k, "nonfinite_state", ln.stop, xp))
+            ln.i1, ln.xbar_end = i0, (ln.x if ln.seq is None else tuple(ln.seq[m].tolist()))
+            continue
+        planned.append((ln, xp, xbar_plus, v))
+    if not planned:
         return
-    ln.seq, ln.v = flow.sequence(xbar_plus, v), v
-    ln.x = tuple(x_plus.tolist())
+    VS = np.array([v for _, _, _, v in planned]).reshape(len(planned), d)
+    clear = hybrid._clearly_inside(design.V, VS)
+    SEQ = flow.sequences(np.array([xb for _, _, xb, _ in planned]).reshape(len(planned), n), VS)
+    for r, (ln, xp, _, v) in enumerate(planned):
+        if not clear[r]:
+            hybrid._check_v(design, t_k, v, xp, ln.events)
+        ln.seq, ln.v = SEQ[r], v
+        ln.x = tuple(xp.tolist())
 
 
 def _flow_kernel(lanes: list[_Lane], live: list[int], i0: int, i1: int, dt: float, kern,

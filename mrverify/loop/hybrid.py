@@ -311,13 +311,42 @@ def _check_reset(design: Design, t: float, x_plus: np.ndarray, events: list[Even
 
 def _check_plan(design: Design, t: float, res, v: np.ndarray, x_plus: np.ndarray,
                 events: list[Event]) -> None:
+    _check_status(t, res, x_plus, events)
+    _check_v(design, t, v, x_plus, events)
+
+
+def _check_status(t: float, res, x_plus: np.ndarray, events: list[Event]) -> None:
     if str(res.status).startswith("fallback"):
         events.append(Event(t, "planner_fallback", f"{res.status}: {res.note}", x_plus))
     elif not res.ok:
         events.append(Event(t, "planner_failure", f"{res.status}: {res.note}", x_plus))
+
+
+def _check_v(design: Design, t: float, v: np.ndarray, x_plus: np.ndarray,
+             events: list[Event]) -> None:
     outside = _outside(design.V, design.inputs, v) if np.isfinite(v).all() else None
     if outside:
         events.append(Event(t, "v_outside_V", f"v = {v.tolist()} outside V {outside}", x_plus))
+
+
+def _clearly_inside(H, points: np.ndarray) -> np.ndarray:
+    """Per row of ``points`` (L, n): True where :func:`_outside` is certainly None.
+
+    The margins of all points in one product, with a band of ``1e-12`` times their size
+    (far above the difference rounding can make between this product and the one
+    :func:`_outside` computes per point), so that only points near or beyond a facet, or
+    not finite, need :func:`_outside` itself: its answers, hence the events, are unchanged.
+    """
+    P = np.asarray(points, dtype=float)
+    if H.is_universe:
+        return np.ones(P.shape[0], dtype=bool)
+    _, At, b, norms, nA, limit = _rows(H)
+    size = nA * np.abs(P).max(axis=1, initial=0.0)
+    ok = size < limit                    # finite, no overflow (as in _outside)
+    with np.errstate(all="ignore"):
+        margins = (b - P @ At) / norms
+        band = 1e-12 * (1.0 + float(np.abs(b).max()) + size) / float(norms.min())
+        return ok & (margins.min(axis=1, initial=math.inf) >= -1e-9 + band)
 
 
 def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_end, xbar_end,

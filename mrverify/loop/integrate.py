@@ -247,4 +247,29 @@ class PlanningFlow:
 
     def sequence(self, xbar0: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``x_bar`` at samples 0..steps from ``xbar0`` with ``v`` held, shape (steps + 1, n)."""
-        return self._powers @ np.asarray(xbar0, dtype=float) + self._inputs @ np.asarray(v, dtype=float)
+        n, d = self._inputs.shape[1:]
+        return self.sequences(np.asarray(xbar0, dtype=float).reshape(1, n),
+                              np.asarray(v, dtype=float).reshape(1, d))[0]
+
+    def sequences(self, xbar0: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """:meth:`sequence` of L starts at once: ``xbar0`` (L, n), ``v`` (L, d) -> (L, steps + 1, n).
+
+        Summed term by term in a fixed order (elementwise, no matrix product), so that each
+        row is the same floats whatever L: a trial's plan does not depend on its batch.
+
+        Examples
+        --------
+        >>> flow = PlanningFlow(np.zeros((1, 1)), np.ones((1, 1)), 0.1, 2)
+        >>> flow.sequences(np.zeros((2, 1)), np.array([[1.0], [2.0]]))[:, :, 0].round(3).tolist()
+        [[0.0, 0.1, 0.2], [0.0, 0.2, 0.4]]
+        """
+        P, Q = self._powers, self._inputs
+        n, d = Q.shape[1:]
+        X = np.asarray(xbar0, dtype=float)
+        V = np.asarray(v, dtype=float)
+        out = P[None, :, :, 0] * X[:, None, None, 0]
+        for j in range(1, n):
+            out = out + P[None, :, :, j] * X[:, None, None, j]
+        for j in range(d):
+            out = out + Q[None, :, :, j] * V[:, None, None, j]
+        return out
