@@ -40,7 +40,7 @@ import numpy as np
 from mrverify.design.schema import Design
 from mrverify.design.uncertainty import uncertainty_of
 from mrverify.errors import UnsupportedDesign
-from mrverify.loop.barriers import h_e_function, h_x_function, halfspace_margins
+from mrverify.loop.barriers import point_functions
 
 __all__ = ["AttackSpace", "TrialInput"]
 
@@ -141,13 +141,15 @@ class AttackSpace:
 
     Notes
     -----
-    With ``quick``, the bisection of a start runs on it, and only the last start it
-    refused (the nearest to the centre) is asked of ``feasible``; where that refuses it
-    too, the result is the bisection on ``feasible`` alone: the starts from which the
-    FTOCP is feasible form a convex set containing the centre, so along the segment they
-    are an interval from the centre, and every start ``quick`` refused beyond the nearest
-    infeasible one is infeasible as well. Where ``feasible`` accepts it, the bisection is
-    run again on ``feasible``. (Taken on trust: that ``feasible``'s answers are those of
+    With ``quick``, a start ``quick`` accepts is taken as it is; otherwise the
+    bisection runs on ``quick``, and only the last start it refused (the nearest to
+    the centre) is asked of ``feasible``; where that refuses it too, the result is the
+    bisection on ``feasible`` alone: the starts from which the FTOCP is feasible form a
+    convex set containing the centre, so along the segment they are an interval from
+    the centre, and every start ``quick`` refused beyond the nearest infeasible one is
+    infeasible as well. Where ``feasible`` accepts it (or ``quick`` refused no
+    midpoint), the start itself is asked of ``feasible`` and, if refused, the bisection
+    is run again on ``feasible`` (where a midpoint was refused). (Taken on trust: that ``feasible``'s answers are those of
     the exact problem at starts farther out than one it refused.)
     """
 
@@ -155,7 +157,10 @@ class AttackSpace:
                  box: tuple | None = None, quick=None) -> None:
         self.design, self.n = design, design.n
         self._feasible, self._quick = feasible, quick
-        self._h_e, self._h_x = h_e_function(design), h_x_function(design)
+        self._h_e, self._h_x = point_functions(design)
+        X_d = design.X_d
+        self._X_d = None if X_d.is_universe else (np.asarray(X_d.A, dtype=float),
+                                                  np.asarray(X_d.b, dtype=float))
         lo = np.array(design.domain_lower, dtype=float)
         hi = np.array(design.domain_upper, dtype=float)
         X_d = design.X_d
@@ -223,14 +228,22 @@ class AttackSpace:
 
     def _initial_state(self, theta: np.ndarray) -> np.ndarray:
         raw = self.lo + theta * (self.hi - self.lo)
-        if self._admissible(raw):
+        if self._quick is None:
+            if self._admissible(raw):
+                return raw
+            good, _ = self._bisect(raw, self._feasible)
+            return self.centre + good * (raw - self.centre)
+        if self._in_X_d_S_x(raw) and self._quick(raw):
             return raw
-        if self._quick is not None:
-            good, unsure = self._bisect(raw, self._quick)
-            # the last start the quick test refused is the nearest to the centre: where the
-            # full test refuses it too, so would it every farther one (see the class notes)
-            if unsure is None or not self._feasible(unsure):
-                return self.centre + good * (raw - self.centre)
+        good, unsure = self._bisect(raw, self._quick)
+        # the last start the quick test refused is the nearest to the centre: where the full
+        # test refuses it too, so would it every farther one (see the class notes)
+        if unsure is not None and not self._feasible(unsure):
+            return self.centre + good * (raw - self.centre)
+        if self._admissible(raw):          # the quick test refused a start the full one takes
+            return raw
+        if unsure is None:
+            return self.centre + good * (raw - self.centre)
         good, _ = self._bisect(raw, self._feasible)
         return self.centre + good * (raw - self.centre)
 
@@ -250,17 +263,20 @@ class AttackSpace:
         return good, refused
 
     def _in_X_d_S_x(self, x: np.ndarray) -> bool:
-        m = halfspace_margins(self.design.X_d, x[None, :])
-        return bool(np.all(np.isfinite(x)) and not (m.size and m.min() < 0.0)
-                    and (self._h_x is None or self._h_x(x[None, :])[0] >= 0.0))
+        if not np.isfinite(x).all():
+            return False
+        if self._X_d is not None:
+            A, b = self._X_d
+            if not (b - A @ x).min() >= 0.0:
+                return False
+        return self._h_x is None or self._h_x(x) >= 0.0
 
     def _error(self, theta: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
         """A point of S_e (and, with ``base``, with ``base + e`` in X_d ∩ S_x)."""
         raw = (2.0 * theta - 1.0) * self.halfwidths
 
         def ok(e: np.ndarray) -> bool:
-            return bool(self._h_e(e[None, :])[0] >= 0.0) and (base is None
-                                                              or self._in_X_d_S_x(base + e))
+            return self._h_e(e) >= 0.0 and (base is None or self._in_X_d_S_x(base + e))
 
         if ok(raw):
             return raw

@@ -11,15 +11,22 @@ import sympy
 from mrverify.design.schema import Design, HalfSpaces
 from mrverify.design.symbolic import make_symbols
 
-__all__ = ["constraint_labels", "h_e_function", "h_x_function", "halfspace_margins"]
+__all__ = ["constraint_labels", "h_e_function", "h_x_function", "halfspace_margins",
+           "point_functions"]
 
 ArrayFn = Callable[[np.ndarray], np.ndarray]
 
 
 @functools.lru_cache(maxsize=64)
+def _lambdified(expr: sympy.Expr, syms: tuple[sympy.Symbol, ...]) -> Callable:
+    """``expr`` as a numpy function of ``syms``, compiled once per (expression, symbols)."""
+    return sympy.lambdify(list(syms), expr, modules="numpy", cse=True)
+
+
+@functools.lru_cache(maxsize=64)
 def _vectorise(expr: sympy.Expr, syms: tuple[sympy.Symbol, ...]) -> ArrayFn:
     """Compiled once per (expression, symbols)."""
-    fn = sympy.lambdify(list(syms), expr, modules="numpy", cse=True)
+    fn = _lambdified(expr, syms)
 
     def evaluate(points: np.ndarray) -> np.ndarray:
         P = np.atleast_2d(np.asarray(points, dtype=float))
@@ -54,6 +61,33 @@ def h_x_function(design: Design) -> ArrayFn | None:
     if design.h_x is None:
         return None
     return _vectorise(design.h_x, make_symbols(design.states))
+
+
+def point_functions(design: Design) -> tuple[Callable[[np.ndarray], float],
+                                             Callable[[np.ndarray], float] | None]:
+    """``(h_e, h_x)`` at one point: ``x (n,) -> float`` (``h_x`` None when the design has none).
+
+    The same compiled expressions as :func:`h_e_function` and :func:`h_x_function`, called
+    on the point's entries without the array handling (for loops over single points, such
+    as a bisection); values of non-finite points are not defined.
+
+    Examples
+    --------
+    >>> from mrverify.design import load_embedded
+    >>> h_e, h_x = point_functions(load_embedded())
+    >>> h_e(np.zeros(4)), h_x
+    (1.0, None)
+    """
+    fe = _lambdified(design.S_e.h_e, make_symbols([f"e_{s}" for s in design.states]))
+    fx = None if design.h_x is None else _lambdified(design.h_x, make_symbols(design.states))
+
+    def h_e(e: np.ndarray) -> float:
+        return float(fe(*e))
+
+    def h_x(x: np.ndarray) -> float:
+        return float(fx(*x))
+
+    return h_e, (None if fx is None else h_x)
 
 
 def halfspace_margins(H: HalfSpaces, points: np.ndarray) -> np.ndarray:
