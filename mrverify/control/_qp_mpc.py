@@ -248,9 +248,6 @@ class ClarabelMpcQp:
             setattr(self._settings, key, value)
         self._solver = self._new_solver()
         self.updates_in_place = bool(self._solver.is_data_update_allowed())
-        #: Clarabel's certificate ``y`` (``A' y = 0``, ``b' y < 0``, one entry per row of
-        #: ``A``) of the last solve when its status was ``PrimalInfeasible``, else None
-        self.certificate: np.ndarray | None = None
 
     def _new_solver(self) -> clarabel.DefaultSolver:
         return clarabel.DefaultSolver(self._P, self._q, self._A, self._b, self._cones,
@@ -275,7 +272,6 @@ class ClarabelMpcQp:
         # measured here: Clarabel's own solve_time also counts work outside this call
         elapsed = time.perf_counter() - start
         status = str(sol.status)
-        self.certificate = np.array(sol.z) if status == "PrimalInfeasible" else None
         if not SolverStatus.parse(status).ok:
             return QpSolution(status, False, None, None, float("nan"), elapsed)
         z = np.asarray(sol.x)

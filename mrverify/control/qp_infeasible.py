@@ -1,28 +1,27 @@
-"""Infeasibility of the condensed FTOCP decided without a solve, from a certificate.
+"""Infeasibility of the condensed FTOCP proved by a Farkas certificate, checked here.
 
 The condensed QP of :mod:`mrverify.control.qp_dense` has the rows
 ``G V <= b_in - E x`` (all inequality rows of the sparse QP, unscaled). By
 Farkas' lemma it is infeasible at ``x`` when some ``y >= 0`` has ``G' y = 0``
-and ``y' (b_in - E x) < 0``. ``G' y = 0`` does not depend on ``x``, so a
-certificate Clarabel returned for one start proves every start ``x`` where
-``y' (b_in - E x)`` is negative, which costs a dot product instead of a solve.
+and ``y' (b_in - E x) < 0``.
 
-Clarabel's certificate meets ``G' y = r`` with a small ``r`` only, so the
-test is the one that holds despite ``r``: for any feasible ``V``,
-``0 <= y' (b_in - E x - G V) = y' (b_in - E x) - r' V`` and ``|V_i| <= w_i``
-(the bounds :func:`input_bounds` computes once, by linear programs over the
-polytope of all ``(V, x)`` that meet the rows, padded), so
+Where the certificate comes from does not matter to the proof;
+:class:`~mrverify.control.qp_dense.DenseMpcQp` takes the multipliers of the
+least-violation problem ``min 0.5 s^2 + 0.5 eps |V|^2`` s.t. ``G V - s <= bu``
+(always feasible; DAQP solves it in microseconds), which meet ``G' y =
+-eps V`` and ``y' bu = -s^2 - eps |V|^2``: a certificate up to a small
+``r = G' y``. The test (:meth:`FarkasTest.margin`) is the one that holds
+despite ``r``: for any feasible ``V``, ``0 <= y' (b_in - E x - G V) = y'
+(b_in - E x) - r' V`` and ``|V_i| <= w_i`` (the bounds :func:`input_bounds`
+computes once, by linear programs over the polytope of all ``(V, x)`` that
+meet the rows, padded), so
 
     y' (b_in - E x) + |r|' w < -MARGIN * (|y|' |b_in| + (|E|' y)' |x| + |r|' w)
 
 proves the start infeasible. :data:`MARGIN` (1e-6, relative) is far above the
 rounding of these sums (about 1e-16 times the scale per term) and above
 Clarabel's feasibility tolerance (1e-8), so a start proved infeasible here is
-one Clarabel would not call solved either.
-
-A planner keeps the certificates of its own infeasible solves since its last
-``reset()`` (:class:`CertificatePool`), so that a trial's answers depend on
-that trial alone.
+one Clarabel would not call solved either. The answer depends on ``x`` alone.
 """
 
 from __future__ import annotations
@@ -31,14 +30,12 @@ import logging
 
 import numpy as np
 
-__all__ = ["MARGIN", "CertificatePool", "input_bounds"]
+__all__ = ["MARGIN", "FarkasTest", "input_bounds"]
 
 logger = logging.getLogger(__name__)
 
 #: Relative margin by which a certificate must prove a start infeasible.
 MARGIN = 1e-6
-#: Most certificates a pool keeps (the oldest go first).
-CAPACITY = 16
 
 _BOUNDS: dict[bytes, np.ndarray | None] = {}
 
@@ -48,8 +45,8 @@ def input_bounds(G: np.ndarray, E: np.ndarray, b_in: np.ndarray) -> np.ndarray |
 
     Each bound is the optimum of a linear program (scipy's HiGHS), padded by 0.1 %
     and 1e-3 so that the LP's tolerances cannot make it too small. None when a
-    program is unbounded or not solved to optimality (no certificate is then reused).
-    Computed once per distinct ``(G, E, b_in)`` in a process.
+    program is unbounded or not solved to optimality (no certificate is then
+    accepted). Computed once per distinct ``(G, E, b_in)`` in a process.
 
     Examples
     --------
@@ -73,7 +70,7 @@ def input_bounds(G: np.ndarray, E: np.ndarray, b_in: np.ndarray) -> np.ndarray |
             c[i] = -sign
             lp = linprog(c, A_ub=J, b_ub=b_in, bounds=[(None, None)] * (nV + n), method="highs")
             if lp.status != 0:
-                logger.info("no input bounds for reusing infeasibility certificates: the LP "
+                logger.info("no input bounds for checking infeasibility certificates: the LP "
                             "for V[%d] ended with status %d (%s)", i, lp.status, lp.message)
                 result = None
                 break
@@ -86,8 +83,8 @@ def input_bounds(G: np.ndarray, E: np.ndarray, b_in: np.ndarray) -> np.ndarray |
     return result
 
 
-class CertificatePool:
-    """Certificates of infeasibility of one planner's QP (module docstring).
+class FarkasTest:
+    """Whether ``y`` proves the condensed rows infeasible at ``x`` (module docstring).
 
     Parameters
     ----------
@@ -96,53 +93,38 @@ class CertificatePool:
     E : ndarray, shape (m, n)
     b_in : ndarray, shape (m,)
     bounds : ndarray, shape (nV,) or None
-        :func:`input_bounds`; None disables the pool (nothing is ever proved).
+        :func:`input_bounds`; None: nothing is ever proved.
     """
 
     def __init__(self, G: np.ndarray, E: np.ndarray, b_in: np.ndarray,
                  bounds: np.ndarray | None) -> None:
-        self._G, self._E, self._b = G, E, np.asarray(b_in, dtype=float)
-        self._absb, self._absE = np.abs(self._b), np.abs(E)
+        self._Gt, self._Et = np.ascontiguousarray(G.T), np.ascontiguousarray(E.T)
+        self._b = np.asarray(b_in, dtype=float)
+        self._absb, self._absEt = np.abs(self._b), np.abs(self._Et)
         self._w = bounds
-        self.clear()
 
-    def clear(self) -> None:
-        """Forget every certificate."""
-        self._rows: list[tuple[float, np.ndarray, float, float, np.ndarray]] = []
-        self._stack: tuple | None = None
+    def margin(self, y: np.ndarray, x: np.ndarray) -> float | None:
+        """The relative margin by which ``y`` (clipped to >= 0) proves ``x`` infeasible, or None.
 
-    def __len__(self) -> int:
-        return len(self._rows)
-
-    def add(self, y_in: np.ndarray) -> None:
-        """Keep ``y_in`` (the inequality part of a Clarabel certificate; clipped to >= 0)."""
+        Examples
+        --------
+        >>> G, E, b = np.array([[1.0], [-1.0]]), np.array([[0.0], [-1.0]]), np.array([1.0, -3.0])
+        >>> test = FarkasTest(G, E, b, np.array([1.0]))      # V <= 1 and V >= 3 - x
+        >>> round(test.margin(np.array([1.0, 1.0]), np.array([0.0])), 3)   # (1 - 3) / (1 + 3)
+        0.5
+        >>> test.margin(np.array([1.0, 1.0]), np.array([2.5])) is None      # feasible there
+        True
+        """
         if self._w is None:
-            return
-        y = np.maximum(np.asarray(y_in, dtype=float).reshape(-1), 0.0)
-        if y.shape != self._b.shape or not np.all(np.isfinite(y)) or not y.any():
-            return
-        slack = float(np.abs(self._G.T @ y) @ self._w)
-        if not np.isfinite(slack):
-            return
-        self._rows.append((float(y @ self._b), self._E.T @ y, slack, float(y @ self._absb),
-                           self._absE.T @ y))
-        del self._rows[:-CAPACITY]
-        self._stack = None
-
-    def proves(self, x: np.ndarray) -> float | None:
-        """The relative margin by which a kept certificate proves ``x`` infeasible, or None."""
-        if not self._rows:
             return None
-        if self._stack is None:
-            c0, c, slack, sb, sE = zip(*self._rows, strict=True)
-            self._stack = (np.array(c0), np.array(c), np.array(slack), np.array(sb),
-                           np.array(sE))
-        c0, c, slack, sb, sE = self._stack
-        value = c0 - c @ x + slack
-        scale = sb + sE @ np.abs(x) + slack
-        rel = value / scale
-        best = int(np.argmin(rel))
-        # written so that NaN proves nothing
-        if rel[best] < -MARGIN and scale[best] > 0.0:
-            return float(-rel[best])
+        y = np.maximum(np.asarray(y, dtype=float).reshape(-1), 0.0)
+        x = np.asarray(x, dtype=float).reshape(-1)
+        if y.shape != self._b.shape or x.shape != (self._Et.shape[0],):
+            return None
+        slack = np.abs(self._Gt @ y) @ self._w
+        value = y @ self._b - (self._Et @ y) @ x + slack
+        scale = y @ self._absb + (self._absEt @ y) @ np.abs(x) + slack
+        # written so that NaN (and a zero y) proves nothing
+        if value < -MARGIN * scale and scale > 0.0:
+            return float(-value / scale)
         return None

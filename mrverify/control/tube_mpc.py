@@ -177,6 +177,12 @@ class TubeMpc:
             return self._qp.solve(self._state(x), warm=False, fallback=fallback)
         return self._qp.solve(self._state(x))
 
+    def refutes(self, x: Any) -> bool:
+        """Whether the FTOCP from ``x`` is proved infeasible by a certificate checked here
+        (DAQP planners: :meth:`~mrverify.control.qp_dense.DenseMpcQp.refutes`; others never
+        prove it this way). False proves nothing."""
+        return self.solver == "daqp" and self._qp.refutes(self._state(x))
+
     def plan(self, x: Any, t: float) -> PlanResult:
         """Plan from the reset state ``x`` at time ``t``: ``v = v*_0 + K x*_0``."""
         start = time.perf_counter()

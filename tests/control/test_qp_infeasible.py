@@ -1,8 +1,8 @@
-"""Infeasibility proved by a kept Clarabel certificate: only where Clarabel agrees.
+"""Infeasibility proved by a Farkas certificate: only where Clarabel agrees.
 
 The agreement on random starts of every design is in ``test_qp_dense``
-(``certified`` there); here: what the pool keeps and forgets, that a certificate
-which is not one proves nothing, and the input bounds it rests on.
+(``certified`` there); here: that a certificate which is not one proves
+nothing, the input bounds the test rests on, and the planner's use of it.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import pytest
 from mrverify.control import qp_infeasible
 from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights
 from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.qp_dense import DenseMpcQp
-from mrverify.control.qp_infeasible import CertificatePool, input_bounds
+from mrverify.control.qp_infeasible import FarkasTest, input_bounds
 from mrverify.design import load_design
 from mrverify.tube.sets_for_design import compute_sets
 
 pytest.importorskip("daqp")
+from mrverify.control.qp_dense import DenseMpcQp  # noqa: E402
 
 EX2 = Path(__file__).resolve().parents[2] / "examples" / "segway" / "published-code" / "example2.toml"
 
@@ -33,68 +33,53 @@ def ex2():
     return d, s, w
 
 
-def _infeasible_pair(sets, weights, seed=5):
-    """Two starts DAQP calls infeasible (exit flag -1) and Clarabel proves infeasible."""
-    clar = ClarabelMpcQp(sets, weights)
-    dense = DenseMpcQp(sets, weights)
+def _starts(sets, seed=5, count=300):
     rng = np.random.default_rng(seed)
-    found = []
-    while len(found) < 2:
-        x = rng.uniform(-1.0, 1.0, sets.n) * np.array([3.0, 3.0, 0.8, 3.0])
-        sol = dense.solve(x, warm=False)
-        if sol.note.startswith("daqp exit flag -1") and not clar.solve(x).ok:
-            found.append(x)
-    return found
+    return rng.uniform(-1.0, 1.0, (count, sets.n)) * np.array([3.0, 3.0, 0.8, 3.0])
 
 
-def test_a_kept_certificate_proves_the_next_start_and_cold_forgets_it(ex2):
+def test_the_planner_proves_what_clarabel_calls_infeasible_and_nothing_else(ex2):
     _, sets, weights = ex2
-    x1, x2 = _infeasible_pair(sets, weights)
-    dense = DenseMpcQp(sets, weights)
-    first = dense.solve(x1)
-    assert first.solver == "clarabel" and first.status == "PrimalInfeasible"
-    assert len(dense.pool) == 1
-    second = dense.solve(x1)                        # the same start: proved by its own certificate
-    assert second.solver == "certificate" and second.status == "PrimalInfeasible"
-    assert not second.ok and second.v is None
-    margin = dense.pool.proves(x1)
-    assert margin is not None and margin > qp_infeasible.MARGIN
-    dense.cold()
-    assert len(dense.pool) == 0 and dense.pool.proves(x1) is None
-    assert dense.solve(x1).solver == "clarabel"     # asked again after cold()
-    del x2
+    clar, dense = ClarabelMpcQp(sets, weights), DenseMpcQp(sets, weights)
+    proved = flagged = 0
+    for x in _starts(sets):
+        ours, theirs = dense.solve(x), clar.solve(x)
+        if ours.solver == "certificate":
+            assert not theirs.ok and ours.status == "PrimalInfeasible" and ours.v is None
+            proved += ours.note.startswith("daqp exit flag -1 (infeasible); proved by a Farkas")
+        flagged += ours.note.startswith("daqp exit flag -1")
+    # DAQP's infeasible starts are (nearly) all proved without Clarabel
+    assert flagged >= 20 and proved >= 0.9 * flagged, (proved, flagged)
 
 
-def test_cold_solves_neither_use_nor_keep_certificates(ex2):
+def test_without_fallback_no_proof_is_sought(ex2):
     _, sets, weights = ex2
-    x1, _ = _infeasible_pair(sets, weights)
     dense = DenseMpcQp(sets, weights)
-    for _ in range(2):
-        assert dense.solve(x1, warm=False).solver == "clarabel"
-    assert len(dense.pool) == 0
+    for x in _starts(sets, count=60):
+        sol = dense.solve(x, fallback=False)
+        assert sol.solver == "daqp" or sol.solver == "certificate" and \
+            sol.note.startswith("a constraint on x_0 alone"), sol.note
 
 
 def test_a_feasible_start_is_never_proved_infeasible(ex2):
     design, sets, weights = ex2
-    x1, x2 = _infeasible_pair(sets, weights)
     dense = DenseMpcQp(sets, weights)
-    dense.solve(x1)
-    dense.solve(x2)
+    G, E, b = dense._rows_in
     x = np.array(design.initial_state, dtype=float)
     assert ClarabelMpcQp(sets, weights).solve(x).ok
-    assert dense.pool.proves(x) is None
-    assert dense.solve(x).solver == "daqp"
-
-
-def _pool(G, E, b, w):
-    return CertificatePool(np.asarray(G, float), np.asarray(E, float), np.asarray(b, float),
-                           None if w is None else np.asarray(w, float))
+    bu = (dense._FE @ x + dense._fb0)[dense._nV:]
+    assert dense.infeasibility_margin(x, bu) is None
+    # nor by any nonnegative y at all: random ones
+    test = FarkasTest(G, E, b, input_bounds(G, E, b))
+    rng = np.random.default_rng(0)
+    assert all(test.margin(rng.exponential(size=len(b)) * (rng.random(len(b)) < p), x) is None
+               for p in (0.01, 0.1, 1.0) for _ in range(50))
 
 
 # rows: V <= 1, -V <= 1, V - x <= -3 and x <= 10: feasible iff 2 <= x <= 10
-_G = [[1.0], [-1.0], [1.0], [0.0]]
-_E = [[0.0], [0.0], [-1.0], [1.0]]
-_B = [1.0, 1.0, -3.0, 10.0]
+_G = np.array([[1.0], [-1.0], [1.0], [0.0]])
+_E = np.array([[0.0], [0.0], [-1.0], [1.0]])
+_B = np.array([1.0, 1.0, -3.0, 10.0])
 
 
 @pytest.mark.parametrize("label, y, x, proved", [
@@ -110,17 +95,23 @@ _B = [1.0, 1.0, -3.0, 10.0]
     ("all zero", [0, 0, 0, 0], [0.0], False),
     ("NaN", [np.nan, 1, 1, 0], [0.0], False),
     ("wrong length", [1, 1], [0.0], False),
+    ("x of the wrong length", [0, 1, 1, 0], [0.0, 0.0], False),
 ])
 def test_what_a_certificate_proves(label, y, x, proved):
-    pool = _pool(_G, _E, _B, [1.0])
-    pool.add(np.array(y, dtype=float))
-    assert (pool.proves(np.array(x)) is not None) is proved, label
+    test = FarkasTest(_G, _E, _B, np.array([1.0]))
+    assert (test.margin(np.array(y, dtype=float), np.array(x)) is not None) is proved, label
 
 
-def test_without_input_bounds_nothing_is_kept():
-    pool = _pool(_G, _E, _B, None)
-    pool.add(np.array([0.0, 1.0, 1.0, 0.0]))
-    assert len(pool) == 0 and pool.proves(np.zeros(1)) is None
+def test_without_input_bounds_nothing_is_proved():
+    assert FarkasTest(_G, _E, _B, None).margin(np.array([0.0, 1.0, 1.0, 0.0]), np.zeros(1)) is None
+
+
+def test_the_margin_is_relative_and_above_rounding():
+    test = FarkasTest(_G, _E, _B, np.array([1.0]))
+    y = np.array([0.0, 1.0, 1.0, 0.0])
+    # value x - 2 over the scale 1 + 3 + |x| (about 6): just beyond MARGIN proves, within not
+    for x, proved in ((2.0 - 7 * qp_infeasible.MARGIN, True), (2.0 - 5 * qp_infeasible.MARGIN, False)):
+        assert (test.margin(y, np.array([x])) is not None) is proved, x
 
 
 def test_input_bounds():
@@ -128,23 +119,14 @@ def test_input_bounds():
     np.testing.assert_allclose(input_bounds(np.array([[1.0], [-1.0]]), np.zeros((2, 1)),
                                             np.array([2.0, 2.0])), [2.0 * 1.001 + 1e-3])
     assert input_bounds(np.array([[1.0]]), np.array([[-1.0]]), np.array([0.0])) is None
-    # the Segway's condensed rows bound every input (the LP bound is above every input
-    # of a solved plan)
-    design = load_design(EX2)
-    s = MpcSets.coerce(compute_sets(design))
-    w = MpcWeights.checked(design.Q, design.R, design.Q_F, design.goal, n=s.n, d=s.d,
-                           convention=design.cost_convention)
-    dense = DenseMpcQp(s, w)
-    G, E, b = dense._pool_rows
-    bounds = input_bounds(G, E, b)
-    assert bounds is not None and bounds.shape == (G.shape[1],)
-    sol = dense.solve(np.array(design.initial_state, dtype=float), warm=False)
-    assert sol.ok and np.all(np.abs(sol.v.ravel()) <= bounds)
 
 
-def test_the_pool_keeps_the_newest(monkeypatch):
-    monkeypatch.setattr(qp_infeasible, "CAPACITY", 2)
-    pool = _pool(_G, _E, _B, [1.0])
-    for scale in (1.0, 2.0, 3.0):
-        pool.add(scale * np.array([0.0, 1.0, 1.0, 0.0]))
-    assert len(pool) == 2
+def test_the_segway_bounds_hold_every_solved_plan(ex2):
+    design, sets, weights = ex2
+    dense = DenseMpcQp(sets, weights)
+    bounds = input_bounds(*dense._rows_in)
+    assert bounds is not None and bounds.shape == (dense.size[0],)
+    solved = [dense.solve(x, warm=False) for x in _starts(sets, seed=9, count=80)]
+    solved = [s for s in solved if s.ok]
+    assert len(solved) >= 10
+    assert all(np.all(np.abs(s.v.ravel()) <= bounds) for s in solved)
