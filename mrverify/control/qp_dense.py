@@ -19,7 +19,7 @@ for small dense QPs) is set up once; a solve passes the two vectors.
 
 Rows of ``G`` that are zero (the state rows at ``k = 0``, which involve
 ``x_0 = x`` only; in practice below ``1e-12`` of the largest row) are not given
-to DAQP: a start that violates one goes to Clarabel at once, and the recheck
+to DAQP: a start that violates one is infeasible (below), and the recheck
 below covers them all. The other rows are scaled to unit norm so that DAQP's
 absolute tolerances mean the same for every row.
 
@@ -49,11 +49,12 @@ here (status ``PrimalInfeasible``, ``solver`` ``"certificate"``):
 
 * a row on ``x_0`` alone violated by more than
   :data:`~mrverify.control.qp_infeasible.MARGIN` (scaled): no solve at all;
-* DAQP's exit flag is infeasible and a certificate of an earlier infeasible
-  Clarabel solve of this QP proves the start infeasible
-  (:mod:`mrverify.control.qp_infeasible`). Only warm solves (a planner's
-  ``plan``) use and keep certificates, and :meth:`DenseMpcQp.cold` forgets them,
-  so a trial's answers depend on the trial alone.
+* DAQP's exit flag is infeasible and a Farkas certificate, the multipliers of
+  the least-violation problem solved by DAQP, proves the start infeasible by
+  that margin on the unscaled rows (:mod:`mrverify.control.qp_infeasible`,
+  :meth:`DenseMpcQp.infeasibility_margin`). The least-violation problem starts
+  from an empty working set, so the answer depends on the start alone. With
+  ``fallback=False`` no proof is sought (the start is only "not solved").
 
 Warm start
 ----------
@@ -72,9 +73,10 @@ from typing import Any
 
 import numpy as np
 
+from mrverify.control._qp_dense_kernel import kernels
 from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights, QpData, QpSolution, assemble_qp
 from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.qp_infeasible import MARGIN, CertificatePool, input_bounds
+from mrverify.control.qp_infeasible import MARGIN, FarkasTest, input_bounds
 
 __all__ = ["AUTO_MAX_WORK", "FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "OPTIMALITY_TOL",
            "DaqpUnsuitable", "DenseMpcQp", "dense_fit", "plan_violation"]
@@ -95,6 +97,8 @@ OPTIMALITY_TOL = 1e-9
 #: Largest condition number of H accepted for the dense solve.
 MAX_CONDITION = 1e10
 _DAQP_OPTIMAL, _DAQP_INFEASIBLE = 1, -1
+#: weight of |V|^2 in the least-violation problem (:meth:`DenseMpcQp.infeasibility_margin`)
+_LEAST_EPS = 1e-8
 # the reductions behind ndarray.max/min, called directly (the same values, NaN included)
 _MAX, _MIN = np.maximum.reduce, np.minimum.reduce
 _DAQP_FLAGS = {2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
@@ -197,6 +201,9 @@ class DenseMpcQp:
         Start each solve from the previous working set (module docstring).
     fallback : ClarabelMpcQp, optional
         The sparse QP's Clarabel solve (built here when not given).
+    compiled : bool
+        The recheck's arithmetic compiled by numba where it is installed
+        (:mod:`mrverify.control._qp_dense_kernel`; the same code either way).
 
     Raises
     ------
@@ -209,7 +216,7 @@ class DenseMpcQp:
     solver = "daqp"
 
     def __init__(self, sets: MpcSets, weights: MpcWeights, *, warm: bool = True,
-                 fallback: ClarabelMpcQp | None = None):
+                 fallback: ClarabelMpcQp | None = None, compiled: bool = True):
         import daqp
 
         data = fallback.data if fallback is not None else assemble_qp(sets, weights)
@@ -241,8 +248,9 @@ class DenseMpcQp:
         self._Eb = (-E[keep] / norms[keep, None], b_in[keep] / norms[keep])
         self._const_rows = (E[~keep], b_in[~keep])  # rows in x alone: b - E x >= 0 needed
         self._const_abs = (np.abs(E[~keep]), 1.0 + np.abs(b_in[~keep]))
-        self._pool_rows = (G, E, b_in)              # all inequality rows, unscaled
-        self._pool: CertificatePool | None = None
+        self._rows_in = (G, E, b_in)                # all inequality rows, unscaled
+        self._keep, self._norms = keep, norms[keep]
+        self._farkas: tuple | None = None           # (FarkasTest, DAQP model), on first use
         self._nV = N1 * d
         self._Gt = np.ascontiguousarray(self._G.T)
         self._Su, self._Sx = np.ascontiguousarray(M[: N1 * n]), np.ascontiguousarray(C[: N1 * n])
@@ -250,6 +258,12 @@ class DenseMpcQp:
         self._HG = np.vstack([self._H, self._G])
         self._FE = np.vstack([self._F, self._Eb[0]])
         self._fb0 = np.concatenate([self._f0, self._Eb[1]])
+        # contiguous float64 throughout (one compiled signature)
+        self._HG, self._FE = np.ascontiguousarray(self._HG), np.ascontiguousarray(self._FE)
+        self._fb0, self._w = np.ascontiguousarray(self._fb0), np.ascontiguousarray(self._w)
+        self._W2 = np.ascontiguousarray(self._W2)
+        self._const_rows = tuple(np.ascontiguousarray(a) for a in self._const_rows)
+        self._kernels = kernels(compiled)
         self._sense0 = np.zeros(self._G.shape[0], dtype=np.int32)
         self._model = daqp.Model()
         # rows have unit norm, so primal_tol is a distance; no proximal term (H > 0 checked)
@@ -267,19 +281,52 @@ class DenseMpcQp:
         return self._G.shape[1], self._G.shape[0]
 
     def cold(self) -> None:
-        """Forget the working set (the next solve starts from an empty one) and the kept
-        certificates of infeasibility."""
+        """Forget the working set: the next solve starts from an empty one."""
         self._cold_next = True
-        if self._pool is not None:
-            self._pool.clear()
 
-    @property
-    def pool(self) -> CertificatePool:
-        """The certificates of infeasibility kept since :meth:`cold` (built on first use)."""
-        if self._pool is None:
-            G, E, b_in = self._pool_rows
-            self._pool = CertificatePool(G, E, b_in, input_bounds(G, E, b_in))
-        return self._pool
+    def refutes(self, x0: Any) -> bool:
+        """Whether the QP is proved infeasible at ``x0`` without a solver's say: a row on
+        ``x_0`` alone violated by more than the margin, or a Farkas certificate (the
+        least-violation problem; :meth:`infeasibility_margin`). False proves nothing."""
+        x0 = np.asarray(x0, dtype=float)
+        Ec, bc = self._const_rows
+        if bc.size:
+            absE, b1 = self._const_abs
+            if _MAX((Ec @ x0 - bc) / (b1 + absE @ np.abs(x0))) > MARGIN:
+                return True
+        bu = (self._FE @ x0 + self._fb0)[self._nV:]
+        return self.infeasibility_margin(x0, bu) is not None
+
+    def infeasibility_margin(self, x0: np.ndarray, bu: np.ndarray) -> float | None:
+        """The margin by which a Farkas certificate proves the QP infeasible at ``x0``, or None.
+
+        The certificate is the multiplier vector of the least-violation problem
+        ``min 0.5 s^2 + 0.5 eps |V|^2`` s.t. ``G V - s <= bu`` (DAQP, from an empty working
+        set, so the answer depends on ``x0`` alone); it is checked by
+        :class:`~mrverify.control.qp_infeasible.FarkasTest` on the unscaled rows.
+        """
+        if self._farkas is None:
+            import daqp
+
+            G, E, b_in = self._rows_in
+            test = FarkasTest(G, E, b_in, input_bounds(G, E, b_in))
+            m, nV = self._G.shape
+            model = daqp.Model()
+            model.settings = {"primal_tol": 1e-11, "eps_prox": 0.0, "iter_limit": 2000}
+            flag, _ = model.setup(np.diag(np.r_[np.full(nV, _LEAST_EPS), 1.0]), np.zeros(nV + 1),
+                                  np.hstack([self._G, -np.ones((m, 1))]), np.array(bu),
+                                  np.full(m, -1e30))
+            self._farkas = (test, model if flag >= 0 else None)
+        test, model = self._farkas
+        if model is None:
+            return None
+        model.update(bupper=bu, sense=self._sense0)
+        _, _, flag, info = model.solve()
+        if flag != _DAQP_OPTIMAL:
+            return None
+        y = np.zeros(self._keep.shape[0])
+        y[self._keep] = np.asarray(info["lam"], dtype=float) / self._norms
+        return test.margin(y, x0)
 
     def solve(self, x0: Any, *, warm: bool | None = None, fallback: bool = True) -> QpSolution:
         """Solve from the initial state ``x0``; Clarabel when DAQP's answer is not used.
@@ -291,25 +338,23 @@ class DenseMpcQp:
         if not fallback:
             return self._solve(x0, warm, lambda x, why, t0: QpSolution(
                 "not solved by daqp", False, None, None, float("nan"),
-                time.perf_counter() - t0, "daqp", why))
-        return self._solve(x0, warm, self._clarabel)
+                time.perf_counter() - t0, "daqp", why), prove=False)
+        return self._solve(x0, warm, self._clarabel, prove=True)
 
-    def _solve(self, x0: Any, warm: bool | None, other) -> QpSolution:
+    def _solve(self, x0: Any, warm: bool | None, other, *, prove: bool) -> QpSolution:
         start = time.perf_counter()
-        x0 = np.asarray(x0, dtype=float)
+        x0 = np.ascontiguousarray(x0, dtype=float)
         warm = self.warm if warm is None else warm
+        data, recheck = self._kernels
         Ec, bc = self._const_rows
-        if bc.size:
-            over = Ec @ x0 - bc
-            if not _MAX(over) <= 0.0:
-                absE, b1 = self._const_abs
-                worst = float(_MAX(over / (b1 + absE @ np.abs(x0))))
-                if worst > MARGIN:    # NaN is not
-                    return _infeasible(f"a constraint on x_0 alone is violated by {worst:.3g} "
-                                       "(scaled): infeasible without a solve", start)
-                return other(x0, "a constraint on x_0 alone is violated", start)
-        fb = self._FE @ x0 + self._fb0
-        f, bu = fb[: self._nV], fb[self._nV:]
+        f, bu, over = data(x0, self._FE, self._fb0, Ec, bc, self._nV)
+        if not over <= 0.0:
+            absE, b1 = self._const_abs
+            worst = float(_MAX((Ec @ x0 - bc) / (b1 + absE @ np.abs(x0))))
+            if worst > MARGIN:    # NaN is not
+                return _infeasible(f"a constraint on x_0 alone is violated by {worst:.3g} "
+                                   "(scaled): infeasible without a solve", start)
+            return other(x0, "a constraint on x_0 alone is violated", start)
         if self._cold_next or not warm:
             self._model.update(f=f, bupper=bu, sense=self._sense0)
         else:
@@ -319,35 +364,31 @@ class DenseMpcQp:
         if flag != _DAQP_OPTIMAL:
             self._cold_next = True
             why = f"daqp exit flag {flag} ({_DAQP_FLAGS.get(flag, 'unknown')})"
-            if warm and flag == _DAQP_INFEASIBLE:
-                margin = self.pool.proves(x0)
+            if prove and flag == _DAQP_INFEASIBLE:
+                margin = self.infeasibility_margin(x0, bu)
                 if margin is not None:
-                    return _infeasible(f"{why}; proved by the certificate of an earlier "
-                                       f"Clarabel solve (margin {margin:.3g}, scaled)", start)
-                sol = other(x0, why, start)
-                if sol.status == "PrimalInfeasible" and self.fallback.certificate is not None:
-                    self.pool.add(self.fallback.certificate[self._n_eq:])
-                return sol
+                    return _infeasible(f"{why}; proved by a Farkas certificate (margin "
+                                       f"{margin:.3g}, scaled)", start)
             return other(x0, why, start)
-        HGV = self._HG @ V
-        HV, slack = HGV[: self._nV], bu - HGV[self._nV:]
+        lam = np.ascontiguousarray(info["lam"], dtype=float)
+        smin, stat, dual, comp, quad, HV, slack, GtL, X = recheck(
+            V, lam, f, bu, x0, self._HG, self._Gt, self._W2, self._w, self._Su, self._Sx)
         # the condensed rows have unit norm: the slack is a distance (written so that NaN fails)
-        if not _MIN(slack) >= -FEASIBILITY_TOL:
+        if not smin >= -FEASIBILITY_TOL:
             viol = self._violation(V, bu)
             if not viol <= FEASIBILITY_TOL:
                 self._cold_next = True
                 return other(x0, f"daqp plan violates the QP's constraints by "
                                  f"{viol:.3g} (scaled) > {FEASIBILITY_TOL:g}", start)
-        kkt = self._kkt_residual(HV, slack, f, bu, np.asarray(info["lam"], dtype=float))
+        kkt = _kkt_residual(stat, dual, comp, HV, slack, f, bu, GtL, lam)
         if not kkt <= OPTIMALITY_TOL:
             self._cold_next = True
             return other(x0, f"daqp plan misses the optimality conditions by {kkt:.3g} "
                              f"(scaled) > {OPTIMALITY_TOL:g}", start)
         # DAQP's fval is 0.5 V'HV + f'V at its V
-        obj = float(fval) + float(x0 @ (self._W2 @ x0 + self._w)) + self._const
+        obj = float(fval) + float(quad) + self._const
         N1, n, d = self.data.shape
-        X = (self._Su @ V + self._Sx @ x0).reshape(N1, n)
-        return QpSolution("optimal", True, X, V.reshape(N1, d), obj,
+        return QpSolution("optimal", True, X.reshape(N1, n), V.reshape(N1, d), obj,
                           time.perf_counter() - start, "daqp")
 
     def _violation(self, V: np.ndarray, bu: np.ndarray) -> float:
@@ -356,29 +397,6 @@ class DenseMpcQp:
         over = (self._G @ V - bu) / (1.0 + np.abs(bu) + np.abs(self._G) @ np.abs(V))
         worst = float(_MAX(over, initial=0.0))
         return worst if np.isfinite(worst) else float("nan")
-
-    def _kkt_residual(self, HV: np.ndarray, slack: np.ndarray, f: np.ndarray, bu: np.ndarray,
-                      lam: np.ndarray) -> float:
-        """Largest scaled residual of stationarity, dual sign and complementarity.
-
-        ``H V + f + G' lam = 0``, ``lam >= 0`` and ``lam_i (bu_i - G_i V) = 0`` for the
-        condensed rows (unit norm) given to DAQP, from ``HV = H V`` and ``slack = bu - G V``;
-        NaN gives NaN. Every scale is >= 1, so residuals within :data:`OPTIMALITY_TOL`
-        unscaled are returned as they are (the fast path); only otherwise are the scales
-        computed.
-        """
-        GtL = self._Gt @ lam
-        stat = _MAX(np.abs(HV + f + GtL))
-        dual = -_MIN(lam)
-        comp = _MAX(np.abs(lam * slack))
-        if max(stat, dual, comp) <= OPTIMALITY_TOL:
-            return float(max(stat, dual, comp, 0.0))
-        GV = bu - slack
-        stat /= 1.0 + max(np.abs(HV).max(), np.abs(f).max(), np.abs(GtL).max())
-        lmax = 1.0 + np.abs(lam).max()
-        comp /= lmax * (1.0 + max(np.abs(bu).max(), np.abs(GV).max()))
-        worst = max(stat, dual / lmax, comp)
-        return float(worst) if np.isfinite(worst) else float("nan")
 
     def _clarabel(self, x0: np.ndarray, why: str, start: float) -> QpSolution:
         sol = self.fallback.solve(x0)
@@ -391,3 +409,24 @@ def _infeasible(note: str, start: float) -> QpSolution:
     """The answer for a start proved infeasible by a certificate (no solver's status)."""
     return QpSolution("PrimalInfeasible", False, None, None, float("nan"),
                       time.perf_counter() - start, "certificate", note)
+
+
+def _kkt_residual(stat: float, dual: float, comp: float, HV: np.ndarray, slack: np.ndarray,
+                  f: np.ndarray, bu: np.ndarray, GtL: np.ndarray, lam: np.ndarray) -> float:
+    """Largest scaled residual of stationarity, dual sign and complementarity.
+
+    ``H V + f + G' lam = 0``, ``lam >= 0`` and ``lam_i (bu_i - G_i V) = 0`` for the
+    condensed rows (unit norm) given to DAQP, from the unscaled residuals ``stat``,
+    ``dual`` and ``comp`` and the terms ``HV = H V``, ``slack = bu - G V`` and
+    ``GtL = G' lam`` (:func:`~mrverify.control._qp_dense_kernel.recheck`); NaN gives NaN.
+    Every scale is >= 1, so residuals within :data:`OPTIMALITY_TOL` unscaled are
+    returned as they are (the fast path); only otherwise are the scales computed.
+    """
+    if max(stat, dual, comp) <= OPTIMALITY_TOL:
+        return float(max(stat, dual, comp, 0.0))
+    GV = bu - slack
+    stat /= 1.0 + max(np.abs(HV).max(), np.abs(f).max(), np.abs(GtL).max())
+    lmax = 1.0 + np.abs(lam).max()
+    comp /= lmax * (1.0 + max(np.abs(bu).max(), np.abs(GV).max()))
+    worst = max(stat, dual / lmax, comp)
+    return float(worst) if np.isfinite(worst) else float("nan")

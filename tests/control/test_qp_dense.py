@@ -23,6 +23,7 @@ from mrverify.control.baselines import LinearMpc
 from mrverify.control.mpc_sets import MpcSets
 from mrverify.control.qp_dense import DaqpUnsuitable, DenseMpcQp, dense_fit, plan_violation
 from mrverify.control.qp_dense_choice import make_planner_qp
+from mrverify.control.qp_infeasible import input_bounds
 from mrverify.control.registry import build_controller
 from mrverify.control.tube_mpc import TubeMpc
 from mrverify.design import load_design
@@ -106,12 +107,12 @@ def test_daqp_and_clarabel_agree_on_random_starts(case):
         assert (ours.ok, SolverStatus.parse(ours.status)) == \
             (theirs.ok, SolverStatus.parse(theirs.status)), (case, x, ours.note)
         if ours.solver == "certificate":
-            # x_0 violates a row on x alone by more than the margin, or a kept certificate
-            # of an earlier infeasible start proves this one: Clarabel agrees
+            # x_0 violates a row on x alone by more than the margin, or the least-violation
+            # multipliers are a Farkas certificate: Clarabel agrees
             assert not theirs.ok, ours.note
             assert ours.note.startswith(("a constraint on x_0 alone",
-                                         "daqp exit flag -1 (infeasible); proved by the "
-                                         "certificate of an earlier Clarabel solve")), ours.note
+                                         "daqp exit flag -1 (infeasible); proved by a Farkas "
+                                         "certificate")), ours.note
             counts["certified"] += 1
         elif ours.solver != "daqp":
             # DAQP found it infeasible itself, x_0 violates a row on x alone (within the
@@ -142,7 +143,11 @@ def test_daqp_and_clarabel_agree_on_random_starts(case):
     assert counts["daqp"] >= 15, counts
     if sets.state_rows.shape[0] or sets.terminal_rows is not None:
         assert counts["infeasible"] >= 15, counts
-        assert counts["certified"] >= 1, counts      # and proofs without Clarabel are too
+        # and proofs without Clarabel are too, where the input bounds the proof rests on are
+        # not so loose (Example 1's, about 1e10) that no certificate's residual fits in them
+        bounds = input_bounds(*dense._rows_in)
+        if bounds is not None and bounds.max() < 1e6:
+            assert counts["certified"] >= 1, counts
     else:
         # only input rows on v_k + K x_k with v_k free: feasible from every x. Clarabel's
         # default tolerances call a few far, badly scaled starts (plans of size ~1e6)
@@ -395,3 +400,19 @@ def test_daqp_answer_is_the_exact_kkt_point_of_its_active_set(case):
         np.testing.assert_array_equal(V, sol.v.ravel())
         checked += 1
     assert checked >= 10, (checked, exactly_feasible)
+
+
+@pytest.mark.parametrize("case", ["tube-example2-published", "tube-planar-double-integrator"])
+def test_the_compiled_recheck_is_the_numpy_one(case):
+    """The recheck compiled by numba and run by numpy: the same answers, bit for bit."""
+    pytest.importorskip("numba")
+    design, sets, weights = CASES[case]()
+    compiled, plain = DenseMpcQp(sets, weights), DenseMpcQp(sets, weights, compiled=False)
+    assert compiled._kernels[1] is not plain._kernels[1]
+    for x in _starts(sets, design.initial_state, seed=13)[:80]:
+        a, b = compiled.solve(x), plain.solve(x)
+        assert (a.status, a.ok, a.solver, a.note) == (b.status, b.ok, b.solver, b.note)
+        if a.ok:
+            np.testing.assert_array_equal(a.v, b.v)
+            np.testing.assert_array_equal(a.x, b.x)
+            assert a.objective == b.objective
