@@ -45,6 +45,7 @@ from mrverify.loop.barriers import point_functions
 __all__ = ["AttackSpace", "TrialInput"]
 
 _BISECT = 20          # halvings: the boundary to 1e-6 of the segment
+_BEYOND = 2.0 ** -10  # where a refused start's neighbour is refuted (class notes)
 
 
 @dataclass(frozen=True)
@@ -138,6 +139,9 @@ class AttackSpace:
     quick : callable, optional
         ``quick(x) -> bool``: a cheaper test, True only where ``feasible`` is True (DAQP's
         verified optimum without the Clarabel answer for the starts it does not solve).
+    refutes : callable, optional
+        ``refutes(x) -> bool``: True only where the FTOCP from ``x`` is infeasible (a
+        Farkas certificate checked by the planner, no solve).
 
     Notes
     -----
@@ -149,14 +153,20 @@ class AttackSpace:
     the centre, and every start ``quick`` refused beyond the nearest infeasible one is
     infeasible as well. Where ``feasible`` accepts it (or ``quick`` refused no
     midpoint), the start itself is asked of ``feasible`` and, if refused, the bisection
-    is run again on ``feasible`` (where a midpoint was refused). (Taken on trust: that ``feasible``'s answers are those of
-    the exact problem at starts farther out than one it refused.)
+    is run again on ``feasible`` (where a midpoint was refused). With ``refutes``, the
+    start a fraction ``2**-10`` of the segment beyond the nearest refused one is asked
+    of ``refutes`` first: where it is proved infeasible, the boundary lies within
+    ``2**-10`` of the last accepted start, which is taken without asking ``feasible``
+    (so a start may stop up to ``2**-10`` of its segment short of the boundary where
+    ``quick`` refused a feasible start; ``feasible``'s Clarabel solve at starts so near
+    the boundary was most of a decode's time). (Taken on trust: that ``feasible``'s
+    answers are those of the exact problem at starts farther out than one it refused.)
     """
 
     def __init__(self, design: Design, feasible, *, resets: int, errors: bool = True,
-                 box: tuple | None = None, quick=None) -> None:
+                 box: tuple | None = None, quick=None, refutes=None) -> None:
         self.design, self.n = design, design.n
-        self._feasible, self._quick = feasible, quick
+        self._feasible, self._quick, self._refutes = feasible, quick, refutes
         self._h_e, self._h_x = point_functions(design)
         X_d = design.X_d
         self._X_d = None if X_d.is_universe else (np.asarray(X_d.A, dtype=float),
@@ -231,11 +241,15 @@ class AttackSpace:
         if self._quick is None:
             if self._admissible(raw):
                 return raw
-            good, _ = self._bisect(raw, self._feasible)
+            good, _, _ = self._bisect(raw, self._feasible)
             return self.centre + good * (raw - self.centre)
         if self._in_X_d_S_x(raw) and self._quick(raw):
             return raw
-        good, unsure = self._bisect(raw, self._quick)
+        good, bad, unsure = self._bisect(raw, self._quick)
+        if unsure is not None and self._refutes is not None:
+            beyond = self.centre + min(1.0, bad + _BEYOND) * (raw - self.centre)
+            if self._refutes(beyond):            # the boundary is within _BEYOND of good
+                return self.centre + good * (raw - self.centre)
         # the last start the quick test refused is the nearest to the centre: where the full
         # test refuses it too, so would it every farther one (see the class notes)
         if unsure is not None and not self._feasible(unsure):
@@ -244,12 +258,13 @@ class AttackSpace:
             return raw
         if unsure is None:
             return self.centre + good * (raw - self.centre)
-        good, _ = self._bisect(raw, self._feasible)
+        good, _, _ = self._bisect(raw, self._feasible)
         return self.centre + good * (raw - self.centre)
 
-    def _bisect(self, raw: np.ndarray, feasible) -> tuple[float, np.ndarray | None]:
+    def _bisect(self, raw: np.ndarray, feasible) -> tuple[float, float, np.ndarray | None]:
         """Bisection of ``[centre, raw]`` with ``feasible`` as the MPC test: (the last
-        admissible fraction, the last start in X_d ∩ S_x that ``feasible`` refused or None)."""
+        admissible fraction, the last refused one, the last start in X_d ∩ S_x that
+        ``feasible`` refused or None)."""
         good, bad, refused = 0.0, 1.0, None
         for _ in range(_BISECT):
             mid = 0.5 * (good + bad)
@@ -260,7 +275,7 @@ class AttackSpace:
                 good = mid
             else:
                 bad, refused = mid, x
-        return good, refused
+        return good, bad, refused
 
     def _in_X_d_S_x(self, x: np.ndarray) -> bool:
         if not np.isfinite(x).all():
