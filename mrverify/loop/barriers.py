@@ -127,7 +127,22 @@ def constraint_labels(H: HalfSpaces, names) -> tuple[str, ...]:
     >>> constraint_labels(HalfSpaces(np.array([[0.5, -1.0]]), np.array([1.0])), ["p_x", "theta"])
     ('0.5*p_x - theta <= 1',)
     """
-    names = list(names)
+    key = (id(H), tuple(names))
+    hit = _LABELS.get(key)
+    if hit is not None and hit[0] is H:
+        return hit[1]
+    labels = _labels(H, list(names))
+    if len(_LABELS) >= 256:
+        _LABELS.clear()
+    _LABELS[key] = (H, labels)
+    return labels
+
+
+#: constraint_labels per (set object, names): sets are immutable
+_LABELS: dict[tuple, tuple] = {}
+
+
+def _labels(H: HalfSpaces, names: list) -> tuple[str, ...]:
     if len(names) != H.dim:
         raise ValueError(f"names must have one entry per column of the set ({H.dim}); "
                          f"got {len(names)}: {names}")

@@ -350,8 +350,8 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         if ln.stop:
             logger.warning("run stopped: %s", ln.stop)
         M = ln.i1
-        traj = hybrid._assemble(design, ln.X[:M], ln.XB[:M], ln.U[:M], ln.G[:M].tolist(),
-                                ln.C[:M].tolist(), ln.Q[:M].tolist(), table, ln.plans,
+        traj = hybrid._assemble(design, ln.X[:M], ln.XB[:M], ln.U[:M], ln.G[:M],
+                                ln.C[:M], ln.Q[:M], table, ln.plans,
                                 ln.events, ln.x, ln.xbar_end, M * dt, label, period, ln.stop,
                                 wall / B)
         out.append(dataclasses.replace(traj, t=ln.T[:M].copy()) if unc.jitter else traj)
