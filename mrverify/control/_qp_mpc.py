@@ -54,6 +54,8 @@ other status is returned with ``ok=False`` and no primal values.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -67,7 +69,8 @@ from mrverify.control.mpc_sets import MpcSets
 from mrverify.errors import SolverError, SolverStatus
 
 __all__ = ["CONVENTIONS", "ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpData", "QpSolution",
-           "assemble_qp", "build_cvxpy_problem", "check_convention", "make_qp", "project_onto_polytope"]
+           "assemble_qp", "build_cvxpy_problem", "check_convention", "make_qp", "project_onto_polytope",
+           "projector"]
 
 BACKENDS = ("clarabel", "cvxpy")
 CONVENTIONS = ("paper", "published")
@@ -362,12 +365,7 @@ def make_qp(backend: str, sets: MpcSets, weights: MpcWeights) -> ClarabelMpcQp |
 
 
 def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Euclidean projection of ``y`` onto ``{u : G u <= h}``.
-
-    When every row of ``G`` bounds one coordinate (a box, as for every
-    one-input design), the projection is the clip to the box, computed in
-    closed form; otherwise Clarabel solves the QP, to interior-point accuracy
-    (the result may lie outside by about 1e-9).
+    """Euclidean projection of ``y`` onto ``{u : G u <= h}`` (:func:`projector`).
 
     Raises
     ------
@@ -380,23 +378,54 @@ def project_onto_polytope(y: np.ndarray, G: np.ndarray, h: np.ndarray) -> np.nda
     >>> np.round(u, 6).tolist()
     [20.0]
     """
+    return projector(G, h)(y)
+
+
+def projector(G: np.ndarray, h: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """The Euclidean projection onto ``{u : G u <= h}``, as a function of ``y``.
+
+    When every row of ``G`` bounds one coordinate (a box, as for every
+    one-input design), the projection is the clip to the box, computed in
+    closed form; otherwise Clarabel solves the QP, to interior-point accuracy
+    (the result may lie outside by about 1e-9). The set's analysis is done
+    here, once; the function raises :class:`SolverError` when the set is empty
+    or the solve fails.
+
+    Examples
+    --------
+    >>> clip = projector(np.array([[1.0], [-1.0]]), np.array([20.0, 20.0]))
+    >>> clip(np.array([30.0])).tolist(), clip(np.array([-3.0])).tolist()
+    ([20.0], [-3.0])
+    """
+    G = np.array(G, dtype=float)
+    h = np.array(h, dtype=float)
     box = _box_of(G, h)
     if box is not None:
         lo, hi = box
-        if not np.all(lo <= hi):
-            raise SolverError("the projection onto the input set", "closed form (a box)",
-                              "empty box")
-        return np.minimum(np.maximum(np.asarray(y, dtype=float), lo), hi)
-    m = y.shape[0]
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    solver = clarabel.DefaultSolver(sparse.identity(m, format="csc") * 2.0, -2.0 * y,
-                                    sparse.csc_matrix(G), np.asarray(h, dtype=float),
-                                    [clarabel.NonnegativeConeT(G.shape[0])], settings)
-    sol = solver.solve()
-    if not SolverStatus.parse(sol.status).ok:
-        raise SolverError("the projection onto the input set", "Clarabel", str(sol.status))
-    return np.asarray(sol.x)
+        empty = not np.all(lo <= hi)
+
+        def clip(y: np.ndarray) -> np.ndarray:
+            if empty:
+                raise SolverError("the projection onto the input set", "closed form (a box)",
+                                  "empty box")
+            return np.minimum(np.maximum(np.asarray(y, dtype=float), lo), hi)
+
+        return clip
+
+    def solve(y: np.ndarray) -> np.ndarray:
+        y = np.asarray(y, dtype=float)
+        m = y.shape[0]
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        solver = clarabel.DefaultSolver(sparse.identity(m, format="csc") * 2.0, -2.0 * y,
+                                        sparse.csc_matrix(G), h,
+                                        [clarabel.NonnegativeConeT(G.shape[0])], settings)
+        sol = solver.solve()
+        if not SolverStatus.parse(sol.status).ok:
+            raise SolverError("the projection onto the input set", "Clarabel", str(sol.status))
+        return np.asarray(sol.x)
+
+    return solve
 
 
 def _box_of(G: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:

@@ -62,7 +62,7 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.control._qp_mpc import MpcWeights, QpSolution, project_onto_polytope
+from mrverify.control._qp_mpc import MpcWeights, QpSolution, projector
 from mrverify.control.base import PlanResult
 from mrverify.control.mpc_sets import MpcSets, compute_mpc_sets
 from mrverify.control.qp_dense_choice import make_planner_qp
@@ -131,6 +131,7 @@ class TubeMpc:
         self._qp = make_planner_qp(backend, solver, self.sets, self.weights)
         self.solver = self._qp.solver
         self._last: _Plan | None = None
+        self._project = None                        # projector onto V (on first use)
 
     @classmethod
     def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel",
@@ -226,7 +227,9 @@ class TubeMpc:
             predicted = self.rollout(x, tail)
             G, h = self.sets.input_rows, self.sets.input_rhs[0]
             if G.shape[0] and np.any(G @ v > h):
-                v = project_onto_polytope(v, G, h)
+                if self._project is None:
+                    self._project = projector(G, h)
+                v = self._project(v)
                 note += "; projected onto V"
         logger.warning("%s at t=%g: %s", self.name, t, note)
         return PlanResult(v=v, xbar=x.copy(), status=sol.status, ok=False,
