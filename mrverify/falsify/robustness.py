@@ -116,7 +116,7 @@ def robustness(traj: Trajectory, design: Design, *, tol: float = DEFAULT_TOL,
     unknown = [p for p in attacked if p not in PROPERTIES]
     if unknown or not attacked:
         raise ValueError(f"attacked: expected a non-empty subset of {PROPERTIES}, got {attacked}")
-    mon = monitor_properties(traj, design, tol=tol)
+    mon = monitor_properties(traj, design, tol=tol, every_sample=False)
     out = {}
     for name in PROPERTIES:
         r = mon[name]

@@ -215,12 +215,14 @@ def _worst(name: str, statement: str, tol: float, parts: list[_Part], *,
                           ft, fi, fw, fm, decides)
 
 
-def monitor_properties(traj: Trajectory, design: Design, *,
-                       tol: float = DEFAULT_TOL) -> dict[str, PropertyResult]:
+def monitor_properties(traj: Trajectory, design: Design, *, tol: float = DEFAULT_TOL,
+                       every_sample: bool = True) -> dict[str, PropertyResult]:
     """Check Properties 1-4 and X_d at every sample along ``traj`` (see the module docstring).
 
-    Returns ``{"property_1": ..., "property_4": ..., "X_d_every_sample": ...}``;
-    :func:`all_passed` says whether Properties 1-4 hold in this run.
+    Returns ``{"property_1": ..., "property_4": ..., "X_d_every_sample": ...}``
+    (without ``"X_d_every_sample"`` when ``every_sample`` is False: falsification
+    reads Properties 1-4 only); :func:`all_passed` says whether Properties 1-4 hold
+    in this run.
 
     Examples
     --------
@@ -273,6 +275,8 @@ def monitor_properties(traj: Trajectory, design: Design, *,
     out["property_4"] = _worst("property_4", "e^+(t_k) = x^+ - x_bar^+ in S_e at every reset",
                                tol, [_part("h_e(e^+) >= 0", h_e, e_plus)])
 
+    if not every_sample:
+        return out
     parts = [_set_part(design.X_d, states, at, "x in X_d") for at in x_flow]
     if h_x is not None:
         parts += [_part(hx_label, h_x, at, "x in S_x") for at in x_flow]
