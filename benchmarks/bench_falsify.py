@@ -168,6 +168,11 @@ def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
                 (f"batched numba, 1 process, batch {batch}, {trials} trials", trials,
                  batched("numba"))]
         for engine, procs in (("python", 1), ("numba", 1), ("numba", workers)):
+            # untimed: what the first campaign of a kind builds and later ones reuse in this
+            # process (the evaluator, which forked workers inherit, and sympy's caches) would
+            # otherwise be start-up in the N-trial run only and inflate the marginal rate
+            run_campaign(str(EX2), controller="proposed", trials=batch, seed=1, workers=1,
+                         batch=batch, optimiser="none", duration=T, engine=engine)
             small, large = campaign(trials, engine, procs), campaign(3 * trials, engine, procs)
             rows += [(f"campaign {engine}, {procs} worker(s), {trials} trials, with start-up",
                       trials, small),
