@@ -54,9 +54,8 @@ other status is returned with ``ok=False`` and no primal values.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
