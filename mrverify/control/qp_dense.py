@@ -284,6 +284,51 @@ class DenseMpcQp:
         """Forget the working set: the next solve starts from an empty one."""
         self._cold_next = True
 
+    def max_step(self, c: np.ndarray, d: np.ndarray, A: np.ndarray | None = None,
+                 b: np.ndarray | None = None) -> float | None:
+        """The largest ``t`` in ``[0, 1]`` with the QP feasible from ``c + t d`` (and
+        ``A (c + t d) <= b`` when given), or None when DAQP does not solve that LP.
+
+        A linear program in ``(t, V)``: ``G V - t E d <= b_in - E c`` on the condensed
+        rows, ``t E_0 d <= b_0 - E_0 c`` on the rows on ``x_0`` alone and on ``A``; DAQP
+        solves it (proximal iterations, a fresh model so that the answer depends on the
+        arguments alone). The answer is a float optimum, not a proof: a caller checks
+        the start it gives (as the decode of :mod:`mrverify.falsify.attack` does).
+        """
+        import daqp
+
+        c = np.asarray(c, dtype=float).reshape(-1)
+        d = np.asarray(d, dtype=float).reshape(-1)
+        Eb0, Eb1 = self._Eb
+        m, nV = self._G.shape
+        Ec, bc = self._const_rows
+        rows_t = [-(Eb0 @ d), Ec @ d]
+        rhs = [Eb1 + Eb0 @ c, bc - Ec @ c]
+        if A is not None:
+            A = np.asarray(A, dtype=float)
+            rows_t.append(A @ d)
+            rhs.append(np.asarray(b, dtype=float) - A @ c)
+        a_t, rhs = np.concatenate(rows_t), np.concatenate(rhs)
+        V_part = np.vstack([self._G, np.zeros((a_t.size - m, nV))])
+        use = np.ones(a_t.size, dtype=bool)
+        use[m:] = a_t[m:] != 0.0                  # rows on t alone that t does not move
+        if not (np.all(np.isfinite(a_t)) and np.all(np.isfinite(rhs))) or np.any(rhs[m:][~use[m:]] < 0):
+            return None
+        Amat = np.hstack([a_t[use, None], V_part[use]])
+        bu = np.concatenate([[1.0], rhs[use]])
+        bl = np.concatenate([[0.0], np.full(int(use.sum()), -1e30)])
+        model = daqp.Model()
+        model.settings = {"eps_prox": 1e-6, "iter_limit": 5000, "primal_tol": 1e-11}
+        f = np.zeros(nV + 1)
+        f[0] = -1.0
+        flag, _ = model.setup(np.zeros((nV + 1, nV + 1)), f, Amat, bu, bl)
+        if flag < 0:
+            return None
+        z, _, flag, _ = model.solve()
+        if flag != _DAQP_OPTIMAL or not np.isfinite(z[0]):
+            return None
+        return float(min(1.0, max(0.0, z[0])))
+
     def refutes(self, x0: Any) -> bool:
         """Whether the QP is proved infeasible at ``x0`` without a solver's say: a row on
         ``x_0`` alone violated by more than the margin, or a Farkas certificate (the

@@ -178,6 +178,15 @@ class TubeMpc:
             return self._qp.solve(self._state(x), warm=False, fallback=fallback)
         return self._qp.solve(self._state(x))
 
+    def max_step(self, c: Any, d: Any, A: Any = None, b: Any = None) -> float | None:
+        """The largest ``t`` in [0, 1] with the FTOCP feasible from ``c + t d`` (and
+        ``A (c + t d) <= b``), by a linear program (DAQP planners:
+        :meth:`~mrverify.control.qp_dense.DenseMpcQp.max_step`); None for other planners or
+        where DAQP does not solve it. A float optimum, not a proof."""
+        if self.solver != "daqp":
+            return None
+        return self._qp.max_step(self._state(c), np.asarray(d, dtype=float), A, b)
+
     def refutes(self, x: Any) -> bool:
         """Whether the FTOCP from ``x`` is proved infeasible by a certificate checked here
         (DAQP planners: :meth:`~mrverify.control.qp_dense.DenseMpcQp.refutes`; others never

@@ -142,9 +142,19 @@ class AttackSpace:
     refutes : callable, optional
         ``refutes(x) -> bool``: True only where the FTOCP from ``x`` is infeasible (a
         Farkas certificate checked by the planner, no solve).
+    boundary : callable, optional
+        ``boundary(c, d, A, b) -> t or None``: the largest ``t`` in [0, 1] with the FTOCP
+        feasible from ``c + t d`` and ``A (c + t d) <= b`` (a linear program; a float
+        optimum, checked here).
 
     Notes
     -----
+    With ``boundary`` (and no h_x), a start outside is first moved to the fraction
+    ``boundary`` gives for X_d and the FTOCP along the segment, and taken where
+    ``quick`` accepts it there (the linear program finds the boundary the bisection
+    approaches, to its float accuracy rather than ``2**-20``, in one solve instead of
+    twenty); otherwise, as without it:
+
     With ``quick``, a start ``quick`` accepts is taken as it is; otherwise the
     bisection runs on ``quick``, and only the last start it refused (the nearest to
     the centre) is asked of ``feasible``; where that refuses it too, the result is the
@@ -164,9 +174,10 @@ class AttackSpace:
     """
 
     def __init__(self, design: Design, feasible, *, resets: int, errors: bool = True,
-                 box: tuple | None = None, quick=None, refutes=None) -> None:
+                 box: tuple | None = None, quick=None, refutes=None, boundary=None) -> None:
         self.design, self.n = design, design.n
         self._feasible, self._quick, self._refutes = feasible, quick, refutes
+        self._boundary = boundary
         self._h_e, self._h_x = point_functions(design)
         X_d = design.X_d
         self._X_d = None if X_d.is_universe else (np.asarray(X_d.A, dtype=float),
@@ -245,6 +256,13 @@ class AttackSpace:
             return self.centre + good * (raw - self.centre)
         if self._in_X_d_S_x(raw) and self._quick(raw):
             return raw
+        if self._boundary is not None and self._h_x is None:
+            A, b = self._X_d if self._X_d is not None else (None, None)
+            t = self._boundary(self.centre, raw - self.centre, A, b)
+            if t is not None:
+                x = self.centre + t * (raw - self.centre)
+                if self._in_X_d_S_x(x) and self._quick(x):
+                    return x
         good, bad, unsure = self._bisect(raw, self._quick)
         if unsure is not None and self._refutes is not None:
             beyond = self.centre + min(1.0, bad + _BEYOND) * (raw - self.centre)

@@ -170,7 +170,8 @@ class Evaluator:
             self._space = AttackSpace(design, lambda x: probe.solve(x).ok,
                                       resets=(total + m - 1) // m,
                                       errors=self.setup.attacks_errors, box=self.setup.box,
-                                      quick=_quick_probe(probe), refutes=_refute_probe(probe))
+                                      quick=_quick_probe(probe), refutes=_refute_probe(probe),
+                                      boundary=_boundary_probe(probe))
         return self._space
 
     def simulate(self, inputs: list[TrialInput], *, vector_min: int = 1) -> list[Trajectory]:
@@ -257,6 +258,15 @@ def _quick_probe(planner):
 
     if type(planner) is TubeMpc and planner.solver == "daqp":
         return lambda x: planner.solve(x, fallback=False).ok
+    return None
+
+
+def _boundary_probe(planner):
+    """The tube MPC on DAQP's largest feasible step along a segment (an LP), else None."""
+    from mrverify.control.tube_mpc import TubeMpc
+
+    if type(planner) is TubeMpc and planner.solver == "daqp":
+        return planner.max_step
     return None
 
 

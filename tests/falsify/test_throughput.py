@@ -199,3 +199,42 @@ def test_a_cloned_planner_keeps_its_solver(solver):
     planner = build_controller(design, "proposed", solver=solver)[0]
     assert planner.solver == solver
     assert _clone(planner, design, "proposed").solver == solver
+
+
+@pytest.mark.parametrize("path, count", [(EX2, 60), (str(ROOT / "cart-pole" / "cart-pole.toml"), 20)])
+def test_decode_on_the_linear_program_reaches_the_boundary_the_bisection_approaches(path, count):
+    """With the planner's LP for the boundary, every start is admissible (X_d, and DAQP's
+    verified optimum from it) and lies on its segment at least as far out as the bisection's
+    start, to within the bisection's 2**-20."""
+    import numpy as np
+
+    from mrverify.falsify.attack import AttackSpace
+    from mrverify.falsify.campaign import _random_theta
+    from mrverify.falsify.evaluate import Evaluator, Setup, default_attacked
+
+    ev = Evaluator(Setup(path, "proposed", 1.0, 1, 1e-6, default_attacked("proposed")))
+    space = ev.space
+    assert space._boundary is not None                # the tube MPC on DAQP
+    used = {"lp": 0}
+    lp = space._boundary
+
+    def counted(*a):
+        t = lp(*a)
+        used["lp"] += t is not None
+        return t
+
+    fast = AttackSpace(space.design, space._feasible, resets=space.resets, errors=space.errors,
+                       quick=space._quick, boundary=counted)
+    slow = AttackSpace(space.design, space._feasible, resets=space.resets, errors=space.errors,
+                       quick=space._quick)
+    further = 0
+    for i in range(count):
+        th = np.array(_random_theta(5, i, space.dim))
+        a, b = np.array(fast.decode(th).x0), np.array(slow.decode(th).x0)
+        assert fast._in_X_d_S_x(a) and space._quick(a)
+        raw = space.lo + th[:space.n] * (space.hi - space.lo)
+        d = raw - space.centre
+        ta, tb = (float((x - space.centre) @ d / (d @ d)) if d @ d else 1.0 for x in (a, b))
+        assert ta >= tb - 2.0 ** -20, (i, ta, tb)
+        further += ta > tb
+    assert used["lp"] >= count // 4 and further >= 1, (used, further)
