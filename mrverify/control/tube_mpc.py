@@ -209,10 +209,12 @@ class TubeMpc:
 
     def rollout(self, x: Any, v_bar: np.ndarray) -> np.ndarray:
         """Nominal states ``x_{k+1} = A_K x_k + B_K v_bar_k`` from ``x``, shape (N + 1, n)."""
-        X = np.empty((self.horizon + 1, self.sets.n))
+        N, A = self.horizon, self.sets.A_K
+        X = np.empty((N + 1, self.sets.n))
         X[0] = self._state(x)
-        for k in range(self.horizon):
-            X[k + 1] = self.sets.A_K @ X[k] + self.sets.B_K @ v_bar[k]
+        Bv = np.asarray(v_bar, dtype=float)[:N] @ self.sets.B_K.T       # B_K v_bar_k, all k
+        for k in range(N):
+            X[k + 1] = A @ X[k] + Bv[k]
         return X
 
     def _fallback(self, x: np.ndarray, t: float, sol: QpSolution, start: float) -> PlanResult:

@@ -372,12 +372,13 @@ def _plan_period(lanes: list[_Lane], live: list[int], planners, design: Design, 
     """
     n, d = design.n, design.d
     x_minus, xbar_minus, x_plus = [], [], []
+    attacked = (None if RE is None or k == 0 or k >= RE.shape[1]
+                else np.isfinite(RE[:, k]).all(axis=1))
     for b in live:
         ln = lanes[b]
         xbm = np.full(n, np.nan) if ln.seq is None else ln.seq[m].copy()
-        e_reset = None if RE is None or k >= RE.shape[1] else RE[b, k]
-        if k > 0 and e_reset is not None and np.isfinite(e_reset).all():
-            xm = xbm + np.asarray(e_reset, dtype=float)
+        if attacked is not None and attacked[b]:
+            xm = xbm + RE[b, k]
         else:
             xm = np.array(ln.x)
         x_minus.append(xm)
@@ -406,17 +407,22 @@ def _plan_period(lanes: list[_Lane], live: list[int], planners, design: Design, 
                              call_time=call_time, note=str(res.note), x_minus=x_minus[r],
                              xbar_minus=xbar_minus[r], x_plus=xp, xbar_plus=xbar_plus, v=v))
         hybrid._check_status(t_k, res, xp, ln.events)
-        if not (np.isfinite(v).all() and np.isfinite(xbar_plus).all()):
+        planned.append((ln, xp, xbar_plus, v))
+    VS = np.array([v for _, _, _, v in planned]).reshape(len(planned), d)
+    XBP = np.array([xb for _, _, xb, _ in planned]).reshape(len(planned), n)
+    finite = np.isfinite(VS).all(axis=1) & np.isfinite(XBP).all(axis=1)
+    if not finite.all():
+        for r in np.flatnonzero(~finite):
+            ln, xp = planned[r][:2]
             ln.stop = f"planner returned a non-finite v or xbar at t = {t_k:g}"
             ln.events.append(Event(t_k, "nonfinite_state", ln.stop, xp))
             ln.i1, ln.xbar_end = i0, (ln.x if ln.seq is None else tuple(ln.seq[m].tolist()))
-            continue
-        planned.append((ln, xp, xbar_plus, v))
-    if not planned:
-        return
-    VS = np.array([v for _, _, _, v in planned]).reshape(len(planned), d)
+        planned = [p for p, ok in zip(planned, finite.tolist(), strict=True) if ok]
+        VS, XBP = VS[finite], XBP[finite]
+        if not planned:
+            return
     clear = hybrid._clearly_inside(design.V, VS)
-    SEQ = flow.sequences(np.array([xb for _, _, xb, _ in planned]).reshape(len(planned), n), VS)
+    SEQ = flow.sequences(XBP, VS)
     for r, (ln, xp, _, v) in enumerate(planned):
         if not clear[r]:
             hybrid._check_v(design, t_k, v, xp, ln.events)

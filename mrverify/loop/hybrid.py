@@ -353,14 +353,15 @@ def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_en
               t_end, integrator, period, stop_reason, wall) -> Trajectory:
     n, d = design.n, design.d
     M = len(xs)
-    X = np.array(xs, dtype=float).reshape(M, n)
-    XB = np.array(xbs, dtype=float).reshape(M, n)
-    U = np.array(us, dtype=float).reshape(M, d)
+    # asarray: the Trajectory freezes a copy of every array (one copy, not two)
+    X = np.asarray(xs, dtype=float).reshape(M, n)
+    XB = np.asarray(xbs, dtype=float).reshape(M, n)
+    U = np.asarray(us, dtype=float).reshape(M, d)
     idx = np.array([p["index"] for p in plans], dtype=int)
     vplan = np.array([p["v"] for p in plans], dtype=float).reshape(len(plans), d)
     counts = np.diff(np.append(idx, M)).clip(min=0)
     V = np.repeat(vplan, counts, axis=0)[:M]
-    code_arr = np.array(codes, dtype=int)
+    code_arr = np.asarray(codes, dtype=int)
     h_e, h_x = h_e_function(design), h_x_function(design)
     xm = np.array([p["x_minus"] for p in plans]).reshape(-1, n)
     xbm = np.array([p["xbar_minus"] for p in plans]).reshape(-1, n)
@@ -375,9 +376,9 @@ def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_en
         states=tuple(design.states), inputs=tuple(design.inputs),
         t=np.arange(M) * design.low_level_period, x=X, xbar=XB, u=U, v=V, w=U + V,
         h_e=h_e(X - XB) if M else np.zeros(0), h_x=(h_x(X) if M else np.zeros(0)) if h_x else None,
-        gamma=np.array(gs, dtype=float), qp_ok=np.array([ok for _, ok in table] or [True])[code_arr],
+        gamma=np.asarray(gs, dtype=float), qp_ok=np.array([ok for _, ok in table] or [True])[code_arr],
         qp_status=np.array([s for s, _ in table] or [""], dtype=str)[code_arr],
-        qp_solve_time=np.array(qtimes[:M], dtype=float),
+        qp_solve_time=np.asarray(qtimes[:M], dtype=float),
         plan_t=col("t", float), plan_index=idx, plan_status=col("status", str), plan_ok=col("ok", bool),
         plan_solve_time=col("solve_time", float), plan_wall_time=col("wall_time", float),
         plan_call_time=col("call_time", float), plan_note=col("note", str),
