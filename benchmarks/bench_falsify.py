@@ -22,7 +22,8 @@
 The machine's cores may be shared: every figure is a ratio measured in the
 same run, and absolute rates vary with load.
 
-Run: ``python benchmarks/bench_falsify.py [--trials 64] [--workers 2] [--batch 32]``.
+Run: ``python benchmarks/bench_falsify.py [--trials 128] [--workers 2] [--batch 32]
+[--repeats 3]``.
 """
 
 from __future__ import annotations
@@ -134,6 +135,7 @@ def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
     compiled.kernel(design, low)                    # compile (or load) outside the timings
 
     spent: list[float] = []
+    heads: list[float] = []
 
     def timed(fn):                      # wall seconds; the CPU seconds go to ``spent``
         c0 = _cpu()
@@ -187,9 +189,14 @@ def campaigns(trials: int, workers: int, batch: int, repeats: int = 1) -> None:
             print(f"   {name:60s} {wall:7.2f} s {rate:7.0f} sim-s/s {rate / base:6.2f}x "
                   f"{sims * T / cpu:6.0f} sim-s/CPU-s")
         head = rows[-1][1] * T / rows[-1][2]
+        heads.append(head)
         print(f"   => campaign numba on {workers} workers, batched (marginal): {head:.0f} sim-s/s, "
               f"{head / base:.1f}x serial unbatched python ({base:.0f} sim-s/s); issue 9's target "
               f"is 1000 sim-s/s")
+    if repeats > 1:
+        heads.sort()
+        print(f"   => over {repeats} runs, campaign numba on {workers} workers (marginal): median "
+              f"{heads[len(heads) // 2]:.0f} sim-s/s, min {heads[0]:.0f}, max {heads[-1]:.0f}")
     for engine in ("python", "numba"):
         planner.reset()
         traj = simulate(design, planner, low, duration=T, x0=x0[0], engine=engine)
@@ -214,7 +221,7 @@ def scaling(batch: int) -> None:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--trials", type=int, default=64)
+    p.add_argument("--trials", type=int, default=128)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--batch", type=int, default=32)
     p.add_argument("--only", choices=("1", "2", "3"), help="run one section")
