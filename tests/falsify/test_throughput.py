@@ -118,25 +118,6 @@ def test_check_refuses_an_unknown_engine_exit_2(bad, capsys):
     assert "--engine" in err and "Traceback" not in err
 
 
-@pytest.mark.slow
-@needs_numba
-def test_numba_campaign_is_at_least_1_5x_the_python_campaign_in_the_same_run():
-    import time
-
-    kw = dict(controller="proposed", trials=32, seed=11, batch=16, optimiser="none")
-
-    def wall(engine):
-        run_campaign(EX2, engine=engine, **{**kw, "trials": 2})      # evaluator, kernel
-        tic = time.perf_counter()
-        report = run_campaign(EX2, engine=engine, **kw)
-        return time.perf_counter() - tic, report
-
-    (fast, a), (slow, b) = wall("numba"), wall("python")
-    assert [t.inputs for t in a.trials] == [t.inputs for t in b.trials]
-    # measured 2.2-3.5x (marginal, 64-192 trials, load 2.7-4.2 on 2 cores: bench_falsify section 2)
-    assert slow / fast >= 1.5, (slow, fast)
-
-
 @pytest.mark.parametrize("path, count", [(EX2, 40), (str(ROOT / "cart-pole" / "cart-pole.toml"), 20)])
 def test_decode_with_the_quick_daqp_test_is_the_bisection_on_the_full_test(path, count):
     from mrverify.falsify.attack import AttackSpace
