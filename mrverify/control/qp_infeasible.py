@@ -51,7 +51,7 @@ def input_bounds(G: np.ndarray, E: np.ndarray, b_in: np.ndarray) -> np.ndarray |
     Examples
     --------
     >>> G, E = np.array([[1.0], [-1.0]]), np.zeros((2, 1))
-    >>> input_bounds(G, E, np.array([2.0, 3.0])).tolist()
+    >>> input_bounds(G, E, np.array([2.0, 3.0])).round(6).tolist()    # 3 * 1.001 + 1e-3
     [3.004]
     """
     key = b"".join(np.ascontiguousarray(a, dtype=float).tobytes() for a in (G, E, b_in))
