@@ -37,6 +37,22 @@ def _vectorise(expr: sympy.Expr, syms: tuple[sympy.Symbol, ...]) -> ArrayFn:
     return evaluate
 
 
+#: (h_e, h_x) per design object (designs are immutable); the sympy lookups behind
+#: them cost tens of microseconds, which a campaign pays several times per trial
+_BY_DESIGN: dict[int, tuple] = {}
+
+
+def _functions(design: Design) -> tuple[ArrayFn, ArrayFn | None]:
+    hit = _BY_DESIGN.get(id(design))
+    if hit is None or hit[0] is not design:
+        h_e = _vectorise(design.S_e.h_e, make_symbols([f"e_{s}" for s in design.states]))
+        h_x = None if design.h_x is None else _vectorise(design.h_x, make_symbols(design.states))
+        if len(_BY_DESIGN) >= 64:
+            _BY_DESIGN.clear()
+        hit = _BY_DESIGN[id(design)] = (design, h_e, h_x)
+    return hit[1], hit[2]
+
+
 def h_e_function(design: Design) -> ArrayFn:
     """``E (M, n) -> h_e(E) (M,)`` for errors ``e = x - x_bar``.
 
@@ -46,7 +62,7 @@ def h_e_function(design: Design) -> ArrayFn:
     >>> h_e_function(load_embedded())(np.zeros((2, 4))).tolist()
     [1.0, 1.0]
     """
-    return _vectorise(design.S_e.h_e, make_symbols([f"e_{s}" for s in design.states]))
+    return _functions(design)[0]
 
 
 def h_x_function(design: Design) -> ArrayFn | None:
@@ -58,9 +74,7 @@ def h_x_function(design: Design) -> ArrayFn | None:
     >>> h_x_function(load_embedded()) is None
     True
     """
-    if design.h_x is None:
-        return None
-    return _vectorise(design.h_x, make_symbols(design.states))
+    return _functions(design)[1]
 
 
 def point_functions(design: Design) -> tuple[Callable[[np.ndarray], float],
