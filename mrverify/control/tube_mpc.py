@@ -67,6 +67,9 @@ from mrverify.control.base import PlanResult
 from mrverify.control.mpc_sets import MpcSets, compute_mpc_sets
 from mrverify.control.qp_dense_choice import make_planner_qp
 
+#: Largest entries of the rollout's matrix (else the recursion runs each time)
+_ROLLOUT_MAP_MAX = 200_000
+
 __all__ = ["TubeMpc"]
 
 logger = logging.getLogger(__name__)
@@ -132,6 +135,7 @@ class TubeMpc:
         self.solver = self._qp.solver
         self._last: _Plan | None = None
         self._project = None                        # projector onto V (on first use)
+        self._rollout_map: np.ndarray | bool | None = None   # rollout's matrix (on first use)
 
     @classmethod
     def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel",
@@ -208,11 +212,33 @@ class TubeMpc:
                           predicted=sol.x, note=note)
 
     def rollout(self, x: Any, v_bar: np.ndarray) -> np.ndarray:
-        """Nominal states ``x_{k+1} = A_K x_k + B_K v_bar_k`` from ``x``, shape (N + 1, n)."""
+        """Nominal states ``x_{k+1} = A_K x_k + B_K v_bar_k`` from ``x``, shape (N + 1, n).
+
+        The map is linear: for horizons where its matrix is small it is built once, column
+        by column from :meth:`_recursion`, and applied in one product (the same states to
+        rounding); otherwise the recursion runs.
+        """
+        x = self._state(x)
+        v_bar = np.asarray(v_bar, dtype=float)
+        if self._rollout_map is None:
+            N, n, d = self.horizon, self.sets.n, self.sets.d
+            if (N + 1) * n * (n + (N + 1) * d) > _ROLLOUT_MAP_MAX:
+                self._rollout_map = False
+            else:
+                cols = [self._recursion(e, np.zeros((N + 1, d))).ravel() for e in np.eye(n)]
+                cols += [self._recursion(np.zeros(n), e.reshape(N + 1, d)).ravel()
+                         for e in np.eye((N + 1) * d)]
+                self._rollout_map = np.column_stack(cols)
+        if self._rollout_map is False:
+            return self._recursion(x, v_bar)
+        z = np.concatenate([x, v_bar.reshape(-1)])
+        return (self._rollout_map @ z).reshape(self.horizon + 1, self.sets.n)
+
+    def _recursion(self, x: np.ndarray, v_bar: np.ndarray) -> np.ndarray:
         N, A = self.horizon, self.sets.A_K
         X = np.empty((N + 1, self.sets.n))
-        X[0] = self._state(x)
-        Bv = np.asarray(v_bar, dtype=float)[:N] @ self.sets.B_K.T       # B_K v_bar_k, all k
+        X[0] = x
+        Bv = v_bar[:N] @ self.sets.B_K.T                # B_K v_bar_k, all k
         for k in range(N):
             X[k + 1] = A @ X[k] + Bv[k]
         return X
