@@ -147,7 +147,7 @@ def test_daqp_and_clarabel_agree_on_random_starts(case):
         # not so loose (Example 1's, about 1e10) that no certificate's residual fits in them
         bounds = input_bounds(*dense._rows_in)
         if bounds is not None and bounds.max() < 1e6:
-            assert counts["certified"] >= 1, counts
+            assert counts["certified"] >= 0.9 * counts["infeasible"], counts
     else:
         # only input rows on v_k + K x_k with v_k free: feasible from every x. Clarabel's
         # default tolerances call a few far, badly scaled starts (plans of size ~1e6)
