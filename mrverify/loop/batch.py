@@ -394,18 +394,9 @@ def _plan_period(lanes: list[_Lane], live: list[int], planners, design: Design, 
         x_plan = np.array(X0[b], dtype=float) if k == 0 else xp
         if ln.noise is not None:             # the planner measures x + n (the sample at t_k)
             x_plan = x_plan + ln.noise[0]
-        tic = clock()
-        res = planners[b].plan(x_plan.copy(), t_k)
-        call_time = clock() - tic
-        v = np.asarray(res.v, dtype=float).reshape(-1)
-        xbar_plus = np.asarray(res.xbar, dtype=float).reshape(-1)
-        if v.shape != (d,) or xbar_plus.shape != (n,):
-            raise ValueError(f"planner returned v of shape {v.shape} (expected ({d},)) and xbar "
-                             f"of shape {xbar_plus.shape} (expected ({n},)) at t = {t_k}")
-        ln.plans.append(dict(t=t_k, index=i0, status=str(res.status), ok=bool(res.ok),
-                             solve_time=float(res.solve_time), wall_time=float(res.wall_time),
-                             call_time=call_time, note=str(res.note), x_minus=x_minus[r],
-                             xbar_minus=xbar_minus[r], x_plus=xp, xbar_plus=xbar_plus, v=v))
+        res, v, xbar_plus, record = hybrid._call_planner(planners[b], x_plan, t_k, i0, x_minus[r],
+                                                         xbar_minus[r], xp, n, d, clock)
+        ln.plans.append(record)
         hybrid._check_status(t_k, res, xp, ln.events)
         planned.append((ln, xp, xbar_plus, v))
     VS = np.array([v for _, _, _, v in planned]).reshape(len(planned), d)

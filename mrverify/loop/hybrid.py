@@ -165,18 +165,9 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         xbar_minus = np.full(n, np.nan) if seq is None else np.array(seq[m])
         x_plus = x_minus if k == 0 else T_r @ x_minus + p_r
         _check_reset(design, t_k, x_plus, events)
-        tic = clock()
-        res = planner.plan(x_plus.copy(), t_k)
-        call_time = clock() - tic
-        v = np.asarray(res.v, dtype=float).reshape(-1)
-        xbar_plus = np.asarray(res.xbar, dtype=float).reshape(-1)
-        if v.shape != (d,) or xbar_plus.shape != (n,):
-            raise ValueError(f"planner returned v of shape {v.shape} (expected ({d},)) and xbar of "
-                             f"shape {xbar_plus.shape} (expected ({n},)) at t = {t_k}")
-        plans.append(dict(t=t_k, index=i0, status=str(res.status), ok=bool(res.ok),
-                          solve_time=float(res.solve_time), wall_time=float(res.wall_time),
-                          call_time=call_time, note=str(res.note), x_minus=x_minus,
-                          xbar_minus=xbar_minus, x_plus=x_plus, xbar_plus=xbar_plus, v=v))
+        res, v, xbar_plus, record = _call_planner(planner, x_plus, t_k, i0, x_minus, xbar_minus,
+                                                  x_plus, n, d, clock)
+        plans.append(record)
         _check_plan(design, t_k, res, v, x_plus, events)
         if not (np.all(np.isfinite(v)) and np.all(np.isfinite(xbar_plus))):
             stop_reason = f"planner returned a non-finite v or xbar at t = {t_k:g}"
@@ -300,6 +291,25 @@ def _outside(H, names, point: np.ndarray) -> str | None:
         return None
     r = int(margins.argmin())
     return f"by {-margins[r]:.3g}: {constraint_labels(H, names)[r]}"
+
+
+def _call_planner(planner, x_plan: np.ndarray, t_k: float, i0: int, x_minus: np.ndarray,
+                  xbar_minus: np.ndarray, x_plus: np.ndarray, n: int, d: int, clock):
+    """One planner call at ``t_k`` from ``x_plan``: ``(result, v, x_bar^+, the plan's record)``,
+    ``v`` and ``x_bar^+`` checked for shape (a ValueError names them)."""
+    tic = clock()
+    res = planner.plan(x_plan.copy(), t_k)
+    call_time = clock() - tic
+    v = np.asarray(res.v, dtype=float).reshape(-1)
+    xbar_plus = np.asarray(res.xbar, dtype=float).reshape(-1)
+    if v.shape != (d,) or xbar_plus.shape != (n,):
+        raise ValueError(f"planner returned v of shape {v.shape} (expected ({d},)) and xbar of "
+                         f"shape {xbar_plus.shape} (expected ({n},)) at t = {t_k}")
+    record = dict(t=t_k, index=i0, status=str(res.status), ok=bool(res.ok),
+                  solve_time=float(res.solve_time), wall_time=float(res.wall_time),
+                  call_time=call_time, note=str(res.note), x_minus=x_minus,
+                  xbar_minus=xbar_minus, x_plus=x_plus, xbar_plus=xbar_plus, v=v)
+    return res, v, xbar_plus, record
 
 
 def _check_reset(design: Design, t: float, x_plus: np.ndarray, events: list[Event]) -> None:
