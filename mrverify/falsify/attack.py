@@ -8,8 +8,10 @@ covers and, only when the design declares it, model uncertainty:
   intersected with the single-variable rows of X_d; a point outside
   ``X_d ∩ S_x`` or from which the planner's FTOCP is infeasible is pulled
   along the segment towards a feasible centre (the goal, else the design's
-  initial state) by bisection, so every trial starts where the theorem
-  applies (``x0`` in ``X_d ∩ S_x`` with the MPC feasible);
+  initial state): to the boundary a linear program gives where the planner
+  has one (DAQP), else by bisection (see :class:`AttackSpace`), and kept only
+  where the planner's verified optimum holds there, so every trial starts
+  where the theorem applies (``x0`` in ``X_d ∩ S_x`` with the MPC feasible);
 * ``e0`` (when ``errors``): ``theta[n:2n]`` scaled to S_e's bounding box, then
   pulled towards 0 along the ray until ``h_e(e0) >= 0`` and the true initial
   state ``x0 + e0`` is in ``X_d ∩ S_x``: an initial error in S_e;
