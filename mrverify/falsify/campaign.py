@@ -34,6 +34,7 @@ A campaign is evidence: a violation it reports replays (see
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import importlib.util
 import logging
 import math
@@ -46,9 +47,11 @@ from mrverify.falsify.attack import AttackSpace
 from mrverify.falsify.evaluate import (
     Setup,
     TrialResult,
+    blas_on_one_thread,
     campaign_engine,
     default_attacked,
     evaluate,
+    limit_blas_for_process,
 )
 from mrverify.loop.properties import DEFAULT_TOL
 from mrverify.parallel import dask_installed, open_dask_client
@@ -101,7 +104,8 @@ class _Runner:
         if dask is not None:
             self.client, self.cluster = open_dask_client(dask)
         elif workers > 1:
-            self.pool = cf.ProcessPoolExecutor(max_workers=workers)
+            self.pool = cf.ProcessPoolExecutor(max_workers=workers,
+                                               initializer=limit_blas_for_process)
 
     def __call__(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
         return self.gather(self.submit(jobs))
@@ -210,11 +214,20 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
                   tuple(attacked) if attacked else default_attacked(controller), errors,
                   engine=campaign_engine(design, controller, engine))
     report = CampaignReport(setup, int(seed), int(trials), optimiser)
-    runner = _Runner(setup, workers, dask)
+    serial = dask is None and workers == 1
+    with blas_on_one_thread() if serial else contextlib.nullcontext():
+        return _campaign(report, design, _Runner(setup, workers, dask), batch * max(1, workers),
+                         random_fraction, stop_on_violation, progress)
+
+
+def _campaign(report: CampaignReport, design, runner: _Runner, round_size: int,
+              random_fraction: float, stop_on_violation: bool, progress) -> CampaignReport:
+    """The rounds of :func:`run_campaign` on ``runner`` (closed at the end), ``round_size``
+    random trials at a time."""
+    setup, seed, trials, optimiser = report.setup, report.seed, report.requested, report.optimiser
     try:
         dim = AttackSpace.dimension(design, errors=setup.attacks_errors)
         n_random = trials if optimiser == "none" else max(1, math.ceil(random_fraction * trials))
-        round_size = batch * max(1, workers)
         starts = list(range(0, n_random, round_size))
 
         def round_jobs(s: int) -> list:

@@ -35,8 +35,8 @@ from mrverify.falsify.robustness import PROPERTIES, Robustness, robustness
 from mrverify.loop.batch import simulate_batch
 from mrverify.loop.trajectory import Trajectory
 
-__all__ = ["ENGINES", "Evaluator", "Setup", "TrialResult", "campaign_engine", "default_attacked",
-           "evaluate", "trajectory_digest"]
+__all__ = ["ENGINES", "Evaluator", "Setup", "TrialResult", "blas_on_one_thread", "campaign_engine",
+           "default_attacked", "evaluate", "limit_blas_for_process", "trajectory_digest"]
 
 logger = logging.getLogger(__name__)
 
@@ -315,15 +315,51 @@ _CACHE: dict[tuple[Setup, int], Evaluator] = {}
 
 def evaluate(setup: Setup, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
     """Run ``jobs`` with this thread's evaluator for ``setup`` (built on first use; one per
-    thread, since planners keep state), with BLAS on one thread (:func:`_one_blas_thread`)."""
+    thread, since planners keep state), with BLAS on one thread (:func:`_one_blas_thread`,
+    unless the process or the campaign already holds it there: :func:`limit_blas_for_process`,
+    :func:`blas_on_one_thread`)."""
     key = (setup, threading.get_ident())
     ev = _CACHE.get(key)
     if ev is None:
         for old in [k for k in _CACHE if k[1] == key[1]]:
             del _CACHE[old]
         ev = _CACHE[key] = Evaluator(setup)
+    if _BLAS_HELD:
+        return ev.run(jobs)
     with _one_blas_thread():
         return ev.run(jobs)
+
+
+#: True while BLAS is held on one thread for the whole process or campaign (evaluate then
+#: does not set and restore the limit per batch, which cost a third of a worker's CPU)
+_BLAS_HELD = False
+
+
+def limit_blas_for_process() -> None:
+    """BLAS on one thread for the rest of this process (a campaign's pool worker: the
+    process pool's initializer). Without threadpoolctl nothing changes."""
+    global _BLAS_HELD
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    threadpool_limits(1, user_api="blas")
+    _BLAS_HELD = True
+
+
+@contextlib.contextmanager
+def blas_on_one_thread():
+    """BLAS on one thread for the duration (a serial campaign), restored afterwards."""
+    global _BLAS_HELD
+    if _BLAS_HELD:
+        yield
+        return
+    with _one_blas_thread():
+        _BLAS_HELD = True
+        try:
+            yield
+        finally:
+            _BLAS_HELD = False
 
 
 def _one_blas_thread():
