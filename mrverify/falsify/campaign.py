@@ -103,6 +103,8 @@ class _Runner:
         self.pool = self.client = self.cluster = None
         if dask is not None:
             self.client, self.cluster = open_dask_client(dask)
+            if self.cluster is not None:      # a local cluster of our own: its workers too
+                self.client.run(limit_blas_for_process)
         elif workers > 1:
             self.pool = cf.ProcessPoolExecutor(max_workers=workers,
                                                initializer=limit_blas_for_process)

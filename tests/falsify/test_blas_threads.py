@@ -43,3 +43,14 @@ def test_pool_workers_hold_one_thread_for_their_life():
         runner.close()
     assert held and threads == {1}
     assert not ev_module._BLAS_HELD                     # the parent is left as it was
+
+
+def test_a_local_dask_cluster_of_our_own_holds_one_thread():
+    pytest.importorskip("distributed")
+    setup = Setup(EX2, "proposed", 0.2, 2, 1e-6, default_attacked("proposed"))
+    runner = _Runner(setup, workers=1, dask="local:1")
+    try:
+        (held, threads), = runner.client.run(_held_in_worker).values()
+    finally:
+        runner.close()
+    assert held and threads == {1}
