@@ -170,8 +170,7 @@ class Evaluator:
             self._space = AttackSpace(design, lambda x: probe.solve(x).ok,
                                       resets=(total + m - 1) // m,
                                       errors=self.setup.attacks_errors, box=self.setup.box,
-                                      quick=_quick_probe(probe), refutes=_refute_probe(probe),
-                                      boundary=_boundary_probe(probe))
+                                      **_daqp_tests(probe))
         return self._space
 
     def simulate(self, inputs: list[TrialInput], *, vector_min: int = 1) -> list[Trajectory]:
@@ -251,32 +250,16 @@ def _model_uncertainty(design, inputs: list[TrialInput]) -> dict:
     return kw
 
 
-def _quick_probe(planner):
-    """DAQP's answer alone (no Clarabel for the starts it does not solve) for the tube MPC on
-    DAQP, else None."""
+def _daqp_tests(planner) -> dict:
+    """The decode's cheaper tests for the tube MPC on DAQP (none for other planners): DAQP's
+    verified optimum without Clarabel (``quick``), the certificate of infeasibility without a
+    solve (``refutes``) and the largest feasible step along a segment (``boundary``, an LP)."""
     from mrverify.control.tube_mpc import TubeMpc
 
-    if type(planner) is TubeMpc and planner.solver == "daqp":
-        return lambda x: planner.solve(x, fallback=False).ok
-    return None
-
-
-def _boundary_probe(planner):
-    """The tube MPC on DAQP's largest feasible step along a segment (an LP), else None."""
-    from mrverify.control.tube_mpc import TubeMpc
-
-    if type(planner) is TubeMpc and planner.solver == "daqp":
-        return planner.max_step
-    return None
-
-
-def _refute_probe(planner):
-    """The tube MPC on DAQP's certificate of infeasibility (no solve), else None."""
-    from mrverify.control.tube_mpc import TubeMpc
-
-    if type(planner) is TubeMpc and planner.solver == "daqp":
-        return planner.refutes
-    return None
+    if type(planner) is not TubeMpc or planner.solver != "daqp":
+        return {}
+    return dict(quick=lambda x: planner.solve(x, fallback=False).ok, refutes=planner.refutes,
+                boundary=planner.max_step)
 
 
 def _clone(planner, design, controller: str):
