@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,15 +25,12 @@ def _zoh(A, B, T):
 
 
 def test_linear_mpc_at_100hz_n500_builds_once_and_solves(ex1):
-    start = time.perf_counter()
     mpc = LinearMpc.from_design(ex1, rate_hz=100, horizon=500, tightening=False)
     r = mpc.plan(ex1.initial_state, 0.0)
-    elapsed = time.perf_counter() - start
     assert r.ok and r.status == "Solved"
     assert r.predicted.shape == (501, 4)
     assert mpc._mpc._qp.size == (501 * 5, 501 * 4, 501 * 2)  # sparse QP, built once
-    assert mpc._mpc._qp.updates_in_place
-    assert elapsed < 5.0
+    assert mpc._mpc._qp.updates_in_place           # its build time: bench_planners.py
     # the model really is the 10 ms discretisation
     A_bar, B_bar = _zoh(ex1.A, ex1.B, 0.01)
     s = mpc.sets

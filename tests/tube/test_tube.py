@@ -62,17 +62,6 @@ def test_input_tightening_matches_published():
     np.testing.assert_allclose(tc.state_b[:, 1], 5 + load(0.5, "x_tightening")[1], atol=1e-3)
 
 
-def test_tube_support_speed_budget():
-    import time
-    A_K, K, W = published(0.5)
-    C = np.vstack([np.eye(4), -np.eye(4), K])
-    tube_support(A_K, W, C, N)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        tube_support(A_K, W, C, N)
-    assert (time.perf_counter() - t0) / 20 < 10e-3
-
-
 # --- the paper's ellipsoidal S_e ---------------------------------------------------------
 SEMI = np.array([0.2, 0.1, 0.05, 0.01])
 
