@@ -57,13 +57,28 @@ def recheck(V: np.ndarray, lam: np.ndarray, f: np.ndarray, bu: np.ndarray, x0: n
 @functools.cache
 def kernels(compiled: bool = True):
     """``(data, recheck)``: compiled by numba when ``compiled`` and numba imports (cached on
-    disk by numba), else the numpy functions themselves."""
+    disk by numba; compiled here, on small arrays, so that a failure to compile or to cache
+    falls back to numpy instead of failing a solve), else the numpy functions themselves."""
     if compiled:
         try:
             import numba
         except ImportError:
             logger.debug("numba not installed: the DAQP recheck runs in numpy")
         else:
-            opts = dict(cache=True, nogil=True)
-            return numba.njit(**opts)(data), numba.njit(**opts)(recheck)
+            try:
+                opts = dict(cache=True, nogil=True)
+                fns = numba.njit(**opts)(data), numba.njit(**opts)(recheck)
+                _warm(*fns)
+                return fns
+            except Exception as exc:  # noqa: BLE001 -- numpy computes the same
+                logger.info("the DAQP recheck runs in numpy: numba could not compile or cache "
+                            "it (%s: %s)", type(exc).__name__, exc)
     return data, recheck
+
+
+def _warm(data_fn, recheck_fn) -> None:
+    """Compile both for the planner's argument types (contiguous float64, an int)."""
+    v1, m11 = np.zeros(1), np.zeros((1, 1))
+    data_fn(v1, np.zeros((2, 1)), np.zeros(2), np.zeros((0, 1)), np.zeros(0), 1)
+    data_fn(v1, np.zeros((2, 1)), np.zeros(2), m11, v1, 1)
+    recheck_fn(v1, v1, v1, v1, v1, np.zeros((2, 1)), m11, m11, v1, m11, m11)

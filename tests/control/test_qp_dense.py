@@ -416,3 +416,22 @@ def test_the_compiled_recheck_is_the_numpy_one(case):
             np.testing.assert_array_equal(a.v, b.v)
             np.testing.assert_array_equal(a.x, b.x)
             assert a.objective == b.objective
+
+
+def test_a_recheck_numba_cannot_compile_or_cache_runs_in_numpy(monkeypatch):
+    """No locator for numba's cache (a read-only install) must not fail a planner: the
+    recheck falls back to the numpy functions, which compute the same."""
+    numba = pytest.importorskip("numba")
+    from mrverify.control import _qp_dense_kernel as k
+
+    def refuse(**opts):
+        raise RuntimeError("cannot cache function: no locator available")
+
+    monkeypatch.setattr(numba, "njit", refuse)
+    k.kernels.cache_clear()
+    try:
+        assert k.kernels(True) == (k.data, k.recheck)
+    finally:
+        k.kernels.cache_clear()
+    monkeypatch.undo()
+    assert k.kernels(True)[1] is not k.recheck            # compiled again once numba works
