@@ -68,8 +68,8 @@ from mrverify.control.mpc_sets import MpcSets
 from mrverify.errors import SolverError, SolverStatus
 
 __all__ = ["CONVENTIONS", "ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpData", "QpSolution",
-           "assemble_qp", "build_cvxpy_problem", "check_convention", "make_qp", "project_onto_polytope",
-           "projector"]
+           "assemble_qp", "build_cvxpy_problem", "check_convention", "make_qp", "prediction_matrices",
+           "project_onto_polytope", "projector"]
 
 BACKENDS = ("clarabel", "cvxpy")
 CONVENTIONS = ("paper", "published")
@@ -221,6 +221,28 @@ def assemble_qp(sets: MpcSets, weights: MpcWeights) -> QpData:
     for arr in (q, b):
         arr.flags.writeable = False
     return QpData(sparse.csc_matrix(P), q, A, b, nx, const, (N1, n, d))
+
+
+def prediction_matrices(A_K: np.ndarray, B_K: np.ndarray, N1: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(Sx, Su)`` with the states ``x_0 .. x_{N1-1}`` of ``x_{k+1} = A_K x_k + B_K v_k``
+    stacked as ``Sx x_0 + Su V``, ``V = (v_0 .. v_{N1-1})`` (``v_{N1-1}`` enters no state).
+
+    Examples
+    --------
+    >>> Sx, Su = prediction_matrices(np.array([[2.0]]), np.array([[1.0]]), 3)
+    >>> Sx.ravel().tolist(), Su.tolist()
+    ([1.0, 2.0, 4.0], [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 1.0, 0.0]])
+    """
+    n, d = B_K.shape
+    Sx = np.zeros((N1 * n, n))
+    Su = np.zeros((N1 * n, N1 * d))
+    Sx[:n] = np.eye(n)
+    for k in range(1, N1):
+        rows, prev = slice(k * n, (k + 1) * n), slice((k - 1) * n, k * n)
+        Sx[rows] = A_K @ Sx[prev]
+        Su[rows] = A_K @ Su[prev]
+        Su[rows, (k - 1) * d:k * d] += B_K
+    return Sx, Su
 
 
 class ClarabelMpcQp:

@@ -74,7 +74,14 @@ from typing import Any
 import numpy as np
 
 from mrverify.control._qp_dense_kernel import kernels
-from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights, QpData, QpSolution, assemble_qp
+from mrverify.control._qp_mpc import (
+    ClarabelMpcQp,
+    MpcWeights,
+    QpData,
+    QpSolution,
+    assemble_qp,
+    prediction_matrices,
+)
 from mrverify.control.mpc_sets import MpcSets
 from mrverify.control.qp_infeasible import MARGIN, FarkasTest, input_bounds
 
@@ -97,6 +104,9 @@ OPTIMALITY_TOL = 1e-9
 #: Largest condition number of H accepted for the dense solve.
 MAX_CONDITION = 1e10
 _DAQP_OPTIMAL, _DAQP_INFEASIBLE = 1, -1
+#: the QPs' DAQP settings: rows have unit norm, so primal_tol is a distance; no proximal
+#: term (H > 0 is checked)
+_DAQP_SETTINGS = {"primal_tol": 1e-11, "eps_prox": 0.0, "iter_limit": 2000}
 #: weight of |V|^2 in the least-violation problem (:meth:`DenseMpcQp.infeasibility_margin`)
 _LEAST_EPS = 1e-8
 # the reductions behind ndarray.max/min, called directly (the same values, NaN included)
@@ -112,18 +122,8 @@ class DaqpUnsuitable(ValueError):
 def _prediction(data: QpData, A_K: np.ndarray, B_K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``M`` (nz, nV) and ``C`` (nz, n) with ``z = M V + C x`` (module docstring)."""
     N1, n, d = data.shape
-    nV = N1 * d
-    Sx = np.zeros((N1 * n, n))
-    Su = np.zeros((N1 * n, nV))
-    Sx[:n] = np.eye(n)
-    for k in range(1, N1):
-        rows, prev = slice(k * n, (k + 1) * n), slice((k - 1) * n, k * n)
-        Sx[rows] = A_K @ Sx[prev]
-        Su[rows] = A_K @ Su[prev]
-        Su[rows, (k - 1) * d:k * d] += B_K
-    M = np.vstack([Su, np.eye(nV)])
-    C = np.vstack([Sx, np.zeros((nV, n))])
-    return M, C
+    Sx, Su = prediction_matrices(A_K, B_K, N1)
+    return np.vstack([Su, np.eye(N1 * d)]), np.vstack([Sx, np.zeros((N1 * d, n))])
 
 
 def plan_violation(A: np.ndarray, b: np.ndarray, n_eq: int, z: np.ndarray) -> float:
@@ -266,8 +266,7 @@ class DenseMpcQp:
         self._kernels = kernels(compiled)
         self._sense0 = np.zeros(self._G.shape[0], dtype=np.int32)
         self._model = daqp.Model()
-        # rows have unit norm, so primal_tol is a distance; no proximal term (H > 0 checked)
-        self._model.settings = {"primal_tol": 1e-11, "eps_prox": 0.0, "iter_limit": 2000}
+        self._model.settings = dict(_DAQP_SETTINGS)
         self._lower = np.full(self._G.shape[0], -1e30)
         flag, _ = self._model.setup(self._H, np.array(self._f0), self._G, self._Eb[1].copy(),
                                     self._lower)
@@ -333,14 +332,19 @@ class DenseMpcQp:
         """Whether the QP is proved infeasible at ``x0`` without a solver's say: a row on
         ``x_0`` alone violated by more than the margin, or a Farkas certificate (the
         least-violation problem; :meth:`infeasibility_margin`). False proves nothing."""
-        x0 = np.asarray(x0, dtype=float)
+        x0 = np.ascontiguousarray(x0, dtype=float)
         Ec, bc = self._const_rows
-        if bc.size:
-            absE, b1 = self._const_abs
-            if _MAX((Ec @ x0 - bc) / (b1 + absE @ np.abs(x0))) > MARGIN:
-                return True
-        bu = (self._FE @ x0 + self._fb0)[self._nV:]
+        _, bu, over = self._kernels[0](x0, self._FE, self._fb0, Ec, bc, self._nV)
+        if not over <= 0.0 and self._const_violation(x0) > MARGIN:
+            return True
         return self.infeasibility_margin(x0, bu) is not None
+
+    def _const_violation(self, x0: np.ndarray) -> float:
+        """Largest violation of the rows on ``x_0`` alone, each over ``1 + |b_i| + |E_i| |x0|``
+        (NaN propagates)."""
+        Ec, bc = self._const_rows
+        absE, b1 = self._const_abs
+        return float(_MAX((Ec @ x0 - bc) / (b1 + absE @ np.abs(x0)), initial=-np.inf))
 
     def infeasibility_margin(self, x0: np.ndarray, bu: np.ndarray) -> float | None:
         """The margin by which a Farkas certificate proves the QP infeasible at ``x0``, or None.
@@ -357,7 +361,7 @@ class DenseMpcQp:
             test = FarkasTest(G, E, b_in, input_bounds(G, E, b_in))
             m, nV = self._G.shape
             model = daqp.Model()
-            model.settings = {"primal_tol": 1e-11, "eps_prox": 0.0, "iter_limit": 2000}
+            model.settings = dict(_DAQP_SETTINGS)
             flag, _ = model.setup(np.diag(np.r_[np.full(nV, _LEAST_EPS), 1.0]), np.zeros(nV + 1),
                                   np.hstack([self._G, -np.ones((m, 1))]), np.array(bu),
                                   np.full(m, -1e30))
@@ -394,8 +398,7 @@ class DenseMpcQp:
         Ec, bc = self._const_rows
         f, bu, over = data(x0, self._FE, self._fb0, Ec, bc, self._nV)
         if not over <= 0.0:
-            absE, b1 = self._const_abs
-            worst = float(_MAX((Ec @ x0 - bc) / (b1 + absE @ np.abs(x0))))
+            worst = self._const_violation(x0)
             if worst > MARGIN:    # NaN is not
                 return _infeasible(f"a constraint on x_0 alone is violated by {worst:.3g} "
                                    "(scaled): infeasible without a solve", start)

@@ -55,6 +55,7 @@ handed to Clarabel, whose status is reported); the cvxpy backend ``"optimal"``,
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from dataclasses import dataclass
@@ -62,12 +63,12 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.control._qp_mpc import MpcWeights, QpSolution, projector
+from mrverify.control._qp_mpc import MpcWeights, QpSolution, prediction_matrices, projector
 from mrverify.control.base import PlanResult
 from mrverify.control.mpc_sets import MpcSets, compute_mpc_sets
 from mrverify.control.qp_dense_choice import make_planner_qp
 
-#: Largest entries of the rollout's matrix (else the recursion runs each time)
+#: Largest entries of the rollout's prediction matrices (else it runs step by step)
 _ROLLOUT_MAP_MAX = 200_000
 
 __all__ = ["TubeMpc"]
@@ -135,7 +136,6 @@ class TubeMpc:
         self.solver = self._qp.solver
         self._last: _Plan | None = None
         self._project = None                        # projector onto V (on first use)
-        self._rollout_map: np.ndarray | bool | None = None   # rollout's matrix (on first use)
 
     @classmethod
     def from_design(cls, design: Any, sets: Any = None, *, backend: str = "clarabel",
@@ -214,34 +214,30 @@ class TubeMpc:
     def rollout(self, x: Any, v_bar: np.ndarray) -> np.ndarray:
         """Nominal states ``x_{k+1} = A_K x_k + B_K v_bar_k`` from ``x``, shape (N + 1, n).
 
-        The map is linear: for horizons where its matrix is small it is built once, column
-        by column from :meth:`_recursion`, and applied in one product (the same states to
-        rounding); otherwise the recursion runs.
+        For horizons where they are small, by the prediction matrices
+        (:func:`~mrverify.control._qp_mpc.prediction_matrices`, built once) in one product;
+        otherwise step by step.
         """
         x = self._state(x)
         v_bar = np.asarray(v_bar, dtype=float)
-        if self._rollout_map is None:
-            N, n, d = self.horizon, self.sets.n, self.sets.d
-            if (N + 1) * n * (n + (N + 1) * d) > _ROLLOUT_MAP_MAX:
-                self._rollout_map = False
-            else:
-                cols = [self._recursion(e, np.zeros((N + 1, d))).ravel() for e in np.eye(n)]
-                cols += [self._recursion(np.zeros(n), e.reshape(N + 1, d)).ravel()
-                         for e in np.eye((N + 1) * d)]
-                self._rollout_map = np.column_stack(cols)
-        if self._rollout_map is False:
-            return self._recursion(x, v_bar)
-        z = np.concatenate([x, v_bar.reshape(-1)])
-        return (self._rollout_map @ z).reshape(self.horizon + 1, self.sets.n)
-
-    def _recursion(self, x: np.ndarray, v_bar: np.ndarray) -> np.ndarray:
-        N, A = self.horizon, self.sets.A_K
-        X = np.empty((N + 1, self.sets.n))
+        N, n = self.horizon, self.sets.n
+        if self._prediction is not None:
+            Sx, Su = self._prediction
+            return (Sx @ x + Su @ v_bar.reshape(-1)).reshape(N + 1, n)
+        X = np.empty((N + 1, n))
         X[0] = x
         Bv = v_bar[:N] @ self.sets.B_K.T                # B_K v_bar_k, all k
         for k in range(N):
-            X[k + 1] = A @ X[k] + Bv[k]
+            X[k + 1] = self.sets.A_K @ X[k] + Bv[k]
         return X
+
+    @functools.cached_property
+    def _prediction(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The rollout's prediction matrices, or None when they would be large."""
+        N1, n, d = self.horizon + 1, self.sets.n, self.sets.d
+        if N1 * n * (n + N1 * d) > _ROLLOUT_MAP_MAX:
+            return None
+        return prediction_matrices(self.sets.A_K, self.sets.B_K, N1)
 
     def _fallback(self, x: np.ndarray, t: float, sol: QpSolution, start: float) -> PlanResult:
         N, d = self.horizon, self.sets.d
