@@ -109,6 +109,11 @@ class _Runner:
             self.pool = cf.ProcessPoolExecutor(max_workers=workers,
                                                initializer=limit_blas_for_process)
 
+    @property
+    def serial(self) -> bool:
+        """Whether the batches run in this process."""
+        return self.pool is None and self.client is None
+
     def __call__(self, jobs: list[tuple[int, str, tuple[float, ...]]]) -> list[TrialResult]:
         return self.gather(self.submit(jobs))
 
@@ -119,7 +124,7 @@ class _Runner:
         chunks = [jobs[s:s + L] for s in range(0, len(jobs), L)]
         if self.client is not None:
             return "dask", [self.client.submit(evaluate, self.setup, c, pure=False) for c in chunks]
-        if self.pool is None:
+        if self.serial:
             return "serial", chunks
         return "pool", [self.pool.submit(evaluate, self.setup, c) for c in chunks]
 
@@ -216,10 +221,12 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
                   tuple(attacked) if attacked else default_attacked(controller), errors,
                   engine=campaign_engine(design, controller, engine))
     report = CampaignReport(setup, int(seed), int(trials), optimiser)
-    serial = dask is None and workers == 1
-    with blas_on_one_thread() if serial else contextlib.nullcontext():
-        return _campaign(report, design, _Runner(setup, workers, dask), batch * max(1, workers),
-                         random_fraction, stop_on_violation, progress)
+    runner = _Runner(setup, workers, dask)
+    # serially the trials run here: BLAS on one thread for the whole campaign (pool and local
+    # Dask workers hold it themselves, see _Runner)
+    with blas_on_one_thread() if runner.serial else contextlib.nullcontext():
+        return _campaign(report, design, runner, batch * max(1, workers), random_fraction,
+                         stop_on_violation, progress)
 
 
 def _campaign(report: CampaignReport, design, runner: _Runner, round_size: int,
