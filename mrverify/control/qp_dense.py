@@ -415,8 +415,8 @@ class DenseMpcQp:
             if prove and flag == _DAQP_INFEASIBLE:
                 margin = self.infeasibility_margin(x0, bu)
                 if margin is not None:
-                    return _infeasible(f"{why}; proved by a Farkas certificate (margin "
-                                       f"{margin:.3g}, scaled)", start)
+                    return _infeasible(f"{why}; infeasible by a Farkas certificate (checked in "
+                                       f"floats, margin {margin:.3g}, scaled)", start)
             return other(x0, why, start)
         lam = np.ascontiguousarray(info["lam"], dtype=float)
         smin, stat, dual, comp, quad, HV, slack, GtL, X = recheck(

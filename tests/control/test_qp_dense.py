@@ -111,7 +111,7 @@ def test_daqp_and_clarabel_agree_on_random_starts(case):
             # multipliers are a Farkas certificate: Clarabel agrees
             assert not theirs.ok, ours.note
             assert ours.note.startswith(("a constraint on x_0 alone",
-                                         "daqp exit flag -1 (infeasible); proved by a Farkas "
+                                         "daqp exit flag -1 (infeasible); infeasible by a Farkas "
                                          "certificate")), ours.note
             counts["certified"] += 1
         elif ours.solver != "daqp":

@@ -46,7 +46,7 @@ def test_the_planner_proves_what_clarabel_calls_infeasible_and_nothing_else(ex2)
         ours, theirs = dense.solve(x), clar.solve(x)
         if ours.solver == "certificate":
             assert not theirs.ok and ours.status == "PrimalInfeasible" and ours.v is None
-            proved += ours.note.startswith("daqp exit flag -1 (infeasible); proved by a Farkas")
+            proved += ours.note.startswith("daqp exit flag -1 (infeasible); infeasible by a Farkas")
         flagged += ours.note.startswith("daqp exit flag -1")
     # DAQP's infeasible starts are (nearly) all proved without Clarabel
     assert flagged >= 20 and proved >= 0.9 * flagged, (proved, flagged)
