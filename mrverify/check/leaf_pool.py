@@ -3,7 +3,7 @@
 The checker's own small pool, sharing nothing with the generator (which has its own in
 ``mrverify.parallel`` and ``mrverify.certify.assumption2.bnb``). Every worker builds its own
 :class:`Evaluator` from the checker's derivation
-(:class:`~mrverify.check.assumption2_derive.Derived`, with any row shift already applied).
+(:class:`~mrverify.check.assumption2.derive.Derived`, with any row shift already applied).
 Local processes receive the derivation and the closed leaves once (inherited on fork) and
 a task is a stride of the leaves; on Dask the derivation is scattered once per worker and
 each task carries its own slice. A task returns its first failing leaf. The verdict is the

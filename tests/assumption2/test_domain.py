@@ -1,7 +1,7 @@
 """Issue 10 item 1, the domain: does Assumption 2's tree cover all of I or only I within D?
 
 Both sides decide it on their own (generator: certify/assumption2/domain.py, checker:
-check/assumption2_domain.py) and must agree on every row of the table, with the exact
+check/assumption2/domain.py) and must agree on every row of the table, with the exact
 ellipsoid data where S_x lies in D. A claim whose domain is not proved must list
 "the closed loop keeps x in D" as trusted; theorem_1 carries its hypotheses' trust.
 """
@@ -19,8 +19,8 @@ from mrverify.certify.assumption2 import Budget
 from mrverify.certify.assumption2.claims import assumption_2_claim
 from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, derive_condition
 from mrverify.certify.assumption2.domain import decide_domain
-from mrverify.check.assumption2_derive import derive
-from mrverify.check.assumption2_domain import STAYS_PHRASE, decide
+from mrverify.check.assumption2.derive import derive
+from mrverify.check.assumption2.domain import STAYS_PHRASE, decide
 from mrverify.check.claims.assumption_2 import check
 from mrverify.design import load_design
 
@@ -183,7 +183,7 @@ def test_sampled_data_also_needs_the_x_its_flows_use(tmp_path, di):
     import sympy
 
     from mrverify.certify.assumption2.domain import flows_use_dropped_x
-    from mrverify.check.assumption2_domain import check_domain
+    from mrverify.check.assumption2.domain import check_domain
 
     assert flows_use_dropped_x(derive_condition(di("pendulum")[0])) == ["x_omega"]    # theta' = omega
     design = scalar(tmp_path, "4 - x**2")

@@ -15,7 +15,7 @@ import pytest
 from mrverify.certify import certify
 from mrverify.certify.claims import DERIVED
 from mrverify.check import check_certificate
-from mrverify.check.assumption2_domain import STAYS_PHRASE
+from mrverify.check.assumption2.domain import STAYS_PHRASE
 from mrverify.design import load_design
 from mrverify.format import dumps
 

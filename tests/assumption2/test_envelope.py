@@ -11,7 +11,7 @@ from mrverify.certify.assumption2.bnb import Budget
 from mrverify.certify.assumption2.condition import derive_condition
 from mrverify.certify.assumption2.envelope import centre, scaled, scaled_box
 from mrverify.certify.assumption2.envelope_claim import envelope_claim, resolve_scaled
-from mrverify.check.assumption2_derive import derive
+from mrverify.check.assumption2.derive import derive
 from mrverify.check.claims.assumption_2_envelope import check, scale
 from mrverify.design import load_design
 from mrverify.errors import UsageError

@@ -1,15 +1,15 @@
 """Checker of the ``assumption_2`` claim (issue 10; SPEC.md, section assumption_2).
 
-1. The condition is re-derived from the design (:mod:`mrverify.check.assumption2_derive`):
+1. The condition is re-derived from the design (:mod:`mrverify.check.assumption2.derive`):
    the certificate's variables, U, rows (as text) must be the checker's, and its
    root box must contain D x (bounding box of S_e) x V.
 2. The bisection tree is walked in preorder: every split point lies inside its
    box, every leaf's box is the one its place implies, and the tree covers the
    root exactly. Every closed leaf is re-evaluated with the checker's own arb code.
-   ``evidence.domain`` is re-decided (:mod:`mrverify.check.assumption2_domain`): the
+   ``evidence.domain`` is re-decided (:mod:`mrverify.check.assumption2.domain`): the
    claim covers all of I only where the checker proves I lies in D; otherwise
    ``trusted`` must say that the closed loop keeps x in D (not needed for ``failed``).
-3. An SOS certificate, when present, is verified exactly (:mod:`mrverify.check.assumption2_sos`).
+3. An SOS certificate, when present, is verified exactly (:mod:`mrverify.check.assumption2.sos`).
 4. ``proved`` needs a tree with no open leaf or a verified SOS certificate; ``failed`` needs a witness (point or segment)
    that the checker proves; ``inconclusive`` needs a ``remaining`` text and no
    witness.
@@ -21,10 +21,10 @@ from fractions import Fraction
 
 import sympy
 
-from mrverify.check.assumption2_condition import derived_for
-from mrverify.check.assumption2_domain import check_domain
-from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree, witness_problem
-from mrverify.check.assumption2_sos import check_sos
+from mrverify.check.assumption2.condition import derived_for
+from mrverify.check.assumption2.domain import check_domain
+from mrverify.check.assumption2.leaves import Evaluator, root_problem, walk_tree, witness_problem
+from mrverify.check.assumption2.sos import check_sos
 from mrverify.check.claims._common import verdict_of
 from mrverify.check.verdict import Verdict
 

@@ -1,6 +1,6 @@
 """Checker of the ``assumption_2_envelope`` claim (SPEC.md, section assumption_2_envelope).
 
-The condition is re-derived from the design (:mod:`mrverify.check.assumption2_derive`)
+The condition is re-derived from the design (:mod:`mrverify.check.assumption2.derive`)
 and compared with the stated one. The scaling is applied here, in exact rationals: each
 scaled variable's range [lo, hi] of D or V becomes [c + s (lo - c), c + s (hi - c)], c the
 point of [lo, hi] nearest 0. Then, with the checker's own functions of ``assumption_2``:
@@ -24,10 +24,10 @@ from fractions import Fraction
 
 import sympy
 
-from mrverify.check.assumption2_condition import derived_for
-from mrverify.check.assumption2_derive import Derived
-from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree, witness_problem
-from mrverify.check.assumption2_sos import check_sos
+from mrverify.check.assumption2.condition import derived_for
+from mrverify.check.assumption2.derive import Derived
+from mrverify.check.assumption2.leaves import Evaluator, root_problem, walk_tree, witness_problem
+from mrverify.check.assumption2.sos import check_sos
 from mrverify.check.claims._common import verdict_of
 from mrverify.check.verdict import Verdict
 

@@ -22,10 +22,10 @@ from fractions import Fraction
 import sympy
 from flint import arb
 
-from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
-from mrverify.check.assumption2_derive import dec, derive
-from mrverify.check.assumption2_domain import check_domain
-from mrverify.check.assumption2_leaves import Evaluator, root_problem, walk_tree
+from mrverify.check.assumption2.arb import Tape, q_ball, q_hull
+from mrverify.check.assumption2.derive import dec, derive
+from mrverify.check.assumption2.domain import check_domain
+from mrverify.check.assumption2.leaves import Evaluator, root_problem, walk_tree
 from mrverify.check.claims._common import verdict_of
 from mrverify.check.verdict import Verdict
 

@@ -1,6 +1,6 @@
 """Checker: a certificate's stated Assumption 2 condition against the checker's own derivation.
 
-The stated text is compared, never parsed (:mod:`mrverify.check.assumption2_derive`). Used by
+The stated text is compared, never parsed (:mod:`mrverify.check.assumption2.derive`). Used by
 the ``assumption_2`` and ``assumption_2_envelope`` checkers.
 """
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from mrverify.check.assumption2_derive import Derived, derive
+from mrverify.check.assumption2.derive import Derived, derive
 
 __all__ = ["condition_problem", "derived_for"]
 

@@ -9,7 +9,7 @@ monomial basis and rational Gram matrix G, and every G is proved PSD by an exact
 python-flint fmpq. With U = [lo, hi] bounded, ``hi - u`` and ``u - lo`` must have identities
 of the same form (rows ``u_upper``, ``u_lower``). The g_j are the checker's own: ``h_e``, ``h_x``, and ``box:<x or v>`` =
 (z - lo)(hi - z) with the design's bounds, ``box:s_b`` / ``box:c_b`` = (z - lo)(hi - z) with the
-bounds of ``sos.trig_box`` (proved by :mod:`mrverify.check.assumption2_poly`; [-1, 1] when absent).
+bounds of ``sos.trig_box`` (proved by :mod:`mrverify.check.assumption2.poly`; [-1, 1] when absent).
 A row with a denominator is checked as ``sign * q * (psi + a u)``, its side condition (q of the
 stated sign on the domain) proved there too.
 """
@@ -21,8 +21,8 @@ from fractions import Fraction
 import sympy
 from flint import fmpq
 
-from mrverify.check.assumption2_derive import Derived
-from mrverify.check.assumption2_poly import cleared_rows, mono, rat, trig_bounds
+from mrverify.check.assumption2.derive import Derived
+from mrverify.check.assumption2.poly import cleared_rows, mono, rat, trig_bounds
 
 __all__ = ["check_sos", "psd_exact"]
 

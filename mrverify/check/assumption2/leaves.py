@@ -1,6 +1,6 @@
 """Checker: every leaf, the cover, and the counterexample of an ``assumption_2`` claim.
 
-The expressions are the checker's own (:mod:`mrverify.check.assumption2_derive`);
+The expressions are the checker's own (:mod:`mrverify.check.assumption2.derive`);
 the certificate supplies only boxes, split points, rational inputs u and
 witness points. Nothing here searches: each item holds or the claim is rejected.
 """
@@ -12,8 +12,8 @@ from fractions import Fraction
 import sympy
 from flint import arb
 
-from mrverify.check.assumption2_arb import Tape, q_ball, q_hull
-from mrverify.check.assumption2_derive import Derived
+from mrverify.check.assumption2.arb import Tape, q_ball, q_hull
+from mrverify.check.assumption2.derive import Derived
 from mrverify.check.leaf_pool import run_leaves
 
 __all__ = ["Evaluator", "walk_tree", "leaf_problem", "check_point", "check_segment", "witness_problem",

@@ -1,6 +1,6 @@
 """Checker: does I lie in the verification domain D on the kept x variables?
 
-The checker's own decision, from its own derivation (:mod:`.assumption2_derive`),
+The checker's own decision, from its own derivation (:mod:`.derive`),
 sharing nothing with the generator. The bisection tree covers I ∩ D; it is all
 of I when
 

@@ -22,7 +22,7 @@ from fractions import Fraction
 import sympy
 from flint import arb
 
-from mrverify.check.assumption2_arb import Tape, q_hull
+from mrverify.check.assumption2.arb import Tape, q_hull
 
 __all__ = ["cleared_rows", "mono", "rat", "trig_bounds"]
 
