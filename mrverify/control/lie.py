@@ -18,7 +18,7 @@ as ``a(z, v) . u <= b(z, v)``:
 * CBF on S_e: ``h_e(x - x_bar)``, so ``dh_e/dx = grad h_e(e)`` and
   ``dh_e/dx_bar = -grad h_e(e)``; ``h_e_dot >= -alpha_e h_e`` reads
   ``-dh_e/dz G . u <= dh_e/dz F + alpha_e h_e``.
-* Sampled data (issue 10, item 6): every CBF row is tightened by the margin nu of
+* Sampled data: every CBF row is tightened by the margin nu of
   the zero-order hold, ``L_f h + L_g h u + alpha h >= nu``, i.e. ``nu`` is
   subtracted from the row's right-hand side (here, the one place the offsets are
   set; nu = 0 is the paper's continuous-time QP).

@@ -24,8 +24,8 @@ the rows are the same text as the scalar simulator's, the closed form the same
 operations, numba calls the same C library for ``sin``, ``cos``, ... and powers
 go through the C library's ``pow`` as in CPython
 (:func:`~mrverify.loop._kernel_source.libm_pow`). On glibc the runs are the
-same bit for bit (every example design, every signal); the tests assert 1e-9,
-the issue's bar, so that a C library without the ``powf64`` alias, where
+same bit for bit (every example design, every signal); the tests assert 1e-9
+(not bit equality), so that a C library without the ``powf64`` alias, where
 LLVM may turn ``y**3`` into multiplications, still passes. Where Python
 *raises* (``ZeroDivisionError``, a math domain or overflow error) numba yields
 inf or NaN (``error_model="numpy"``); both paths then see a non-finite value
