@@ -8,12 +8,20 @@ this file; the schema files are under ``schema/`` and shipped as package data.
 
 Errors
 ------
-:class:`CertificateUnreadable` (a missing or unreadable file, text that is not
-JSON, another schema version) is bad input: ``mrverify check`` exits 2.
-:class:`CertificateInvalid` (the schema rejects the document: an unknown field,
-a float where a rational must be, ...) is a rejected certificate: exit 3. Both
-name the file and the JSON path of the problem, and subclass
-:class:`CertificateFormatError` (a :class:`ValueError`).
+:class:`CertificateUnreadable` (a missing or unreadable file, not a regular file,
+text that is not JSON, a file beyond the limits of :data:`LIMITS` as a whole: its
+size, nesting depth or number of values; another schema version) is bad input:
+``mrverify check`` exits 2. :class:`CertificateInvalid` (the schema rejects the
+document: an unknown field, a float where a rational must be, a string or array
+beyond its ``maxLength``/``maxItems``, a duplicated key, ...) is a rejected
+certificate: exit 3. Both name the file and the JSON path of the problem, and
+subclass :class:`CertificateFormatError` (a :class:`ValueError`).
+
+Reading is bounded before anything is trusted: :func:`read_regular_file` (of
+:mod:`mrverify.io`) refuses devices, FIFOs and directories and reads at most the limit; a
+pre-scan of the bytes bounds depth and value count before :func:`json.loads` runs;
+validation is the compiled validator of ``fastschema`` (same acceptance as
+``jsonschema``, linear time).
 
 Examples
 --------
@@ -31,23 +39,31 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
+import math
 import os
+import re
 import tempfile
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from mrverify.format.limits import LIMITS
+from mrverify.io import FileRefused, json_structure, read_regular_file
+
 __all__ = [
-    "SCHEMA_ID", "CertificateFormatError", "CertificateUnreadable", "CertificateInvalid",
-    "read_certificate", "write_certificate", "validate", "load_schema", "schema_files",
-    "dumps", "claim_label",
+    "SCHEMA_ID", "LIMITS", "CertificateFormatError", "CertificateUnreadable", "CertificateInvalid",
+    "FileRefused", "read_regular_file", "read_design_file", "read_certificate", "parse_certificate_bytes",
+    "write_certificate", "validate", "load_schema", "schema_files", "dumps", "claim_label",
 ]
+
+logger = logging.getLogger(__name__)
 
 #: The value of the top-level ``schema`` key this version reads and writes.
 SCHEMA_ID = "mrverify-certificate/1"
 _MAIN = "mrverify-certificate-1.json"
-_MAX_BYTES = 64 * 1024 * 1024
+_MAX_BYTES = LIMITS["certificate_bytes"]
 
 
 class CertificateFormatError(ValueError):
@@ -79,7 +95,21 @@ def schema_files() -> dict[str, str]:
 
 
 @lru_cache(maxsize=1)
+def _fast_validator():
+    """The compiled validator of the main schema (:mod:`mrverify.format.fastschema`), or None."""
+    from mrverify.format.fastschema import Unsupported, compile_schema
+
+    docs = {doc["$id"]: doc for doc in (json.loads(t) for t in schema_files().values())}
+    try:
+        return compile_schema(docs, json.loads(schema_files()[_MAIN])["$id"])
+    except Unsupported as exc:   # a schema keyword outside the subset: jsonschema validates
+        logger.warning("schema: %s; validating with jsonschema (slow)", exc)
+        return None
+
+
+@lru_cache(maxsize=1)
 def _validator():
+    """The :mod:`jsonschema` validator of the main schema (the reference the fast one matches)."""
     import jsonschema
     from referencing import Registry, Resource
 
@@ -117,6 +147,15 @@ def claim_label(cert: Any, parts: Any) -> str:
     return path
 
 
+def _check_version(cert: Any, file: str) -> None:
+    if not isinstance(cert, dict):
+        raise CertificateUnreadable(file, "$", f"expected a JSON object, got {type(cert).__name__}")
+    version = cert.get("schema")
+    if version != SCHEMA_ID:
+        raise CertificateUnreadable(file, "$.schema",
+                                    f"expected {SCHEMA_ID!r}, got {_short(version)}")
+
+
 def validate(cert: Any, file: str = "<certificate>") -> None:
     """Check ``cert`` against the schema.
 
@@ -125,15 +164,18 @@ def validate(cert: Any, file: str = "<certificate>") -> None:
     CertificateUnreadable
         If it is not an object or its ``schema`` is not :data:`SCHEMA_ID`.
     CertificateInvalid
-        At the first schema violation (the deepest, most specific one), naming
-        the JSON path and, inside a claim, the claim's id.
+        At the first schema violation the compiled validator (:mod:`mrverify.format.fastschema`,
+        the same acceptance as jsonschema, linear time) finds, naming the JSON path and,
+        inside a claim, the claim's id.
     """
-    if not isinstance(cert, dict):
-        raise CertificateUnreadable(file, "$", f"expected a JSON object, got {type(cert).__name__}")
-    version = cert.get("schema")
-    if version != SCHEMA_ID:
-        raise CertificateUnreadable(file, "$.schema",
-                                    f"expected {SCHEMA_ID!r}, got {_short(version)}")
+    _check_version(cert, file)
+    fast = _fast_validator()
+    if fast is not None:
+        ok, err = fast
+        if ok(cert):
+            return
+        problem, parts = err(cert)
+        raise CertificateInvalid(file, claim_label(cert, parts), _short_msg(problem))
     import jsonschema
 
     errors = sorted(_validator().iter_errors(cert), key=lambda e: list(e.absolute_path))
@@ -154,7 +196,7 @@ def _short_msg(text: str, limit: int = 200) -> str:
 
 
 def read_certificate(path: str | Path) -> dict:
-    """Read and validate a certificate file.
+    """Read and validate a certificate file (a regular file of at most ``LIMITS["certificate_bytes"]``).
 
     Raises
     ------
@@ -162,27 +204,126 @@ def read_certificate(path: str | Path) -> dict:
     """
     file = str(path)
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read(_MAX_BYTES + 1)
+        raw = read_regular_file(path, limit=_MAX_BYTES, what="the certificate")
+    except FileRefused as exc:
+        raise CertificateUnreadable(file, "<file>", f"cannot be read: {exc}") from None
     except OSError as exc:
         raise CertificateUnreadable(file, "<file>", f"cannot be read: {exc.strerror or exc}") from None
+    return parse_certificate_bytes(raw, file)
+
+
+def read_design_file(path: str | os.PathLike) -> bytes:
+    """The bytes of the design file a certificate names: a regular file of at most
+    ``LIMITS["design_bytes"]`` (the design loader's own limit), read with
+    :func:`read_regular_file`.
+
+    Raises
+    ------
+    OSError
+        :class:`FileRefused` (a device, FIFO, directory, too large, an unusable path)
+        or the OS's error (missing, permission).
+    """
+    return read_regular_file(path, limit=LIMITS["design_bytes"], what="the design file")
+
+
+_SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F]")
+
+
+class _DuplicateKeys(dict):
+    """An object that had a key twice (``key`` the first); the reader rejects the certificate."""
+
+    key: str = ""
+
+
+def _path_to(doc: Any, target: Any) -> list:
+    stack: list = [(doc, [])]
+    while stack:
+        node, path = stack.pop()
+        if node is target:
+            return path
+        if isinstance(node, dict):
+            stack.extend((v, path + [k]) for k, v in node.items() if isinstance(v, (dict, list)))
+        elif isinstance(node, list):
+            stack.extend((v, path + [i]) for i, v in enumerate(node) if isinstance(v, (dict, list)))
+    return []
+
+
+def parse_certificate_bytes(raw: bytes, file: str = "<certificate>", *,
+                            validate_schema: bool = True) -> dict:
+    """Parse the bytes of a certificate within :data:`LIMITS`, then (by default) :func:`validate` it.
+
+    Raises
+    ------
+    CertificateUnreadable
+        Larger than ``LIMITS["certificate_bytes"]``, nested deeper than ``LIMITS["depth"]``,
+        more than ``LIMITS["values"]`` JSON values, not UTF-8, not JSON (``NaN``,
+        ``Infinity`` and numbers beyond a double are not JSON numbers here), a string
+        holding a lone UTF-16 surrogate, not an object, another schema version.
+    CertificateInvalid
+        A key twice in one object (naming the object and the key), or the schema rejects it.
+    """
     if len(raw) > _MAX_BYTES:
-        raise CertificateUnreadable(file, "<file>", f"larger than {_MAX_BYTES} bytes")
+        raise CertificateUnreadable(file, "<file>", f"is larger than {_MAX_BYTES} bytes")
+    depth, values = json_structure(raw)
+    if values > LIMITS["values"]:
+        raise CertificateUnreadable(file, "<file>", f"has more than {LIMITS['values']} JSON values "
+                                    f"(about {values})")
+    if depth > LIMITS["depth"]:
+        raise CertificateUnreadable(file, "<file>", f"is nested {depth} deep, deeper than the "
+                                    f"{LIMITS['depth']} levels a certificate may have")
     try:
-        cert = json.loads(raw.decode("utf-8"), parse_constant=_reject_constant)
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise CertificateUnreadable(file, "<file>", "expected UTF-8 text") from None
+    duplicates: list[_DuplicateKeys] = []
+
+    def pairs_hook(pairs: list) -> dict:
+        obj = dict(pairs)
+        if len(obj) != len(pairs):
+            obj = _DuplicateKeys(obj)
+            seen: set = set()
+            obj.key = next(k for k, _ in pairs if k in seen or seen.add(k))
+            duplicates.append(obj)
+        return obj
+
+    try:
+        cert = json.loads(text, object_pairs_hook=pairs_hook, parse_constant=_reject_constant,
+                          parse_float=_finite_float)
     except json.JSONDecodeError as exc:
         raise CertificateUnreadable(file, "<file>", f"is not valid JSON: {exc.msg} at line "
                                                     f"{exc.lineno} column {exc.colno}") from None
-    except ValueError as exc:
-        raise CertificateUnreadable(file, "<file>", str(exc)) from None
-    validate(cert, file)
+    except RecursionError:
+        raise CertificateUnreadable(file, "<file>", "is nested too deeply") from None
+    except ValueError as exc:       # NaN, Infinity, 1e999, an integer of more than 4300 digits
+        text_ = str(exc)
+        raise CertificateUnreadable(file, "<file>", text_ if text_.startswith("is not valid JSON")
+                                    else f"is not valid JSON: {_short_msg(text_)}") from None
+    if _SURROGATE_ESCAPE.search(text):
+        try:
+            json.dumps(cert, ensure_ascii=False).encode("utf-8")
+        except UnicodeEncodeError:
+            raise CertificateUnreadable(file, "<file>", "a string holds a lone UTF-16 surrogate "
+                                        "(\\ud800-\\udfff), which is not Unicode text") from None
+    _check_version(cert, file)
+    if duplicates:
+        first = duplicates[0]
+        raise CertificateInvalid(file, claim_label(cert, _path_to(cert, first)),
+                                 f"key {_short(first.key, 60)} appears more than once in the object")
+    if validate_schema:
+        validate(cert, file)
     return cert
 
 
 def _reject_constant(name: str) -> Any:
     raise ValueError(f"is not valid JSON: {name} is not a JSON number")
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"is not valid JSON: the number {_short(text, 40)} is beyond the range "
+                         "of a double")
+    return value
 
 
 def dumps(cert: dict) -> str:
