@@ -59,7 +59,19 @@ def _dask_option(args) -> str | None:
     return spec
 
 
+def _check_outputs(args) -> None:
+    """Every output path of ``check`` (and of ``--falsify``), before any work (exit 2)."""
+    from mrverify.commands._outputs import check_output_dir, check_output_file
+
+    check_output_file(getattr(args, "json", None), "--json")
+    if getattr(args, "falsify", None):
+        check_output_file(getattr(args, "junit", None), "--junit")
+        check_output_file(getattr(args, "falsify_json", None), "--falsify-json")
+        check_output_dir(getattr(args, "counterexamples", None), "--counterexamples")
+
+
 def run_check(args) -> int:
+    _check_outputs(args)
     dask = _dask_option(args)
     try:
         report = check_certificate(args.certificate, args.design, workers=getattr(args, "workers", 1) or 1,

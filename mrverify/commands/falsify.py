@@ -97,20 +97,26 @@ def summary(data: dict) -> str:
 
 
 def run_replay(args) -> int:
-    """``mrverify simulate DESIGN --replay CEX``: exit 1 when the property is still violated."""
+    """``mrverify simulate DESIGN --replay CEX``: exit 1 when the property is still violated or
+    the re-run stopped early; 0 only when it completed and the property held (replay.py)."""
     from mrverify.falsify.replay import replay
-    from mrverify.plots import design_figures as write_plots
 
+    if args.output:
+        from mrverify.loop.trajectory import trajectory_format
+
+        trajectory_format(args.output)          # .csv or .npz, else bad input before the run
     res = replay(args.replay, design_path=args.design)
     sys.stdout.write(res.summary() + "\n")
     if not res.reproduced:
         logger.warning("the replayed trajectory differs from the recorded one (another "
                        "platform's floating point, or another version of mrverify)")
     if args.output:
-        res.trajectory.to_csv(args.output, res.design)
+        res.trajectory.save(args.output, res.design)
         logger.info("wrote %s", args.output)
     if args.plot:
+        from mrverify.plots import design_figures as write_plots
+
         stem = f"{res.design.name}_replay_trial{res.counterexample.trial}"
         for p in write_plots({res.label: res.trajectory}, res.design, args.plot, stem=stem):
             logger.info("wrote %s", p)
-    return 1 if res.still_violates else 0
+    return res.exit_code

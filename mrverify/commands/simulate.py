@@ -9,8 +9,6 @@ import numpy as np
 
 from mrverify.commands._outputs import check_output_dir, check_output_file
 from mrverify.design import Design, load_design
-from mrverify.loop.trajectory import trajectory_format
-from mrverify.studies import run_one
 
 logger = logging.getLogger(__name__)
 
@@ -37,6 +35,25 @@ def summarise(traj, design: Design, label: str) -> tuple[str, bool]:
     return "\n".join(lines), ok
 
 
+def __getattr__(name: str):
+    """``run_one`` and ``trajectory_format``, imported on first use: ``simulate --replay``
+    refuses a bad counterexample file without importing the simulator first."""
+    if name == "run_one":
+        from mrverify.studies import run_one
+
+        return run_one
+    if name == "trajectory_format":
+        from mrverify.loop.trajectory import trajectory_format
+
+        return trajectory_format
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _lazy(name: str):
+    """The module's ``name`` (as set, e.g. by a test's monkeypatch), else :func:`__getattr__`'s."""
+    return globals()[name] if name in globals() else __getattr__(name)
+
+
 def run_simulate(args) -> int:
     # before any work: an output that cannot be written is bad input (exit 2), not a late traceback
     check_output_file(args.output, "-o")
@@ -47,8 +64,8 @@ def run_simulate(args) -> int:
         return run_replay(args)
     design = load_design(args.design)
     if args.output:
-        trajectory_format(args.output)          # .csv or .npz, else bad input before the run
-    traj, label = run_one(design, args.controller, rate_hz=args.planner_rate, horizon=args.horizon,
+        _lazy("trajectory_format")(args.output)   # .csv or .npz, else bad input before the run
+    traj, label = _lazy("run_one")(design, args.controller, rate_hz=args.planner_rate, horizon=args.horizon,
                           duration=args.duration, integrator=args.integrator, weights=args.weights)
     text, ok = summarise(traj, design, label)
     sys.stdout.write(text + "\n")

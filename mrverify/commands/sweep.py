@@ -8,7 +8,6 @@ import sys
 from decimal import Decimal, InvalidOperation
 
 from mrverify.commands._outputs import check_output_file
-from mrverify.design import load_design
 from mrverify.errors import UsageError
 from mrverify.io import atomic_write_text
 
@@ -36,6 +35,7 @@ def parse_periods(text: str | None, option: str) -> list[str] | None:
 
 
 def run_sweep(args) -> int:
+    from mrverify.design import load_design
     from mrverify.sweep import sweep
     from mrverify.sweep.report import sweep_json, sweep_plot, sweep_table
 

@@ -7,9 +7,12 @@ limit is a :class:`~mrverify.errors.DesignError` naming the key and the limit.
 
 from __future__ import annotations
 
+import json
 from fractions import Fraction
 
-__all__ = ["LIMITS"]
+from mrverify.io import json_structure
+
+__all__ = ["LIMITS", "JSON_DEPTH", "JsonRefused", "strict_json"]
 
 #: The limits (expression limits are in :data:`mrverify.design.expr.LIMITS`).
 LIMITS = {
@@ -30,3 +33,51 @@ LIMITS = {
     "sampled_data_margin": 10**6,     # low_level.sampled_data_margin (a CBF row offset)
     "growth": Fraction(10**8),        # exp(max Re eig(A) * planner_period), see load.py
 }
+
+
+#: Deepest nesting of arrays and objects accepted in a JSON file read from someone else
+#: (sets files, counterexamples): what mrverify writes is at most 4 deep.
+JSON_DEPTH = 32
+
+
+class JsonRefused(ValueError):
+    """A JSON text that is not read: not UTF-8, nested too deeply, not JSON, a duplicate key,
+    a non-finite literal. The message says which; callers name the file and the key."""
+
+
+def _no_duplicates(pairs: list) -> dict:
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise JsonRefused(f"the key {key[:60]!r} appears twice in one object")
+        out[key] = value
+    return out
+
+
+def _no_constant(name: str):
+    raise JsonRefused(f"{name} is not a JSON number (non-finite numbers are written as strings)")
+
+
+def strict_json(raw: bytes, *, max_depth: int = JSON_DEPTH):
+    """Parse ``raw`` as strict JSON: UTF-8, nested at most ``max_depth`` deep (checked
+    before parsing), no duplicate keys in an object, no ``NaN``/``Infinity`` literals.
+
+    Raises
+    ------
+    JsonRefused
+        With what was wrong.
+    """
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise JsonRefused(f"expected UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    depth, _ = json_structure(raw)
+    if depth > max_depth:
+        raise JsonRefused(f"is nested {depth} deep; the limit is {max_depth}")
+    try:
+        return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
+    except json.JSONDecodeError as exc:
+        raise JsonRefused(f"is not JSON: {str(exc)[:160]}") from None
+    except RecursionError:      # cannot happen below max_depth; kept as bad input anyway
+        raise JsonRefused(f"is nested too deeply (the limit is {max_depth})") from None
+

@@ -11,8 +11,10 @@ import dataclasses
 import hashlib
 import math
 import tomllib
+from fractions import Fraction
 from importlib import resources
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import sympy
@@ -28,6 +30,7 @@ from mrverify.design.symbolic import ExpressionError, affine_form, linearize, ma
 from mrverify.design.toml_text import dumps
 from mrverify.design.uncertainty import read_uncertainty
 from mrverify.errors import excerpt
+from mrverify.io import FileRefused, read_regular_file
 
 EMBEDDED_DEFAULT = "segway-example1"
 
@@ -41,8 +44,10 @@ def load_design(path: str | Path) -> Design:
         If the file cannot be read, is not TOML, or any key is invalid.
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
+    try:     # a regular file only, at most the limit + 1 bytes read (never /dev/zero or a FIFO)
+        raw = read_regular_file(path, limit=LIMITS["file_bytes"], what="the design file")
+    except FileRefused as exc:
+        raise DesignError(str(path), "<file>", str(exc)) from None
     except OSError as exc:
         raise DesignError(str(path), "<file>", f"cannot be read: {exc.strerror or exc}") from None
     return load_design_bytes(raw, str(path))
@@ -266,6 +271,19 @@ def _domain_checks(top: Table, f, g, x_syms, h_x, lo, hi) -> None:
                                            f"at x = {np.round(point, 6).tolist()} it has no finite real value")
 
 
+def _with_set_files(exact, sets: dict, read: dict, given) -> MappingProxyType:
+    """``exact`` plus ``sets.<name>.A`` / ``.b`` for each set read from a sets file (its exact rows)."""
+    out = dict(exact)
+    for name, q in read.items():
+        if isinstance(sets.get(name), dict) and "file" in sets[name]:
+            out[f"sets.{name}.A"], out[f"sets.{name}.b"] = q.A, q.b
+    outer = sets.get("S_e_outer", {}).get("set")
+    if given is not None and isinstance(outer, dict) and "file" in outer:     # doubles: exact as they are
+        out["sets.S_e_outer.set.A"] = tuple(tuple(Fraction(x) for x in r) for r in given.A.tolist())
+        out["sets.S_e_outer.set.b"] = tuple(Fraction(x) for x in given.b.tolist())
+    return MappingProxyType(out)
+
+
 def _build(top: Table, file: str, sha: str, exact) -> Design:
     name = top.string("name")
     description = top.string("description", "")
@@ -283,15 +301,17 @@ def _build(top: Table, file: str, sha: str, exact) -> Design:
         reset.finish()
 
     st = top.table("sets")
-    X_c, _ = read_set(st, "X_c", states)
-    X_d, _ = read_set(st, "X_d", states)
-    U, _ = read_set(st, "U", inputs)
-    V, _ = read_set(st, "V", inputs)
+    X_c, X_c_q = read_set(st, "X_c", states)
+    X_d, X_d_q = read_set(st, "X_d", states)
+    U, U_q = read_set(st, "U", inputs)
+    V, V_q = read_set(st, "V", inputs)
     h_x = _expr(st, "h_x", x_syms) if st.has("h_x") else None
     h_x_affine = None if h_x is None else affine_form(h_x, x_syms)
     if h_x_affine is not None and not any(h_x_affine[0]) and h_x_affine[1] < 0:
         raise st.error("h_x", f"is the negative constant {h_x}: S_x = {{x : h_x(x) >= 0}} is empty")
     S_e, S_e_outer = read_error_sets(st, states)
+    exact = _with_set_files(exact, st.data, {"X_c": X_c_q, "X_d": X_d_q, "U": U_q, "V": V_q},
+                            S_e_outer.given)
     st.finish()
 
     pl = top.table("planner")

@@ -30,7 +30,7 @@ def test_reads_the_documented_keys(tmp_path):
     ("not json", "(file)"),
     (json.dumps({**GOOD, "schema": "other/1"}), "schema"),
     (json.dumps({k: v for k, v in GOOD.items() if k != "digest"}), "digest"),
-    (json.dumps({**GOOD, "seed": "x"}), "(values)"),
+    (json.dumps({**GOOD, "seed": "x"}), "seed"),
     (json.dumps({**GOOD, "design": {"name": "d"}}), "path"),
 ])
 def test_bad_counterexample_files(tmp_path, text, key):
