@@ -1,37 +1,202 @@
-"""Checker: the side conditions that make Assumption 2's rows polynomial for the SOS check.
+"""Checker: the polynomial structure of Assumption 2's rows for the SOS check, derived on its own.
 
-With ``sin(x_b) -> s_b`` and ``cos(x_b) -> c_b`` a row ``psi + a u`` is a ratio of polynomials.
-The checker splits it itself (sympy ``together``/``fraction``, exact): its denominator ``q_c``
-is the least common multiple of those of psi and a. An SOS certificate of such a row states,
-under ``sos.denominators``, a polynomial ``q`` (terms over ``sos.variables``), a ``sign``, an
-``enclosure`` [lo, hi] and the numerators ``psi``, ``a`` of the polynomial row (for the reader:
-the checker recomputes them and requires them equal). The checker requires q to be a nonzero rational multiple of its own
-``q_c``, ``sign * lo > 0`` and ``sign * hi > 0``, and proves with its own arb tape that q
-(s_b, c_b put back as sin, cos of x_b) lies in [lo, hi] on the verification domain, bisecting
-the domain's box as needed. The polynomial row is then ``sign * q * (psi + a u)``: of the
-same sign as the row wherever the design's state is in D.
+Everything an SOS identity may use is derived here from the checker's own derivation
+(:class:`~mrverify.check.assumption2.derive.Derived`), never read from the certificate:
 
-``sos.trig_box`` (optional) bounds s_b, c_b by rationals; the checker proves each bound by
-enclosing sin / cos over x_b's range (bisected; |sin|, |cos| <= 1 is used as a fact).
+* the trigonometric variables: ``s_b`` exactly when ``sin(x_b)`` occurs in a derived row or
+  barrier, ``c_b`` exactly when ``cos(x_b)`` does (x_b a condition variable); substituting them
+  must leave every row a ratio of polynomials with rational coefficients;
+* the SOS variables: the condition variables that still occur after that substitution, plus
+  exactly those s_b / c_b (:func:`structure`);
+* the equalities: ``s_b^2 + c_b^2 - 1`` for the pairs with both s_b and c_b introduced;
+* the bounds of s_b / c_b: ``sos.trig_box`` (optional) states rationals, each proved by enclosing
+  sin / cos over x_b's range (bisected; |sin|, |cos| <= 1 used as a fact); [-1, 1] when absent;
+* the denominators: the checker splits each row itself (sympy ``together`` / ``fraction``,
+  exact); its ``q_c`` is the least common multiple of those of psi and a. A row with one is
+  checked as ``sign * q * (psi + a u)``: ``sos.denominators`` states q (terms), ``sign`` (the
+  integer 1 or -1), an ``enclosure`` [lo, hi] and the numerators ``psi``, ``a`` (compared with
+  the checker's own). q must be a nonzero rational multiple of q_c, sign * lo > 0, sign * hi > 0,
+  and q (s_b, c_b put back as sin, cos of x_b) is proved within [lo, hi] on the verification
+  domain by the checker's own arb tape (bisected). Then the polynomial row has the sign of the
+  row wherever the state is in D.
+
+The polynomial arithmetic is exact, in python-flint ``fmpq_mpoly`` over the variables of
+``sos.variables`` (in the certificate's order; the set must be the checker's); sympy only turns
+the derived expressions into polynomials (``Poly`` over QQ).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 
 import sympy
-from flint import arb
+from flint import arb, fmpq, fmpq_mpoly_ctx
 
+from mrverify.check._exact import CheckFailure, q_fmpq
 from mrverify.check.assumption2.arb import Tape, q_hull
 
-__all__ = ["cleared_rows", "mono", "rat", "trig_bounds"]
+__all__ = ["Budget", "Ring", "Structure", "cleared_rows", "rat", "structure", "trig_bounds"]
 
 #: Most boxes the checker bisects to prove one enclosure.
 _BOXES = 8192
+#: Largest exponent of one variable in a stated monomial (as the schema).
+MAX_EXPONENT = 64
+#: Largest total degree of a stated monomial (a Gram basis monomial: half of it).
+MAX_DEGREE = 128
+#: Most terms (monomials of u, lambda, q, numerators) and Gram entries one SOS proof may state.
+MAX_TERMS = 1_000_000
+MAX_GRAM_ENTRIES = 2_000_000
 
 
-def _q(s) -> Fraction:
-    return Fraction(s)
+class Budget:
+    """Counts what a certificate makes the checker read; a string once a bound is passed."""
+
+    def __init__(self) -> None:
+        self.terms = 0
+        self.entries = 0
+
+    def take_terms(self, k: int) -> str | None:
+        self.terms += k
+        if self.terms > MAX_TERMS:
+            return f"more than {MAX_TERMS} stated terms in the SOS proof"
+        return None
+
+    def take_entries(self, k: int) -> str | None:
+        self.entries += k
+        if self.entries > MAX_GRAM_ENTRIES:
+            return f"more than {MAX_GRAM_ENTRIES} Gram entries in the SOS proof"
+        return None
+
+
+def rat(s) -> fmpq:
+    """A rational of the certificate (a string or an int) exactly, as an fmpq."""
+    if isinstance(s, int) and not isinstance(s, bool):
+        return fmpq(s)
+    try:
+        return q_fmpq(s)
+    except CheckFailure as exc:
+        raise ValueError(str(exc)) from None
+
+
+def _frac(x: fmpq) -> Fraction:
+    return Fraction(int(x.p), int(x.q))
+
+
+@dataclass(frozen=True)
+class Structure:
+    """What the checker derives for an SOS proof (see the module docstring)."""
+
+    symbols: dict[str, sympy.Symbol]        # every SOS variable by name
+    subs: dict                               # sin(x_b) -> s_b, cos(x_b) -> c_b
+    back: dict                               # s_b -> sin(x_b), c_b -> cos(x_b)
+    trig_x: dict[str, sympy.Symbol]          # s_b / c_b -> x_b
+    pairs: dict[tuple[str, str], str]        # (s_b, c_b) -> b, both introduced
+    boxes: dict[str, tuple[Fraction, Fraction]]   # x_i / v_i of the SOS variables -> design bounds
+
+
+def structure(der) -> Structure | str:
+    """The checker's own SOS structure of ``der`` (or why the rows are not polynomial)."""
+    exprs = [der.h_e] + ([der.h_x] if der.h_x is not None else []) + list(der.row_psi) + list(der.row_a)
+    exprs = [sympy.sympify(ex) for ex in exprs]
+    subs, back, trig_x, extra = {}, {}, {}, []
+    for x in der.symbols:
+        if not x.name.startswith("x_"):
+            continue
+        base = x.name[2:]
+        for kind, fn in (("s", sympy.sin), ("c", sympy.cos)):
+            if any(ex.has(fn(x)) for ex in exprs):
+                sym = sympy.Symbol(f"{kind}_{base}", real=True)
+                subs[fn(x)], back[sym], trig_x[sym.name] = sym, fn(x), x
+                extra.append(sym)
+    used: set = set()
+    for ex in exprs:
+        ex = ex.xreplace(subs)
+        if ex.atoms(sympy.Function):
+            return "a row is not rational in the condition's variables and s = sin, c = cos of them"
+        used |= ex.free_symbols
+    gens = [s for s in der.symbols if s in used] + extra
+    if used - set(gens):
+        return "a row has a symbol that is not a variable of the condition"
+    pairs = {}
+    for name in trig_x:
+        if name.startswith("s_") and "c_" + name[2:] in trig_x:
+            pairs[(name, "c_" + name[2:])] = name[2:]
+    bounds = dict(zip(der.names, zip(der.lower, der.upper, strict=True), strict=True))
+    boxes = {s.name: bounds[s.name] for s in gens
+             if s.name[:2] in ("x_", "v_") and s.name in bounds
+             and bounds[s.name][0] is not None and bounds[s.name][1] is not None}
+    return Structure({s.name: s for s in gens}, subs, back, trig_x, pairs, boxes)
+
+
+class Ring:
+    """Exact polynomials over the variables of ``sos.variables``, in that order."""
+
+    def __init__(self, names: list[str], symbols: dict[str, sympy.Symbol]) -> None:
+        self.names = list(names)
+        self.n = len(names)
+        self.gens = [symbols[nm] for nm in names]
+        self.ctx = fmpq_mpoly_ctx.get(tuple(names), "lex")
+        self.zero = self.ctx.from_dict({})
+
+    def exps(self, e, max_degree: int = MAX_DEGREE) -> tuple[int, ...]:
+        """A stated exponent vector, checked: whole numbers in [0, 64], one per variable."""
+        if not isinstance(e, list) or len(e) != self.n:
+            raise ValueError("a monomial's exponents do not match sos.variables")
+        if any(type(k) is not int or not 0 <= k <= MAX_EXPONENT for k in e):
+            raise ValueError(f"a monomial's exponents must be whole numbers in [0, {MAX_EXPONENT}]")
+        if sum(e) > max_degree:
+            raise ValueError(f"a monomial of degree above {max_degree}")
+        return tuple(e)
+
+    def terms(self, terms, budget: Budget):
+        """The polynomial of stated ``[[exponents, q], ...]`` (repeated monomials add up)."""
+        if not isinstance(terms, list):
+            raise ValueError("terms must be a list")
+        why = budget.take_terms(len(terms))
+        if why:
+            raise ValueError(why)
+        acc: dict = {}
+        for t in terms:
+            if not isinstance(t, list) or len(t) != 2:
+                raise ValueError("a term is [exponents, q]")
+            m, c = self.exps(t[0]), rat(t[1])
+            acc[m] = acc[m] + c if m in acc else c
+        return self.ctx.from_dict({m: c for m, c in acc.items() if c != 0})
+
+    def from_expr(self, expr):
+        """A derived sympy polynomial (after the substitution) exactly, or None if it is not one."""
+        try:
+            p = sympy.Poly(sympy.sympify(expr), *self.gens, domain=sympy.QQ) if self.n else None
+        except (sympy.PolynomialError, sympy.CoercionFailed, sympy.GeneratorsNeeded, TypeError, ValueError):
+            return None
+        if p is None:
+            ex = sympy.sympify(expr)
+            if not ex.is_Rational:
+                return None
+            return self.ctx.constant(fmpq(int(ex.p), int(ex.q)))
+        out = {}
+        for m, c in p.terms():
+            c = sympy.Rational(c)
+            out[tuple(int(k) for k in m)] = fmpq(int(c.p), int(c.q))
+        return self.ctx.from_dict(out)
+
+    def to_expr(self, poly, back: dict) -> sympy.Expr:
+        """``poly`` as a sympy expression, with s_b, c_b put back as sin, cos of x_b."""
+        gens = [back.get(g, g) for g in self.gens]
+        out = sympy.Integer(0)
+        for m, c in zip(poly.monoms(), poly.coeffs(), strict=True):
+            term = sympy.Rational(int(c.p), int(c.q))
+            for g, k in zip(gens, m, strict=False):
+                if k:
+                    term *= g ** int(k)
+            out += term
+        return out
+
+    @staticmethod
+    def first_term(poly) -> tuple[list[int], str]:
+        m, c = poly.monoms()[0], poly.coeffs()[0]
+        return [int(k) for k in m], str(c)
 
 
 def _exact(b: arb) -> Fraction:
@@ -63,100 +228,111 @@ def _within(fn, box: list[tuple[Fraction, Fraction]], lo: Fraction, hi: Fraction
     return True
 
 
-def trig_bounds(der, trig_x: dict[str, sympy.Symbol], stated: dict) -> dict[str, tuple[Fraction, Fraction]] | str:
+def trig_bounds(der, st: Structure, stated) -> dict[str, tuple[Fraction, Fraction]] | str:
     """``s_b / c_b -> (lo, hi)`` proved from ``sos.trig_box`` (default [-1, 1]), or what fails."""
+    if not isinstance(stated, dict):
+        return "sos.trig_box must map s_b / c_b to [lo, hi]"
     bounds = dict(zip(der.names, zip(der.lower, der.upper, strict=True), strict=True))
-    out = {name: (Fraction(-1), Fraction(1)) for name in trig_x}
-    for name, (lo_s, hi_s) in stated.items():
-        if name not in trig_x:
-            return f"sos.trig_box names {name!r}, not an s_/c_ variable of sos.variables"
-        lo, hi = _q(lo_s), _q(hi_s)
-        x = trig_x[name]
+    out = {name: (Fraction(-1), Fraction(1)) for name in st.trig_x}
+    for name, pair in stated.items():
+        if name not in st.trig_x:
+            return f"sos.trig_box names {name!r}, not an s_/c_ variable the checker introduces"
+        if not isinstance(pair, list) or len(pair) != 2:
+            return f"sos.trig_box[{name}] is not [lo, hi]"
+        lo, hi = _frac(rat(pair[0])), _frac(rat(pair[1]))
+        x = st.trig_x[name]
         xlo, xhi = bounds[x.name]
+        if xlo is None or xhi is None:
+            return f"sos.trig_box[{name}]: {x.name} has no range in the domain"
         fn = (lambda X: X[0].sin()) if name[0] == "s" else (lambda X: X[0].cos())
         if not (lo <= hi and _within(fn, [(xlo, xhi)], lo, hi, clamp=True)):
-            return (f"sos.trig_box[{name}] = [{lo_s}, {hi_s}] does not contain "
+            return (f"sos.trig_box[{name}] = [{pair[0]}, {pair[1]}] does not contain "
                     f"{'sin' if name[0] == 's' else 'cos'}({x.name}) over [{xlo}, {xhi}]")
         out[name] = (lo, hi)
     return out
 
 
-def _split(expr: sympy.Expr, gens) -> tuple[sympy.Expr, sympy.Poly]:
+def _split(ring: Ring, expr):
+    """(numerator, denominator) of ``expr`` as exact polynomials, or None."""
     num, den = sympy.fraction(sympy.together(expr))
-    return num, sympy.Poly(den, *gens)
+    pn, pd = ring.from_expr(num), ring.from_expr(den)
+    if pn is None or pd is None or pd == 0:
+        return None
+    return pn, pd
 
 
-def cleared_rows(der, gens, subs: dict, back: dict, stated: list[dict], names, a_list, psi_list):
+def _exact_quotient(p, d):
+    """p / d when d divides p exactly, else None."""
+    quo, rem = divmod(p, d)
+    return quo if rem == 0 else None
+
+
+def cleared_rows(der, ring: Ring, st: Structure, stated, names, a_list, psi_list, budget: Budget):
     """``[(name, psi_poly, a_poly)]``: each row times ``sign * q`` where it has a denominator.
 
     ``stated`` is ``sos.denominators``; returns a string naming what fails instead.
     """
+    if not isinstance(stated, list):
+        return "sos.denominators must be a list"
     by_row: dict[str, dict] = {}
     for d in stated:
+        if not isinstance(d, dict) or not isinstance(d.get("row"), str):
+            return "sos.denominators: an entry without a row name"
         if d["row"] in by_row:
             return f"sos.denominators lists row {d['row']} twice"
         by_row[d["row"]] = d
     bounds = dict(zip(der.names, zip(der.lower, der.upper, strict=True), strict=True))
     out = []
     for name, a, psi in zip(names, a_list, psi_list, strict=True):
-        a_s, psi_s = sympy.sympify(a).xreplace(subs), sympy.sympify(psi).xreplace(subs)
-        try:
-            (_, dp), (_, da) = _split(psi_s, gens), _split(a_s, gens)
-            own = sympy.Poly(sympy.lcm(dp, da), *gens).primitive()[1]
-        except sympy.PolynomialError:
+        a_s, psi_s = sympy.sympify(a).xreplace(st.subs), sympy.sympify(psi).xreplace(st.subs)
+        sp, sa = _split(ring, psi_s), _split(ring, a_s)
+        if sp is None or sa is None:
             return f"row {name}: not a ratio of polynomials in sos.variables"
+        (np_, dp), (na, da) = sp, sa
+        own = dp * _exact_quotient(da, dp.gcd(da))
+        own = own * (1 / own.leading_coefficient())          # monic, for the messages
         d = by_row.pop(name, None)
-        if own.total_degree() == 0:
+        if own.total_degree() <= 0:
             if d is not None:
                 return f"sos.denominators: row {name} has no denominator"
-            out.append((name, psi_s, a_s))
+            out.append((name, np_ * (1 / dp.coeffs()[0]), na * (1 / da.coeffs()[0])))
             continue
         if d is None:
-            return f"row {name}: its denominator {own.as_expr()} has no side condition in sos.denominators"
-        q = sympy.expand(sum(rat(c) * mono(gens, m) for m, c in d["q"]))
-        ratio = sympy.cancel(q / own.as_expr())
-        if not (ratio.is_Rational and ratio != 0):
-            return f"sos.denominators[{name}]: q is not the row's denominator {own.as_expr()} (times a constant)"
-        sign = int(d["sign"])
-        lo, hi = _q(d["enclosure"][0]), _q(d["enclosure"][1])
+            return f"row {name}: its denominator {own} has no side condition in sos.denominators"
+        q = ring.terms(d.get("q"), budget)
+        m0, c0 = own.monoms()[0], own.coeffs()[0]
+        r = q.to_dict().get(tuple(m0), fmpq(0)) / c0
+        if r == 0 or q != own * r:
+            return f"sos.denominators[{name}]: q is not the row's denominator {own} (times a nonzero constant)"
+        sign = d.get("sign")
+        if type(sign) is not int or sign not in (1, -1):
+            return f"sos.denominators[{name}]: sign must be 1 or -1"
+        enc = d.get("enclosure")
+        if not isinstance(enc, list) or len(enc) != 2:
+            return f"sos.denominators[{name}]: the enclosure is not [lo, hi]"
+        lo, hi = _frac(rat(enc[0])), _frac(rat(enc[1]))
         if not (lo <= hi and sign * lo > 0 and sign * hi > 0):
             return f"sos.denominators[{name}]: the enclosure [{lo}, {hi}] does not have the sign {sign}"
-        q_x = q.xreplace(back)
+        q_x = ring.to_expr(q, st.back)
         xs = sorted(q_x.free_symbols, key=lambda s: s.name)
-        if any(s.name not in bounds or bounds[s.name][0] is None for s in xs):
+        if any(s.name not in bounds or bounds[s.name][0] is None or bounds[s.name][1] is None for s in xs):
             return f"sos.denominators[{name}]: q depends on a variable without a domain range"
         tape = Tape(xs, [q_x])
         if not _within(lambda X, tape=tape: tape.run(X)[0], [bounds[s.name] for s in xs], lo, hi):
             return f"sos.denominators[{name}]: q is not proved within [{lo}, {hi}] on the domain"
         rows = []
-        for ex in (psi_s, a_s):
-            p = sympy.cancel(sign * q * ex)
-            if sympy.fraction(sympy.together(p))[1].free_symbols:
+        for num, den in ((np_, dp), (na, da)):
+            p = _exact_quotient(q * num * sign, den)
+            if p is None:
                 return f"sos.denominators[{name}]: q does not clear the row's denominator"
-            rows.append(sympy.expand(p))
+            rows.append(p)
         for key, mine in zip(("psi", "a"), rows, strict=True):
-            diff = sympy.Poly(mine - sum(rat(c) * mono(gens, m) for m, c in d[key]), *gens)
-            if not diff.is_zero:
-                at, coeff = diff.terms()[0]
+            diff = mine - ring.terms(d.get(key), budget)
+            if diff != 0:
+                at, coeff = ring.first_term(diff)
                 return (f"sos.denominators[{name}]: the numerator {key} is not sign * q * {key} of the "
-                        f"condition (at monomial {list(at)}, off by {coeff})")
+                        f"condition (at monomial {at}, off by {coeff})")
         out.append((name, rows[0], rows[1]))
     if by_row:
         return f"sos.denominators names rows {sorted(by_row)} that the condition does not have"
-    return out
-
-
-def rat(s) -> sympy.Rational:
-    """A rational of the certificate (a string or int) as a sympy Rational."""
-    q = Fraction(s)
-    return sympy.Rational(q.numerator, q.denominator)
-
-
-def mono(gens, exps) -> sympy.Expr:
-    """The monomial of ``gens`` with the exponents ``exps`` (checked to be whole and >= 0)."""
-    if len(exps) != len(gens) or any((not isinstance(e, int)) or e < 0 for e in exps):
-        raise ValueError("a monomial's exponents do not match the variables")
-    out = sympy.Integer(1)
-    for g, e in zip(gens, exps, strict=True):
-        out *= g**e
     return out

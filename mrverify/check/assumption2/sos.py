@@ -4,134 +4,333 @@ Per row r of the checker's own derivation, with ``sin(x_b) -> s_b`` and ``cos(x_
 
     psi_r + a_r u - sigma_0 - sum_j sigma_j g_j - sum_b lambda_b (s_b^2 + c_b^2 - 1) == 0
 
-coefficient by coefficient in rationals (sympy), where every sigma is m' G m for the stated
-monomial basis and rational Gram matrix G, and every G is proved PSD by an exact LDL' in
-python-flint fmpq. With U = [lo, hi] bounded, ``hi - u`` and ``u - lo`` must have identities
-of the same form (rows ``u_upper``, ``u_lower``). The g_j are the checker's own: ``h_e``, ``h_x``, and ``box:<x or v>`` =
-(z - lo)(hi - z) with the design's bounds, ``box:s_b`` / ``box:c_b`` = (z - lo)(hi - z) with the
-bounds of ``sos.trig_box`` (proved by :mod:`mrverify.check.assumption2.poly`; [-1, 1] when absent).
-A row with a denominator is checked as ``sign * q * (psi + a u)``, its side condition (q of the
-stated sign on the domain) proved there too.
+coefficient by coefficient in rationals (python-flint ``fmpq_mpoly``), where every sigma is
+m' G m for the stated monomial basis and rational Gram matrix G, and every G is proved PSD
+exactly (:func:`psd_exact`). With U = [lo, hi] bounded, ``hi - u`` and ``u - lo`` must have
+identities of the same form (rows ``u_upper``, ``u_lower``).
+
+The certificate names; the checker derives (:func:`mrverify.check.assumption2.poly.structure`):
+``sos.variables`` must be exactly the condition's variables that occur after the substitution
+plus exactly the s_b / c_b it introduces (sin / cos of x_b occurring in a derived row or
+barrier); a multiplier's ``g`` is one of ``h_e``, ``h_x`` (only when the design has h_x),
+``box:x_i`` / ``box:v_i`` (an SOS variable, (z - lo)(hi - z) with the design's bounds) and
+``box:s_b`` / ``box:c_b`` ((z - lo)(hi - z) with the proved bounds of ``sos.trig_box``,
+[-1, 1] when absent); a ``lambda`` names ``s = s_b`` and ``c = c_b`` of one state b whose sin
+and cos both occur. Denominators are the checker's own (:func:`~.poly.cleared_rows`).
+
+Bounds: a Gram matrix has at most :data:`MAX_GRAM` rows; one proof states at most
+:data:`~.poly.MAX_GRAM_ENTRIES` Gram entries and :data:`~.poly.MAX_TERMS` terms.
 """
 
 from __future__ import annotations
 
-from fractions import Fraction
+import math
+from operator import add, mul
 
 import sympy
-from flint import fmpq
+from flint import fmpq, fmpq_mat
 
 from mrverify.check.assumption2.derive import Derived
-from mrverify.check.assumption2.poly import cleared_rows, mono, rat, trig_bounds
+from mrverify.check.assumption2.poly import Budget, Ring, cleared_rows, rat, structure, trig_bounds
 
-__all__ = ["check_sos", "psd_exact"]
+__all__ = ["MAX_GRAM", "MAX_GRAM_BITS", "check_sos", "psd_exact"]
+
+#: Largest Gram matrix (rows) the checker accepts.
+MAX_GRAM = 500
+#: Most bits (numerators and denominators together) of one Gram matrix's entries; the
+#: exact PSD test's cost grows with them (the largest shipped matrix holds about 95,000).
+MAX_GRAM_BITS = 1 << 22
+#: Largest total degree of a Gram basis monomial.
+MAX_HALF = 64
+#: Below this size the exact LDL' runs directly (no congruence attempt).
+_SMALL = 12
+#: Largest matrix the exact LDL' runs on when neither fast path decides.
+_LDL_MAX = 64
 
 
-def psd_exact(rows: list[list[str]]) -> bool:
-    """Exact PSD test (symmetric LDL' in fmpq; a zero pivot needs its column zero)."""
-    n = len(rows)
-    if any(len(r) != n for r in rows):
-        return False
-    M = [[fmpq(Fraction(x).numerator, Fraction(x).denominator) for x in r] for r in rows]
-    if any(M[i][j] != M[j][i] for i in range(n) for j in range(i)):
-        return False
+def _ldl(M: list[list[fmpq]]) -> bool:
+    """Exact symmetric LDL' on the upper triangle (a zero pivot needs its row zero)."""
+    n = len(M)
+    M = [list(r) for r in M]
     for k in range(n):
-        p = M[k][k]
+        rk = M[k]
+        p = rk[k]
         if p < 0:
             return False
         if p == 0:
-            if any(M[i][k] != 0 for i in range(k + 1, n)):
+            if any(rk[i] != 0 for i in range(k + 1, n)):
                 return False
             continue
         for i in range(k + 1, n):
-            f = M[i][k] / p
+            f = rk[i] / p
             if f != 0:
-                for j in range(k, n):
-                    M[i][j] = M[i][j] - f * M[k][j]
+                ri = M[i]
+                for j in range(i, n):
+                    ri[j] -= f * rk[j]
     return True
 
 
-def _gram(gens, basis, gram) -> sympy.Expr:
-    m = [mono(gens, b) for b in basis]
-    if len(gram) != len(m):
-        raise ValueError("a Gram matrix does not match its basis")
-    return sympy.expand(sum(rat(gram[i][j]) * m[i] * m[j] for i in range(len(m)) for j in range(len(m))))
+def _dot(a, b) -> float:
+    return sum(map(mul, a, b))
+
+
+def _congruent_dominant(M: list[list[fmpq]]) -> bool:
+    """True when W M W' is diagonally dominant (so M is PSD) for W from a float Cholesky.
+
+    W is any rational lower triangular matrix with a nonzero diagonal (the floats are read
+    exactly); W M W' is computed exactly (fmpq_mat) and its dominance checked in integers, so a
+    True is a proof: M = W^-1 (W M W') W^-T with W M W' PSD by Gershgorin. False proves nothing.
+    """
+    n = len(M)
+    try:
+        f = [[float(x) for x in r] for r in M]
+        d = [1.0 / math.sqrt(f[i][i]) for i in range(n)]
+        C = [[f[i][j] * d[i] * d[j] for j in range(n)] for i in range(n)]
+        L: list[list[float]] = []
+        for i in range(n):
+            Li = []
+            for j in range(i):
+                Li.append((C[i][j] - _dot(Li, L[j])) / L[j][j])
+            piv = C[i][i] - _dot(Li, Li)
+            if not piv > 0:
+                return False
+            Li.append(math.sqrt(piv))
+            L.append(Li)
+        cols: list[list[float]] = []          # column j of L^-1, from row j down
+        X = [[0.0] * n for _ in range(n)]
+        for j in range(n):
+            col = [1.0 / L[j][j]]
+            for i in range(j + 1, n):
+                col.append(-_dot(L[i][j:i], col) / L[i][i])
+            cols.append(col)
+            for i, v in enumerate(col, start=j):
+                X[i][j] = v * d[j]
+        if not all(math.isfinite(v) for r in X for v in r):
+            return False
+        W = fmpq_mat(n, n, [fmpq(*v.as_integer_ratio()) for r in X for v in r])
+    except (ValueError, OverflowError, ZeroDivisionError):
+        return False
+    if any(W[i, i] == 0 for i in range(n)):
+        return False
+    F = fmpq_mat(n, n, [x for r in M for x in r])
+    R = W * F * W.transpose()
+    N, _den = R.numer_denom()
+    E = [int(v) for v in N.entries()]
+    for i in range(n):
+        row = E[i * n:(i + 1) * n]
+        if row[i] < sum(abs(v) for v in row) - abs(row[i]):
+            return False
+    return True
+
+
+def _negative_direction(M: list[list[fmpq]]) -> bool:
+    """True when a rational v with v' M v < 0 exactly is found (so M is not PSD).
+
+    The float Cholesky of M's diagonally scaled copy stops at the first pivot that is not
+    positive; v = [-C_11^-1 c; 1, 0, ...] (a float solve, read exactly) makes v' C v that
+    pivot. v' M v is then computed exactly (fmpq_mat); only its sign decides. False proves
+    nothing.
+    """
+    n = len(M)
+    try:
+        f = [[float(x) for x in r] for r in M]
+        d = [1.0 / math.sqrt(f[i][i]) for i in range(n)]
+        C = [[f[i][j] * d[i] * d[j] for j in range(n)] for i in range(n)]
+        L: list[list[float]] = []
+        stop = None
+        for i in range(n):
+            Li: list[float] = []
+            for j in range(i):
+                Li.append((C[i][j] - _dot(Li, L[j])) / L[j][j])
+            piv = C[i][i] - _dot(Li, Li)
+            if not piv > 0:
+                stop = i
+                break
+            Li.append(math.sqrt(piv))
+            L.append(Li)
+        if stop is None:
+            return False
+        # y = L_11^-1 c (c = C[:stop, stop]), then w = L_11^-T y = C_11^-1 c
+        y: list[float] = []
+        for i in range(stop):
+            y.append((C[i][stop] - _dot(L[i][:i], y)) / L[i][i])
+        w = [0.0] * stop
+        for i in reversed(range(stop)):
+            w[i] = (y[i] - sum(L[k][i] * w[k] for k in range(i + 1, stop))) / L[i][i]
+        v = [-w[i] * d[i] for i in range(stop)] + [d[stop]] + [0.0] * (n - stop - 1)
+        if not all(math.isfinite(x) for x in v):
+            return False
+        V = fmpq_mat(n, 1, [fmpq(*x.as_integer_ratio()) for x in v])
+    except (ValueError, OverflowError, ZeroDivisionError):
+        return False
+    F = fmpq_mat(n, n, [x for r in M for x in r])
+    return (V.transpose() * F * V)[0, 0] < 0
+
+
+def _psd(M: list[list[fmpq]]) -> bool:
+    """Exact PSD test of a symmetric fmpq matrix."""
+    n = len(M)
+    for i in range(n):
+        if M[i][i] < 0:
+            return False
+    keep = [i for i in range(n) if M[i][i] != 0]
+    if len(keep) < n:                     # a zero pivot: its row must vanish, then drop it
+        gone = set(range(n)) - set(keep)
+        if any(M[i][j] != 0 for i in gone for j in range(n)):
+            return False
+        M = [[M[i][j] for j in keep] for i in keep]
+    if len(M) <= _SMALL:
+        return _ldl(M)
+    if _congruent_dominant(M):
+        return True
+    if _negative_direction(M):
+        return False
+    # Neither fast path decided: the exact LDL' only where its cost stays bounded; a larger
+    # matrix is refused as not proved PSD (a rejection is always sound).
+    return len(M) <= _LDL_MAX and _ldl(M)
+
+
+def _matrix(rows, n: int) -> list[list[fmpq]] | str:
+    if not isinstance(rows, list) or len(rows) != n or any(not isinstance(r, list) or len(r) != n for r in rows):
+        return f"a Gram matrix is not {n} x {n}"
+    M = [[rat(x) for x in r] for r in rows]
+    size = sum(x.p.bit_length() + x.q.bit_length() for r in M for x in r)
+    if size > MAX_GRAM_BITS:
+        return (f"a Gram matrix holds {size} bits of numerators and denominators (the checker "
+                f"accepts at most {MAX_GRAM_BITS})")
+    if any(M[i][j] != M[j][i] for i in range(n) for j in range(i)):
+        return "a Gram matrix is not symmetric"
+    return M
+
+
+def psd_exact(rows: list[list[str]]) -> bool:
+    """Exact PSD test of a rational matrix (False when not square and symmetric).
+
+    A small matrix (and any the fast path does not settle) gets a symmetric LDL' in fmpq, a
+    zero pivot requiring its row to vanish; a larger one first tries an exact congruence
+    W M W' (W rational, from a float Cholesky) that is diagonally dominant.
+    """
+    M = _matrix(rows, len(rows)) if isinstance(rows, list) else "not a matrix"
+    return not isinstance(M, str) and _psd(M)
+
+
+def _sigma(ring: Ring, gram: dict, budget: Budget, where: str, what: str):
+    """(m' G m as a polynomial, None), or (None, why), with G checked PSD."""
+    gram_of = f"the Gram matrix of {what}"
+    if not isinstance(gram, dict):
+        return None, f"{where}: {what} is not a Gram object"
+    basis, rows = gram.get("basis"), gram.get("gram")
+    if not isinstance(basis, list):
+        return None, f"{where}: the basis of {what} is not a list"
+    n = len(basis)
+    if n > MAX_GRAM:
+        return None, f"{where}: {gram_of} has dimension {n} (the checker accepts at most {MAX_GRAM})"
+    why = budget.take_entries(max(n * n, 1))
+    if why:
+        return None, why
+    B = [ring.exps(b, max_degree=MAX_HALF) for b in basis]
+    M = _matrix(rows, n)
+    if isinstance(M, str):
+        return None, f"{where}: {gram_of} is not positive semidefinite ({M})"
+    if not _psd(M):
+        return None, f"{where}: {gram_of} is not positive semidefinite"
+    acc: dict = {}
+    for i in range(n):
+        bi, Mi = B[i], M[i]
+        for j in range(i, n):
+            g = Mi[j]
+            if g == 0:
+                continue
+            m = tuple(map(add, bi, B[j]))
+            v = g if i == j else 2 * g
+            acc[m] = acc[m] + v if m in acc else v
+    return ring.ctx.from_dict({m: c for m, c in acc.items() if c != 0}), None
 
 
 def check_sos(der: Derived, sos: dict) -> str | None:
     """None when the SOS evidence proves every row, else what fails."""
-    names = sos["variables"]
-    known = {s.name: s for s in der.symbols}
-    gens, subs, back, trig_x = [], {}, {}, {}
-    for name in names:
-        if name in known:
-            gens.append(known[name])
-        elif name[:2] in ("s_", "c_") and "x_" + name[2:] in known:
-            sym = sympy.Symbol(name, real=True)
-            x = known["x_" + name[2:]]
-            subs[(sympy.sin if name[0] == "s" else sympy.cos)(x)] = sym
-            back[sym] = (sympy.sin if name[0] == "s" else sympy.cos)(x)
-            trig_x[name] = x
-            gens.append(sym)
-        else:
-            return f"sos.variables: {name!r} is not a variable of the condition"
+    st = structure(der)
+    if isinstance(st, str):
+        return st
+    names = sos.get("variables") if isinstance(sos, dict) else None
+    if not isinstance(names, list) or any(not isinstance(nm, str) for nm in names):
+        return "sos.variables must be a list of names"
     if len(set(names)) != len(names):
         return "sos.variables repeats a name"
-    by_name = {s.name: s for s in gens}
-    u = sympy.expand(sum(rat(c) * mono(gens, m) for m, c in sos["u"]))
-    g_defs = {"h_e": der.h_e}
-    if der.h_x is not None:
-        g_defs["h_x"] = der.h_x
-    bounds = dict(zip(der.names, zip(der.lower, der.upper, strict=True), strict=True))
-    trig = trig_bounds(der, trig_x, sos.get("trig_box", {}))
+    missing, extra = sorted(set(st.symbols) - set(names)), sorted(set(names) - set(st.symbols))
+    if missing or extra:
+        return (f"sos.variables must be the checker's {sorted(st.symbols)} (the condition's variables and "
+                f"the s_/c_ of each sin/cos that occurs): missing {missing}, not of the condition {extra}")
+    ring = Ring(names, st.symbols)
+    budget = Budget()
+    try:
+        return _check(der, sos, st, ring, budget)
+    except ValueError as exc:
+        return str(exc)
+
+
+def _check(der: Derived, sos: dict, st, ring: Ring, budget: Budget) -> str | None:
+    u = ring.terms(sos.get("u"), budget)
+    trig = trig_bounds(der, st, sos.get("trig_box", {}))
     if isinstance(trig, str):
         return trig
-    for name, s in by_name.items():
-        if name[:2] in ("s_", "c_"):
-            lo, hi = trig[name]
-            g_defs[f"box:{name}"] = (s - rat(lo)) * (rat(hi) - s)
-        elif name[:2] in ("x_", "v_"):
-            lo, hi = bounds[name]
-            g_defs[f"box:{name}"] = (s - rat(lo)) * (rat(hi) - s)
-    rows = {r["row"]: r for r in sos["rows"]}
+    sym = {nm: ring.ctx.gens()[k] for k, nm in enumerate(ring.names)}
+    g_defs = {}
+    for key, ex in (("h_e", der.h_e), ("h_x", der.h_x)):
+        if ex is None:
+            continue
+        p = ring.from_expr(sympy.sympify(ex).xreplace(st.subs))
+        if p is None:
+            return f"{key} is not a polynomial in sos.variables"
+        g_defs[key] = p
+    for name, (lo, hi) in list(st.boxes.items()) + list(trig.items()):
+        z = sym[name]
+        g_defs[f"box:{name}"] = (z - fmpq(lo.numerator, lo.denominator)) * (fmpq(hi.numerator, hi.denominator) - z)
+    circle = {pair: sym[pair[0]] ** 2 + sym[pair[1]] ** 2 - 1 for pair in st.pairs}
     names, a_list, psi_list = list(der.row_names), list(der.row_a), list(der.row_psi)
     if der.u_upper is not None:          # u(z) <= hi as one more identity: (hi) + (-1) u
         names.append("u_upper")
         a_list.append(sympy.Integer(-1))
-        psi_list.append(rat(der.u_upper))
+        psi_list.append(sympy.Rational(der.u_upper.numerator, der.u_upper.denominator))
     if der.u_lower is not None:          # u(z) >= lo: (-lo) + (1) u
         names.append("u_lower")
         a_list.append(sympy.Integer(1))
-        psi_list.append(-rat(der.u_lower))
-    if set(rows) != set(names) or len(rows) != len(sos["rows"]):
+        psi_list.append(-sympy.Rational(der.u_lower.numerator, der.u_lower.denominator))
+    stated = sos.get("rows")
+    if not isinstance(stated, list) or any(not isinstance(r, dict) for r in stated):
+        return "sos.rows must be a list of identities"
+    rows = {r.get("row"): r for r in stated}
+    if set(rows) != set(names) or len(rows) != len(stated):
         return "sos.rows must give exactly one identity per row of the condition (and per side of U)"
-    cleared = cleared_rows(der, gens, subs, back, sos.get("denominators", []), names, a_list, psi_list)
+    cleared = cleared_rows(der, ring, st, sos.get("denominators", []), names, a_list, psi_list, budget)
     if isinstance(cleared, str):
         return cleared
     for rname, psi, a in cleared:
         r = rows[rname]
-        lhs = sympy.expand(psi + a * u)
-        try:
-            if not sympy.Poly(lhs, *gens).domain.is_Exact or lhs.has(sympy.sin, sympy.cos):
-                return f"row {rname}: not polynomial in sos.variables"
-        except sympy.PolynomialError:
-            return f"row {rname}: not polynomial in sos.variables"
-        rhs = _gram(gens, r["sigma0"]["basis"], r["sigma0"]["gram"])
-        if r["sigma0"]["basis"] and not psd_exact(r["sigma0"]["gram"]):
-            return f"row {rname}: the Gram matrix of sigma0 is not positive semidefinite"
-        for k, mlt in enumerate(r["multipliers"]):
-            if mlt["g"] not in g_defs:
-                return f"row {rname}: multiplier {k} names an unknown constraint {mlt['g']!r}"
-            if not psd_exact(mlt["gram"]):
-                return f"row {rname}: the Gram matrix of multiplier {k} ({mlt['g']}) is not positive semidefinite"
-            rhs += _gram(gens, mlt["basis"], mlt["gram"]) * g_defs[mlt["g"]].xreplace(subs)
-        for lam in r["lambda"]:
-            if lam["s"] not in by_name or lam["c"] not in by_name or lam["s"][2:] != lam["c"][2:]:
-                return f"row {rname}: lambda names an unknown s/c pair"
-            poly = sum(rat(c) * mono(gens, m) for m, c in lam["poly"])
-            rhs += poly * (by_name[lam["s"]] ** 2 + by_name[lam["c"]] ** 2 - 1)
-        diff = sympy.Poly(sympy.expand(lhs - rhs), *gens)
-        if not diff.is_zero:
-            at, coeff = diff.terms()[0]
-            return f"row {rname}: the identity fails at monomial {list(at)} (coefficient {coeff})"
+        lhs = psi + a * u
+        rhs, why = _sigma(ring, r.get("sigma0"), budget, f"row {rname}", "sigma0")
+        if why:
+            return why
+        mults, lams = r.get("multipliers"), r.get("lambda")
+        if not isinstance(mults, list) or not isinstance(lams, list):
+            return f"row {rname}: multipliers and lambda must be lists"
+        for k, mlt in enumerate(mults):
+            g = mlt.get("g") if isinstance(mlt, dict) else None
+            if not isinstance(g, str) or g not in g_defs:
+                return (f"row {rname}: multiplier {k} names an unknown constraint {g!r} (the checker derives "
+                        f"{', '.join(sorted(g_defs))})")
+            sig, why = _sigma(ring, mlt, budget, f"row {rname}", f"multiplier {k} ({g})")
+            if why:
+                return why
+            rhs += sig * g_defs[g]
+        for lam in lams:
+            pair = (lam.get("s"), lam.get("c")) if isinstance(lam, dict) else None
+            if pair is None or not all(isinstance(t, str) for t in pair) or pair not in circle:
+                return (f"row {rname}: lambda names {pair!r}, not a pair (s_b, c_b) the checker introduces "
+                        f"({sorted(circle) or 'none'})")
+            rhs += ring.terms(lam.get("poly"), budget) * circle[pair]
+        diff = lhs - rhs
+        if diff != 0:
+            at, coeff = ring.first_term(diff)
+            return f"row {rname}: the identity fails at monomial {at} (coefficient {coeff})"
     return None
