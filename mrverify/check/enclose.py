@@ -63,8 +63,13 @@ def contains(center: Mat, radius: Mat, M: arb_mat) -> tuple[int, int] | None:
     """None when every ball M[i, j] lies in center ± radius; else the first (i, j) outside."""
     from mrverify.check._exact import CheckFailure, lower, upper
 
+    if len(center) != M.nrows() or len(radius) != M.nrows() or any(
+            len(c) != M.ncols() or len(r) != M.ncols() for c, r in zip(center, radius, strict=True)):
+        return (0, 0)                      # shapes are parse_data's; never trust them here
     for i in range(M.nrows()):
         for j in range(M.ncols()):
+            if radius[i][j] < 0:           # the schema's non-negative pattern, checked again
+                return (i, j)
             try:
                 lo, hi = lower(M[i, j]), upper(M[i, j])
             except CheckFailure:

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from mrverify.check._exact import CheckFailure
 
-__all__ = ["REQUIRED_IDS", "REQUIRED_DEPS", "check_graph"]
+__all__ = ["REQUIRED_IDS", "REQUIRED_DEPS", "NO_DEPENDENTS", "check_graph"]
 
 REQUIRED_IDS = ("S_e_outer", "tube", "terminal_set_rpi", "assumption_1", "assumption_2",
                 "assumption_3", "mpc_initial_feasibility", "property_3", "property_4",
                 "sampled_data", "theorem_1", "theorem_1_sampled_data")
+
+#: Optional claims no claim may list in ``depends_on`` (SPEC.md, ``assumption_2_envelope``).
+NO_DEPENDENTS = ("assumption_2_envelope",)
 
 #: What each claim must at least list in ``depends_on`` (SPEC.md, "Claims").
 REQUIRED_DEPS: dict[str, tuple[str, ...]] = {
@@ -43,6 +46,9 @@ def check_graph(claims: list[dict]) -> tuple[dict[str, dict], list[str]]:
         for dep in c["depends_on"]:
             if dep not in by_id:
                 raise CheckFailure(f"claim '{cid}': depends on unknown claim '{dep}'")
+            if dep in NO_DEPENDENTS:
+                raise CheckFailure(f"claim '{cid}': depends on '{dep}', on which no claim may rest "
+                                   "(SPEC.md: it states where Assumption 2 holds, not Assumption 2)")
         for dep in REQUIRED_DEPS.get(cid, ()):
             if dep not in c["depends_on"]:
                 raise CheckFailure(f"claim '{cid}': must depend on '{dep}'")

@@ -14,7 +14,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mrverify.check._exact import CheckFailure
-from mrverify.check.claims import verifier
+from mrverify.check.claims import KINDS, check_table, verifier
+from mrverify.check.claims._common import remaining_problem
+from mrverify.check.claims.caveats import MAX_TRUSTED, missing, required
 from mrverify.check.claims.derived import closure
 from mrverify.check.context import CheckContext
 from mrverify.check.design_data import compare, derive, parse_data
@@ -37,6 +39,9 @@ class CheckInputError(ValueError):
 
 @dataclass(frozen=True)
 class ClaimResult:
+    """One claim as checked; ``trusted`` is the checker's list of what it takes on trust
+    (:mod:`mrverify.check.claims.caveats`), never the certificate's words."""
+
     id: str
     status: str
     method: str
@@ -120,7 +125,7 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None, *
         design file missing or invalid.
     """
     from mrverify.design import DesignError, load_design_bytes
-    from mrverify.format import CertificateUnreadable
+    from mrverify.format import CertificateUnreadable, read_design_file
 
     start = time.perf_counter()
     cert_path = str(path)
@@ -133,7 +138,7 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None, *
     dfile = Path(design_path) if design_path is not None else resolve_design(
         cert["design"]["path"], Path(path))
     try:
-        raw = dfile.read_bytes()
+        raw = read_design_file(dfile)    # a regular file of at most 1 MB (mrverify.format)
     except OSError as exc:
         raise CheckInputError(f"{dfile}: key '<file>': the design file cannot be read: "
                               f"{exc.strerror or exc}") from None
@@ -158,13 +163,15 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None, *
             raise CheckFailure(f"data.A_K: entry {list(outside)} of the checker's enclosure of A_K "
                                "is not inside center ± radius")
         claims, order = check_graph(cert["claims"])
+        check_table(claims)
     except CheckFailure as exc:
         return _reject(cert_path, str(dfile), str(exc), start)
     ctx = CheckContext(design=design, data=data, enclosure=enc, claims=claims, workers=workers, dask=dask)
+    caveats: dict[str, tuple[str, ...]] = {}
     for cid in order:
-        ctx.verdicts[cid] = _verify_one(claims[cid], ctx)
+        ctx.verdicts[cid] = _verify_one(claims[cid], ctx, caveats)
     results = tuple(ClaimResult(c["id"], c["status"], c["method"], ctx.verdicts[c["id"]],
-                                tuple(c["trusted"])) for c in cert["claims"])
+                                caveats.get(c["id"], ())) for c in cert["claims"])
     bad = [c for c in order if not ctx.verdicts[c].ok]
     if bad:   # name a root cause: a rejected claim none of whose dependencies was rejected
         root = next((c for c in bad if not ctx.verdicts[c].message.startswith(CASCADE)), bad[0])
@@ -176,7 +183,25 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None, *
                   EXIT_PROVED if proved else EXIT_NOT_PROVED, time.perf_counter() - start)
 
 
-def _verify_one(claim: dict, ctx: CheckContext) -> Verdict:
+def _caveats(claim: dict, ctx: CheckContext, known: dict[str, tuple[str, ...]]) -> tuple[str, ...]:
+    """The checker's list of what ``claim`` takes on trust (a derived claim: its closure's)."""
+    deps = closure(claim["id"], ctx.claims) if KINDS[claim["id"]].derived else ()
+    try:
+        return required(claim, ctx, deps, known)
+    except (CheckFailure, KeyError, TypeError, IndexError, ValueError, ArithmeticError):
+        logger.debug("claim %s: caveats not derived", claim["id"], exc_info=True)
+        return tuple(dict.fromkeys(t for d in sorted(deps) for t in known.get(d, ())))
+
+
+def _verify_one(claim: dict, ctx: CheckContext, known: dict[str, tuple[str, ...]]) -> Verdict:
+    stated = claim["trusted"]
+    known[claim["id"]] = _caveats(claim, ctx, known)
+    if len(stated) > MAX_TRUSTED:
+        return Verdict(False, "inconclusive", f"trusted: {len(stated)} items, more than the "
+                       f"{MAX_TRUSTED} a claim may list")
+    why = remaining_problem(claim)
+    if why:
+        return Verdict(False, "inconclusive", why)
     for dep in claim["depends_on"]:
         if not ctx.verdicts[dep].ok:
             return Verdict(False, "inconclusive", f"{CASCADE} '{dep}'")
@@ -184,8 +209,17 @@ def _verify_one(claim: dict, ctx: CheckContext) -> Verdict:
             return Verdict(False, "inconclusive", f"stated 'proved' but depends on '{dep}', "
                            f"which is {ctx.claims[dep]['status']}")
     try:
-        return verifier(claim["id"])(claim, ctx)
+        verdict = verifier(claim["id"])(claim, ctx)
     except (CheckFailure, KeyError, TypeError, IndexError, ValueError, ArithmeticError) as exc:
         logger.debug("claim %s: malformed evidence", claim["id"], exc_info=True)
         return Verdict(False, "inconclusive", f"malformed evidence ({type(exc).__name__}: "
                        f"{str(exc)[:80]})")
+    if not verdict.ok:
+        return verdict
+    lost = missing(stated, known[claim["id"]])
+    if lost:
+        return Verdict(False, "inconclusive", f"trusted: omits {lost[0]!r}"
+                       + (f" and {len(lost) - 1} more" if len(lost) > 1 else "")
+                       + " (the checker's list of what this claim takes on trust)",
+                       verdict.seconds)
+    return verdict

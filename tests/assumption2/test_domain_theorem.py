@@ -77,4 +77,4 @@ def test_checker_accepts_then_rejects_a_theorem_that_drops_trust(certs, key):
     path.write_text(dumps(bad))
     report = check_certificate(path)
     assert report.exit_code == 3 and "'theorem_1'" in report.rejected, report.table()
-    assert "drops what its hypotheses take on trust" in report.rejected and dropped[:20] in report.rejected
+    assert "trusted: omits" in report.rejected and dropped[:20] in report.rejected

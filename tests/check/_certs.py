@@ -18,15 +18,66 @@ from pathlib import Path
 DATA = Path(__file__).parent / "data"
 
 DEPS = {
+    "constraint_sets": [],
     "S_e_outer": [], "tube": [], "terminal_set_rpi": [], "assumption_1": [],
     "assumption_2": [], "assumption_3": ["terminal_set_rpi"],
     "mpc_initial_feasibility": ["tube"],
     "property_3": ["S_e_outer", "tube", "assumption_3", "mpc_initial_feasibility"],
-    "property_4": ["assumption_1"], "sampled_data": [],
-    "theorem_1": ["assumption_1", "assumption_2", "assumption_3", "mpc_initial_feasibility",
-                  "property_3", "property_4"],
+    "property_4": ["assumption_1"], "sampled_data": ["assumption_2"],
+    "theorem_1": ["constraint_sets", "assumption_1", "assumption_2", "assumption_3",
+                  "mpc_initial_feasibility", "property_3", "property_4"],
     "theorem_1_sampled_data": ["theorem_1", "sampled_data"],
 }
+
+# What the checker requires each claim to take on trust (mrverify/check/claims/caveats.py),
+# written out by hand: the checker compares the words exactly.
+PLANT = "the design file's f and g model the plant (x_dot = f(x) + g(x) w)"
+LIPSCHITZ = "the Lipschitz property is shown on the verification domain only"
+RESET = ("the planner resets its state to the measured state at every t_k "
+         "(x_bar^+ = Δ(x^-) = x^+, paper eq. errorDynForCLF-CBF), so e^+ = 0")
+ENFORCES = ("the planner enforces the stated tightened constraints a'x_k <= b - s_k(a) "
+            "and a'(v_k + K x_k) <= b - s_k(K'a)")
+PROBLEM = ("the planner's problem is the one stated: the tightened constraints of the "
+           "tube claim with the terminal set X_F of the certificate")
+STAYS = ("the closed loop keeps x in the verification domain D (the claim covers I within D "
+         "only; D is not implied by S_x and its rows are not CBF rows of the QP)")
+ARB = "python-flint's arb ball arithmetic is correct"
+REGULARITY = ("regularity (not proved): the QP's solution is locally Lipschitz in (x, x_bar, v), "
+              "as the CBF invariance argument needs; grad h_e != 0 where h_e = 0 holds for the "
+              "ellipsoid (h_e = 0 gives e != 0, and grad h_e = -2 Q_e e)")
+TIGHTENING = ("the low level tightens its CBF rows by nu (low_level.sampled_data_margin): the "
+              "design's margin is \"auto\" (a float the controller computes) or below nu")
+HELD = "v is held between planner updates"
+TRUSTED = {
+    "assumption_1": [PLANT, LIPSCHITZ], "tube": [ENFORCES], "mpc_initial_feasibility": [PROBLEM],
+    "property_4": [RESET], "assumption_2": [PLANT, STAYS, ARB, REGULARITY],
+    "sampled_data": [STAYS, TIGHTENING, HELD, ARB],
+}
+
+
+def closure(cid: str) -> list[str]:
+    seen, stack = [], list(DEPS[cid])
+    while stack:
+        d = stack.pop()
+        if d not in seen:
+            seen.append(d)
+            stack.extend(DEPS[d])
+    return seen
+
+
+def trusted_of(cid: str) -> list[str]:
+    """The hand-made certificates' ``trusted``: a claim's own items, or its closure's."""
+    items = list(TRUSTED.get(cid, []))
+    for d in sorted(closure(cid)):
+        items += TRUSTED.get(d, [])
+    return list(dict.fromkeys(items))
+
+
+def constraint_sets_evidence() -> dict:
+    """X_c = R (no rows), no h_x (S_x = R), x(0) = 1/2 in X_d = [-1, 1]."""
+    return {"X_d_in_X_c": {"status": "proved", "bounds": [], "witness": None},
+            "S_x_in_X_c": {"form": "all", "status": "proved", "bounds": [], "witness": None},
+            "initial_state": {"status": "proved", "violates": None}}
 
 
 def bound(value: str, multipliers: list[str]) -> dict:
@@ -40,7 +91,8 @@ def box1(up: str, lo: str) -> dict:
 
 def claim(cid: str, status: str, evidence: dict, remaining: str | None = None) -> dict:
     return {"id": cid, "statement": {"words": f"{cid} holds", "symbols": cid}, "status": status,
-            "method": "by hand", "depends_on": list(DEPS[cid]), "trusted": [], "seconds": 0.0,
+            "method": "by hand", "depends_on": list(DEPS[cid]), "trusted": trusted_of(cid),
+            "seconds": 0.0,
             "evidence": evidence, "remaining": remaining}
 
 
@@ -67,6 +119,7 @@ def integrator(design: Path) -> dict:
     raw = design.read_bytes()
     open_ = "the Assumption 2 methods are not implemented"
     claims = [
+        claim("constraint_sets", "proved", constraint_sets_evidence()),
         claim("S_e_outer", "proved", {"Q_e_inverse": [["1/100"]]}),
         claim("tube", "proved", tube_evidence()),
         claim("terminal_set_rpi", "proved", {
@@ -88,10 +141,6 @@ def integrator(design: Path) -> dict:
         claim("theorem_1", "inconclusive", {}, "waits for assumption_2"),
         claim("theorem_1_sampled_data", "inconclusive", {}, "waits for theorem_1, sampled_data"),
     ]
-    find_in = {c["id"]: c for c in claims}
-    find_in["assumption_1"]["trusted"] = ["f and g model the plant"]
-    for cid in ("theorem_1", "theorem_1_sampled_data"):      # rest on assumption_1: carry its trust
-        find_in[cid]["trusted"] = ["f and g model the plant"]
     return {
         "schema": "mrverify-certificate/1", "tool": {"name": "mrverify", "version": "0.1.0"},
         "solvers": [], "created": "2026-12-16T00:00:00Z",

@@ -36,13 +36,13 @@ def test_valid_certificate_exit_1_with_every_claim_verified(case, capsys, tmp_pa
     data = json.loads(report.read_text())
     assert data["exit_code"] == 1 and data["rejected"] is None
     verdicts = {c["id"]: (c["status"], c["verdict"]) for c in data["claims"]}
-    assert len(verdicts) == 12 and all(v == "verified" for _, v in verdicts.values())
+    assert len(verdicts) == 13 and all(v == "verified" for _, v in verdicts.values())
     assert verdicts["tube"] == ("proved", "verified")
     assert verdicts["theorem_1"] == ("inconclusive", "verified")
     assert "theorem_1 is inconclusive" in out
     trusted = {c["id"]: c["trusted"] for c in data["claims"]}
-    assert trusted["assumption_1"] == ["f and g model the plant"]
-    assert "taken on trust (not checked):\n  - f and g model the plant" in out
+    assert trusted["assumption_1"] == [_certs.PLANT, _certs.LIPSCHITZ]
+    assert f"taken on trust (not checked):\n  - {_certs.ENFORCES}" in out
 
 
 def test_all_proved_gives_exit_0(case, capsys, tmp_path, monkeypatch):

@@ -16,7 +16,7 @@ from mrverify.format import dumps, write_certificate
 from tests.check import _certs
 
 DERIVED = ("property_3", "theorem_1", "theorem_1_sampled_data")
-OWN = ("S_e_outer", "tube", "terminal_set_rpi", "assumption_1", "assumption_2", "assumption_3",
+OWN = ("constraint_sets", "S_e_outer", "tube", "terminal_set_rpi", "assumption_1", "assumption_2", "assumption_3",
        "mpc_initial_feasibility", "property_4", "sampled_data")
 
 
@@ -65,26 +65,27 @@ def edited(tmp_path, old: str, new: str):
 SMALL_BOX = {"S_e_outer": {"A": [["1"], ["-1"]], "b": ["1/20", "1/20"]}}
 
 
-def test_S_e_outer_failed_on_a_box_that_cuts_the_ellipsoid(tmp_path):
+def test_a_stated_box_that_cuts_the_ellipsoid_is_not_the_designs(tmp_path):
+    """For kind "box" the design's S_e_bar contains S_e by definition: a stated box that cuts
+    S_e is not the design's (exit 3 naming data.S_e_outer), never a refutation of S_e_outer."""
     design = _certs.copy_design(tmp_path)
     ev = {"Q_e_inverse": [["1/100"]], "failing_facet": 0}
-    code, v, _ = check(tmp_path, skeleton(design, {"S_e_outer": ("failed", ev)}, SMALL_BOX))
-    assert code == 1 and v["S_e_outer"].ok and v["S_e_outer"].status == "failed"
-    assert v["theorem_1"].status == "failed" and v["property_3"].status == "failed"
+    code, _, rejected = check(tmp_path, skeleton(design, {"S_e_outer": ("failed", ev)}, SMALL_BOX))
+    assert code == 3 and "data.S_e_outer" in rejected
 
 
 def test_S_e_outer_proved_on_a_box_that_cuts_the_ellipsoid_is_rejected(tmp_path):
     design = _certs.copy_design(tmp_path)
     ev = {"Q_e_inverse": [["1/100"]]}
-    code, v, rejected = check(tmp_path, skeleton(design, {"S_e_outer": ("proved", ev)}, SMALL_BOX))
-    assert code == 3 and "facet 0" in v["S_e_outer"].message and "'S_e_outer'" in rejected
+    code, _, rejected = check(tmp_path, skeleton(design, {"S_e_outer": ("proved", ev)}, SMALL_BOX))
+    assert code == 3 and "data.S_e_outer" in rejected
 
 
 def test_S_e_outer_failed_on_a_box_that_holds_is_rejected(tmp_path):
     design = _certs.copy_design(tmp_path)
     ev = {"Q_e_inverse": [["1/100"]], "failing_facet": 1}
     code, v, _ = check(tmp_path, skeleton(design, {"S_e_outer": ("failed", ev)}))
-    assert code == 3 and "does contain S_e" in v["S_e_outer"].message
+    assert code == 3 and "'failed' is never accepted for this kind" in v["S_e_outer"].message
 
 
 def test_S_e_outer_for_an_expression_is_inconclusive_only(tmp_path):
@@ -162,10 +163,14 @@ def test_point_refutation_of_assumption_3(tmp_path):
                       {"mu": ["0", "1/2"], "nu": ["0", "1"]}]}
     ref = {"kind": "point", "x": ["3/2"], "violates": {"set": "X", "row": 0}}
     data = {"X_F": {"A": [["1"], ["-1"]], "b": ["3/2", "3/2"]}}
+    # X_F is stated: a point of it outside C refutes that X_F, not Assumption 3 for the design
     keep = {"terminal_set_rpi": ("proved", rpi), "assumption_3": ("failed", {"refutation": ref})}
     code, v, _ = check(tmp_path, skeleton(design, keep, data))
+    assert code == 3 and not v["assumption_3"].ok
+    keep["assumption_3"] = ("inconclusive", {"refutation": ref})
+    code, v, _ = check(tmp_path, skeleton(design, keep, data))
     assert code == 1 and v["terminal_set_rpi"].status == "proved"
-    assert v["assumption_3"].ok and v["assumption_3"].status == "failed"
+    assert v["assumption_3"].ok and v["assumption_3"].status == "inconclusive"
     keep["assumption_3"] = ("proved", {"X": [_certs.bound("3/2", ["1", "0"]),
                                              _certs.bound("3/2", ["0", "1"])],
                                        "V": [_certs.bound("3/2", ["0", "1"]),

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+from mrverify.check._exact import q
 from mrverify.check.assumption2.derive import Derived, derive
 
 __all__ = ["condition_problem", "derived_for"]
 
 
 def _side(s) -> Fraction | None:
-    return None if s is None else Fraction(s)
+    return None if s is None else q(s, "condition.U")
 
 
 def condition_problem(cond: dict, der: Derived) -> str | None:

@@ -20,6 +20,8 @@ from fractions import Fraction
 
 import sympy
 
+from mrverify.check._exact import q
+
 __all__ = ["STAYS_PHRASE", "decide", "check_domain"]
 
 #: The words a trusted item must contain when D is not proved to hold on I.
@@ -32,7 +34,7 @@ def _fr(value) -> Fraction:
 
 
 def _q(s: str) -> Fraction:
-    return Fraction(s)
+    return q(s, "domain")
 
 
 def _ldl_positive(P: list[list[Fraction]]) -> bool:
@@ -57,6 +59,8 @@ def decide(der) -> tuple[str, dict]:
     if der.h_x is None:
         return "trusted", {"why": "no h_x"}
     syms = sorted(der.h_x.free_symbols, key=lambda s: s.name)
+    if not syms:
+        return "trusted", {"why": "h_x is constant"}
     try:
         poly = sympy.Poly(der.h_x, *syms, domain="QQ")
     except sympy.PolynomialError:

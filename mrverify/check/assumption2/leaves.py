@@ -9,9 +9,11 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+import flint
 import sympy
 from flint import arb
 
+from mrverify.check._exact import CheckFailure, q
 from mrverify.check.assumption2.arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2.derive import Derived
 from mrverify.check.leaf_pool import run_leaves
@@ -39,9 +41,23 @@ class Evaluator:
         return self.val.run([q_ball(q) for q in z])
 
     def box(self, box) -> _Box:
-        X = [q_hull(lo, hi) for lo, hi in box]
-        C = [q_ball((lo + hi) / 2) for lo, hi in box]
+        sides = [self._side(lo, hi) for lo, hi in box]
+        X = [x for x, _ in sides]
+        C = [c for _, c in sides]
         return _Box(X, C, self.val.run(X), self.val.run(C), self.grad.run(X), self.n)
+
+    def _side(self, lo, hi) -> tuple[arb, arb]:
+        """(hull of [lo, hi], ball of its midpoint), kept per side and precision: the leaves
+        of a tree share most of their sides (the balls are immutable)."""
+        cache = self.__dict__.setdefault("_sides", {})
+        key = (lo, hi, flint.ctx.prec)
+        hit = cache.get(key)
+        if hit is None:
+            hit = (q_hull(lo, hi), q_ball((lo + hi) / 2))
+            if len(cache) >= 1 << 16:
+                cache.clear()
+            cache[key] = hit
+        return hit
 
 
 class _Box:
@@ -80,8 +96,43 @@ class _Box:
         return mv if mv.is_finite() else nat
 
 
+#: Most pieces of a segment witness (the schema's maximum).
+MAX_PIECES = 4096
+
+
 def _frac(s) -> Fraction:
-    return Fraction(s)
+    r"""The rational of a certificate string; ValueError (a rejection) for anything else.
+
+    Examples
+    --------
+    >>> _frac("-7/2"), _frac("0")
+    (Fraction(-7, 2), Fraction(0, 1))
+    >>> for bad in ("1/0", " 1", "+1", "1e5", "0x10", "1.5", "1_0", "\u0661", "1\n", 1):
+    ...     try:
+    ...         _frac(bad)
+    ...     except ValueError:
+    ...         pass
+    ...     else:
+    ...         print("accepted", repr(bad))
+    """
+    if isinstance(s, str):
+        hit = _FRACS.get(s)
+        if hit is not None:
+            return hit
+    try:
+        out = q(s)
+    except CheckFailure as exc:
+        raise ValueError(str(exc)) from None
+    if len(_FRACS) >= _FRACS_MAX:
+        _FRACS.clear()
+    _FRACS[s] = out
+    return out
+
+
+#: The rationals of the strings :func:`_frac` has read (a tree repeats its split points in
+#: every leaf box below them); Fractions are immutable, so sharing one is safe.
+_FRACS: dict[str, Fraction] = {}
+_FRACS_MAX = 1 << 16
 
 
 def _box_json(b) -> list[tuple[Fraction, Fraction]]:
@@ -102,6 +153,8 @@ def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> str | None:
     if reason == "sign":
         if u_lo is not None or u_hi is not None:
             return "a sign leaf needs U = R"
+        if node["sign"] not in (-1, 1) or isinstance(node["sign"], bool):
+            return "sign must be -1 or 1"
         s = arb(int(node["sign"]))
         for ka, _ in ev.k_row:
             if not (bx.lin([(ka, s)]) > 0):
@@ -163,7 +216,8 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str |
         box = stack.pop()
         if "split" in node:
             i, at = node["split"], _frac(node["at"])
-            if i >= len(box) or not (box[i][0] < at < box[i][1]):
+            if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < len(box) \
+                    or not (box[i][0] < at < box[i][1]):
                 return f"tree node {idx}: split {i} at {node['at']} is not inside its box", leaves, opened
             left, right = list(box), list(box)
             left[i] = (box[i][0], at)
@@ -227,6 +281,8 @@ def check_segment(ev: Evaluator, z0, z1, row: str, pieces: int, domain) -> str |
     """None when the IVT argument of a segment witness holds (see the generator's SPEC)."""
     if ev.der.u_lower is not None or ev.der.u_upper is not None:
         return "a segment witness needs U = R"
+    if not isinstance(pieces, int) or not 1 <= pieces <= MAX_PIECES:
+        return f"pieces must be an integer in [1, {MAX_PIECES}]"   # 0 pieces would check no psi
     if not (_in_box(z0, domain) and _in_box(z1, domain)):
         return "a segment end is outside the domain and V"
     if row not in ev.der.row_names:
@@ -254,9 +310,13 @@ def witness_problem(ev: Evaluator, witness: dict, domain) -> str | None:
     """None when the stated point or segment ``witness`` is proved (:func:`check_point`,
     :func:`check_segment`) within ``domain``; else what fails."""
     if witness["kind"] == "point":
-        return check_point(ev, [Fraction(q) for q in witness["z"]], domain)
-    return check_segment(ev, [Fraction(q) for q in witness["z0"]], [Fraction(q) for q in witness["z1"]],
-                         witness["row"], int(witness["pieces"]), domain)
+        return check_point(ev, [_frac(q) for q in witness["z"]], domain)
+    if witness["kind"] != "segment":
+        return f"unknown witness kind {str(witness['kind'])[:20]!r}"
+    pieces = witness["pieces"]
+    return check_segment(ev, [_frac(q) for q in witness["z0"]], [_frac(q) for q in witness["z1"]],
+                         witness["row"], pieces if isinstance(pieces, int) and not isinstance(pieces, bool)
+                         else -1, domain)
 
 
 def root_problem(der, root) -> str | None:

@@ -9,9 +9,21 @@ from typing import Any
 from mrverify.check._exact import CheckFailure, precision
 from mrverify.check.verdict import Verdict
 
-__all__ = ["run", "combine", "verdict_of"]
+__all__ = ["run", "combine", "remaining_problem", "verdict_of"]
 
 Check = Callable[[dict, Any], str]
+
+
+def remaining_problem(claim: dict) -> str | None:
+    """What is wrong with ``claim``'s ``remaining`` for its status, or None (every claim kind).
+
+    ``inconclusive`` needs a non-empty text saying what is left; ``proved`` and ``failed``
+    need null (SPEC.md, "Claims").
+    """
+    status, remaining = claim.get("status"), claim.get("remaining")
+    if status == "inconclusive":
+        return None if remaining else "inconclusive without a 'remaining' statement"
+    return None if remaining is None else f"'remaining' must be null for a {status} claim"
 
 
 def verdict_of(check: Callable[..., tuple[bool, str]], claim: dict, ctx: Any,
@@ -36,21 +48,17 @@ def run(claim: dict, ctx: Any, *, proved: Check | None = None, failed: Check | N
     """Verify ``claim`` with the check of its stated status; a CheckFailure becomes a rejection.
 
     ``proved`` / ``failed`` receive the evidence and return a one-line message; a status with
-    no check is never accepted. ``inconclusive`` claims need a ``remaining`` text.
+    no check is never accepted (the ``remaining`` rule is :func:`remaining_problem`'s, applied
+    to every claim before its verifier runs).
     """
     start = time.perf_counter()
     status = claim["status"]
     try:
         with precision():
             if status == "inconclusive":
-                remaining = claim.get("remaining")
-                if not remaining:
-                    raise CheckFailure("inconclusive without a 'remaining' statement")
                 message = (inconclusive(claim["evidence"], ctx) if inconclusive
-                           else f"not proved: {remaining}")
+                           else f"not proved: {claim['remaining']}")
             else:
-                if claim.get("remaining") is not None:
-                    raise CheckFailure(f"'remaining' must be null for a {status} claim")
                 check = proved if status == "proved" else failed
                 if check is None:
                     raise CheckFailure(f"status '{status}' is never accepted for this claim")

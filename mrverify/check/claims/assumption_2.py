@@ -17,10 +17,9 @@
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 import sympy
 
+from mrverify.check._exact import q
 from mrverify.check.assumption2.condition import derived_for
 from mrverify.check.assumption2.domain import check_domain
 from mrverify.check.assumption2.leaves import Evaluator, root_problem, walk_tree, witness_problem
@@ -38,7 +37,7 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
         return answer
     status, ev = claim.get("status"), claim["evidence"]
     cond = ev["condition"]
-    root = [(Fraction(lo), Fraction(hi)) for lo, hi in cond["box"]]
+    root = [(q(lo, "box"), q(hi, "box")) for lo, hi in cond["box"]]
     why = root_problem(der, root)
     if why:
         return False, why
@@ -61,8 +60,9 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     domain = list(zip(der.lower, der.upper, strict=True))
     if status == "proved":
         tree_ok = "tree" in ev and not opened
-        if witness or not (tree_ok or sos_ok):
-            return False, "proved needs a complete tree with no open leaf or an SOS certificate, and no witness"
+        if witness or ev.get("at_rest_witness") or not (tree_ok or sos_ok):
+            return False, ("proved needs a complete tree with no open leaf or an SOS certificate, "
+                           "and no witness")
         said = ([f"{leaves} leaves verified; they cover the domain"] if tree_ok else [])
         said += (["the SOS identity and Gram matrices verified exactly"] if sos_ok else [])
         said += (["I lies in D (re-decided exactly), so it covers all of I"] if in_d
@@ -79,7 +79,7 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
             return True, f"{witness['kind']} witness verified: the QP is infeasible there"
         why = witness_problem(evaluator, rest, domain)
         zs = [rest["z"]] if rest["kind"] == "point" else [rest["z0"], rest["z1"]]
-        if why is None and any(Fraction(q) != 0 for z in zs for n, q in zip(der.names, z, strict=True)
+        if why is None and any(q(c, "at_rest_witness") != 0 for z in zs for n, c in zip(der.names, z, strict=True)
                                if n[0] in "xv"):
             why = "an x or v coordinate is not 0"
         if why:
@@ -88,8 +88,6 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
                       "(x = 0, v = 0), so no scaled envelope of D and V exists")
     if witness or sos_ok or ev.get("at_rest_witness"):
         return False, f"an {status} claim carries a witness or an SOS proof"
-    if not claim.get("remaining"):
-        return False, "inconclusive needs a remaining text"
     return True, f"{leaves} leaves verified, {opened} open"
 
 

@@ -24,6 +24,7 @@ from fractions import Fraction
 
 import sympy
 
+from mrverify.check._exact import q
 from mrverify.check.assumption2.condition import derived_for
 from mrverify.check.assumption2.derive import Derived
 from mrverify.check.assumption2.leaves import Evaluator, root_problem, walk_tree, witness_problem
@@ -53,7 +54,7 @@ def _q(x: Fraction) -> str:
 
 
 def _opt(s) -> Fraction | None:
-    return None if s is None else Fraction(s)
+    return None if s is None else q(s)
 
 
 def _witness_problem(der: Derived, witness: dict) -> str | None:
@@ -61,7 +62,7 @@ def _witness_problem(der: Derived, witness: dict) -> str | None:
 
 
 def _proof_problem(der: Derived, proof: dict, workers: int, dask: str | None) -> tuple[str | None, str]:
-    root = [(Fraction(lo), Fraction(hi)) for lo, hi in proof["box"]]
+    root = [(q(lo, "proof.box"), q(hi, "proof.box")) for lo, hi in proof["box"]]
     why = root_problem(der, root)
     if why:
         return f"proof.box: {why}", ""
@@ -91,7 +92,7 @@ def _scaled_names(ev: dict, der: Derived) -> tuple[str | None, list[str]]:
         if n not in der.names or n[0] not in "xv":
             return f"scaled: {n!r} is not an x or v variable of the condition", names
     centres = [_q(_centre(der.lower[der.names.index(n)], der.upper[der.names.index(n)])) for n in names]
-    if [_q(Fraction(c)) for c in ev["centre"]] != centres:
+    if [_q(q(c, "centre")) for c in ev["centre"]] != centres:
         return f"centre {ev['centre']} is not the points nearest 0 of the ranges ({centres})", names
     return None, names
 
@@ -125,7 +126,7 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     if proof is not None:
         scaled = scale(der, names, s_p)
         want = {n: [_q(scaled.lower[der.names.index(n)]), _q(scaled.upper[der.names.index(n)])] for n in names}
-        got = {n: [_q(Fraction(a)), _q(Fraction(b))] for n, (a, b) in ev["ranges"].items()}
+        got = {n: [_q(q(a, "ranges")), _q(q(b, "ranges"))] for n, (a, b) in ev["ranges"].items()}
         if got != want:
             return False, f"ranges {ev['ranges']} are not the ranges at s_proved = {_q(s_p)} ({want})"
         why, msg = _proof_problem(scaled, proof, workers, dask)
@@ -139,7 +140,7 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
         said.append(f"at s = {_q(s_f)}: {witness['kind']} witness verified (the QP is infeasible there)")
     refuted = ev.get("refuted")
     if refuted is not None:
-        s_r = Fraction(refuted["s"])
+        s_r = q(refuted["s"], "refuted.s")
         if not (s_r <= 1 and (s_f is None or s_f < s_r) and (s_p is None or s_p < s_r)):
             return False, "refuted.s must lie above s_proved and s_failed, at most 1"
         why = _witness_problem(scale(der, names, s_r), refuted["witness"])
@@ -147,8 +148,6 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
             return False, f"refuted.witness ({refuted['witness']['kind']}) at s = {_q(s_r)}: {why}"
         said.append(f"at s = {_q(s_r)}: {refuted['witness']['kind']} witness verified")
     if status == "inconclusive":
-        if not claim.get("remaining"):
-            return False, "inconclusive needs a remaining text"
         said.append("not proved: " + claim["remaining"][:80])
     return True, "; ".join(said)
 

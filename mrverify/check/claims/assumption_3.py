@@ -1,14 +1,17 @@
 """``assumption_3``: X_F is RPI (``terminal_set_rpi``), X_F ⊆ X_d ∩ S_x and K X_F ⊆ V.
 
 Each containment by one LP-duality bound per row, over X_F. ``failed``: a
-refutation (``mode``/``width``: no RPI set in C; ``point``: a point of X_F outside C).
+refutation of kind ``mode``/``width`` (no RPI set in C for the design's K and W, data.X_F null).
+A ``point`` refutation (a point of the stated X_F outside C) refutes only the stated X_F, a
+choice of the certificate, not Assumption 3 for the design (another terminal set may exist): it
+is rejected under ``failed`` and, when present, verified under ``inconclusive``.
 """
 
 from __future__ import annotations
 
 from mrverify.check._exact import CheckFailure, fmt, verify_bound
 from mrverify.check.claims._common import run
-from mrverify.check.claims.refutation import verify_refutation
+from mrverify.check.claims.refutation import point_outside_C, verify_refutation
 from mrverify.check.design_data import state_rows_complete
 from mrverify.check.verdict import Verdict
 
@@ -36,8 +39,19 @@ def _proved(evidence: dict, ctx) -> str:
 
 
 def _failed(evidence: dict, ctx) -> str:
-    return verify_refutation(evidence, ctx, allow_point=True)
+    return verify_refutation(evidence, ctx)
+
+
+def _point_ref(evidence) -> dict | None:
+    ref = evidence.get("refutation") if isinstance(evidence, dict) else None
+    return ref if isinstance(ref, dict) and ref.get("kind") == "point" else None
+
+
+def _inconclusive(evidence: dict, ctx) -> str:
+    return "not proved: " + point_outside_C(_point_ref(evidence), ctx)
 
 
 def verify(claim: dict, ctx) -> Verdict:
-    return run(claim, ctx, proved=_proved, failed=_failed)
+    point = _point_ref(claim.get("evidence"))
+    return run(claim, ctx, proved=_proved, failed=_failed,
+               inconclusive=_inconclusive if point is not None else None)

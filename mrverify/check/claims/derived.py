@@ -3,8 +3,9 @@
 The status is recomputed from the claim's dependencies taken transitively:
 proved iff all are proved, failed if one failed, else inconclusive; it must equal
 the stated status. Evidence is ``{}``. Its ``trusted`` list must contain every
-item its dependencies (transitively) take on trust: a derived claim cannot rest
-on less than its hypotheses do (``x stays in D``, for example, reaches theorem_1).
+item its dependencies (transitively) list, and every item of the checker's own lists of
+those claims (:mod:`.caveats`, applied by :mod:`mrverify.check.verify`): a derived claim
+cannot rest on less than its hypotheses do (``x stays in D``, for example, reaches theorem_1).
 """
 
 from __future__ import annotations
@@ -40,12 +41,6 @@ def recompute(claim: dict, ctx, own: list[str] | None = None) -> Verdict:
         return Verdict(False, expected, f"stated '{stated}' but its dependencies give "
                        f"'{expected}' (not proved: {', '.join(waiting) or 'none'})",
                        time.perf_counter() - start)
-    if stated == "inconclusive" and not claim.get("remaining"):
-        return Verdict(False, expected, "inconclusive without a 'remaining' statement",
-                       time.perf_counter() - start)
-    if stated != "inconclusive" and claim.get("remaining") is not None:
-        return Verdict(False, expected, f"'remaining' must be null for a {stated} claim",
-                       time.perf_counter() - start)
     refuted = [c for c in deps if ctx.claims[c]["status"] == "failed"]
     if expected == "proved":
         text = f"follows from {len(deps)} proved claim{'s' if len(deps) != 1 else ''}"
@@ -61,9 +56,12 @@ def recompute(claim: dict, ctx, own: list[str] | None = None) -> Verdict:
 def verify(claim: dict, ctx) -> Verdict:
     start = time.perf_counter()
     deps = closure(claim["id"], ctx.claims)
-    dropped = [t for c in deps for t in ctx.claims[c].get("trusted", []) if t not in claim.get("trusted", [])]
+    have = set(claim.get("trusted", []))
+    dropped = list(dict.fromkeys(t for c in deps for t in ctx.claims[c].get("trusted", [])
+                                 if t not in have))
     if dropped:
-        return Verdict(False, "inconclusive", f"drops what its hypotheses take on trust: {dropped[0]!r}"
-                       + (f" and {len(dropped) - 1} more" if len(dropped) > 1 else ""),
+        return Verdict(False, "inconclusive", f"trusted: omits {dropped[0]!r}"
+                       + (f" and {len(dropped) - 1} more" if len(dropped) > 1 else "")
+                       + " (listed by the claims it rests on)",
                        time.perf_counter() - start)
     return recompute(claim, ctx)

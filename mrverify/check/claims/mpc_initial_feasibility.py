@@ -15,6 +15,7 @@ from mrverify.check._exact import (
     entries,
     fmt,
     qmat,
+    short,
     upper,
 )
 from mrverify.check.claims._common import run
@@ -45,7 +46,7 @@ def _proved(evidence: dict, ctx) -> str:
         nonlocal least
         hi = upper(value)
         if hi > rhs:
-            raise CheckFailure(f"{what}: {float(hi):.6g} > tightened bound {fmt(rhs)}")
+            raise CheckFailure(f"{what}: {short(hi)} > tightened bound {fmt(rhs)}")
         least = rhs - hi if least is None else min(least, rhs - hi)
 
     XA = arb_matrix(d.X_A) if d.X_A else None
@@ -61,7 +62,7 @@ def _proved(evidence: dict, ctx) -> str:
             x = ctx.A_K * x + ctx.B_K * column(v[k])
     for i, (value, b) in enumerate(zip(entries(arb_matrix(d.XF_A) * x), d.XF_b, strict=True)):
         check(value, b - supports[("X_F", i)][d.N], f"terminal row X_F[{i}]")
-    return f"plan of {d.N + 1} inputs feasible; least slack {float(least or 0):.3g}"
+    return f"plan of {d.N + 1} inputs feasible; least slack {short(least or 0, 3)}"
 
 
 def _failed(evidence: dict, ctx) -> str:

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-import sympy
-
 from mrverify.check._exact import CheckFailure, fmt, q
 from mrverify.check.claims.derived import recompute
 from mrverify.check.verdict import Verdict
@@ -22,9 +20,7 @@ def h_e_at_zero(design) -> Fraction:
     if spec.kind == "ellipsoid":
         return Fraction(1)
     value = spec.h_e.subs({s: 0 for s in spec.h_e.free_symbols})
-    if not value.is_Rational:
-        value = sympy.simplify(value)
-    if not value.is_Rational:
+    if not value.is_Rational:            # sympy's own evaluation of the numbers; no simplify
         raise CheckFailure(f"h_e(0) = {str(value)[:60]} is not a rational number")
     return Fraction(int(value.p), int(value.q))
 

@@ -1,4 +1,20 @@
-"""Refutations of a terminal set (SPEC.md, "Refutations"): ``mode``, ``width``, ``point``."""
+"""Refutations of a terminal set (SPEC.md, "Refutations"): ``mode``, ``width``, ``point``.
+
+A ``mode`` or ``width`` refutation shows that no nonempty RPI set lies in C for the design's
+W = T_r S_e_bar + p (``exact``: T_r S_e + p). Its points must lie in a set R contained in every
+S_e_bar the design can mean, whatever rows the certificate states (SPEC.md, "Refutations"):
+
+- ``given``: the design's own rows (derived): R = S_e_bar, G e <= g;
+- ``box``: the design's S_e_bar is a box containing S_e, so it contains S_e's tight bounding box:
+  R = {e : e_i^2 <= (Q_e^{-1})_ii, i = 1..n};
+- ``polytope``, ``exact``: R = S_e = {e : e' Q_e e <= 1}.
+
+Every point is also checked to lie in the stated S_e_bar (G e <= g). With Q_e null (S_e given by
+an expression), only ``given`` admits such a refutation. The refutations use the design's K:
+with a stated K (``planner.K.lqr``, computed in floating point) none is accepted, since a
+refutation for the stated gain refutes nothing of the design. ``point`` refutes the stated X_F
+only and is never accepted as a refutation (``assumption_3``: inconclusive).
+"""
 
 from __future__ import annotations
 
@@ -13,25 +29,63 @@ from mrverify.check._exact import (
     fmt,
     in_polytope,
     lower,
+    matvec,
     q,
     qmat,
     qvec,
+    short,
     to_arb,
     upper,
     verify_bound,
     verify_box,
 )
+from mrverify.check.design_data import q_e_inverse_exact
 
-__all__ = ["verify_refutation"]
+__all__ = ["verify_refutation", "point_outside_C"]
 
 #: Longest horizon a width refutation may ask the checker to propagate.
 MAX_K = 5000
 
 
 def _point_in_S_bar(ctx, w, what: str) -> None:
+    """``w`` lies in the set R of the design's S_e_outer kind (module docstring), exactly."""
     i = in_polytope(ctx.data.G, ctx.data.g, w)
     if i is not None:
         raise CheckFailure(f"{what}: not in S_e_bar (row {i} violated)")
+    kind = ctx.design.S_e_outer.kind
+    if kind == "given":
+        return
+    d = ctx.data
+    if d.Q_e is None:      # unreachable: _region rejects first
+        raise CheckFailure(f"{what}: S_e is given by an expression")
+    if kind == "box":
+        P = _q_e_inverse(ctx)
+        for j, x in enumerate(w):
+            if x * x > P[j][j]:
+                raise CheckFailure(f"{what}: coordinate {j} is outside the tight bounding box of "
+                                   f"S_e (e_j^2 = {short(x * x)} > (Q_e^-1)_jj = {short(P[j][j])})")
+        return
+    quad = dot(w, matvec(d.Q_e, w))
+    if quad > 1:
+        raise CheckFailure(f"{what}: not in S_e (e' Q_e e = {short(quad)} > 1)")
+
+
+def _q_e_inverse(ctx) -> tuple:
+    return q_e_inverse_exact(ctx.data.Q_e)
+
+
+def _region(ctx, kind: str) -> None:
+    """Reject a mode/width refutation the design cannot support (SPEC.md, "Refutations")."""
+    if ctx.data.XF_A is not None:
+        raise CheckFailure(f"a '{kind}' refutation shows that no nonempty RPI set lies in C; it "
+                           "refutes the existence of a terminal set, so data.X_F must be null")
+    if "planner.K.gain" not in ctx.design.exact:
+        raise CheckFailure(f"a '{kind}' refutation is about the stated K (data.K, an LQR gain "
+                           "computed in floating point), not the design's: not accepted")
+    outer = ctx.design.S_e_outer.kind
+    if outer != "given" and ctx.data.Q_e is None:
+        raise CheckFailure(f"a '{kind}' refutation takes its points in S_e (S_e_outer.kind = "
+                           f"{outer!r}), but S_e is given by an expression (data.Q_e null)")
 
 
 def _mode(ref: dict, ctx) -> str:
@@ -54,10 +108,10 @@ def _mode(ref: dict, ctx) -> str:
     Trl = tuple(sum((ell[i] * d.reset_T[i][j] for i in range(n)), Fraction(0)) for j in range(n))
     width = dot(Trl, [a - b for a, b in zip(wp, wm, strict=True)])
     if not width > 2 * upper(eta):
-        raise CheckFailure(f"refutation (mode): width of W along l {float(width):.6g} is not above "
-                           f"2 eta = {float(2 * upper(eta)):.6g}")
-    return (f"no RPI set in C: mode lambda = {fmt(lam)}, W moves l'x by {float(width):.4g} > "
-            f"2 eta = {float(2 * upper(eta)):.3g}")
+        raise CheckFailure(f"refutation (mode): width of W along l {short(width)} is not above "
+                           f"2 eta = {short(2 * upper(eta))}")
+    return (f"no RPI set in C: mode lambda = {fmt(lam)}, W moves l'x by {short(width, 4)} > "
+            f"2 eta = {short(2 * upper(eta), 3)}")
 
 
 def _width(ref: dict, ctx) -> str:
@@ -83,13 +137,15 @@ def _width(ref: dict, ctx) -> str:
         delta = column(tuple(a - b for a, b in zip(ep[j], em[j], strict=True)))
         total += entries(cc.transpose() * powers[j] * Tr * delta)[0]
     if not lower(total) > up + lo:
-        raise CheckFailure(f"refutation (width): E_{k} width along c >= {float(lower(total)):.6g} "
-                           f"is not above the width of C, {float(up + lo):.6g}")
-    return (f"no RPI set in C: E_{k} is wider along c ({float(lower(total)):.4g}) than C "
-            f"({float(up + lo):.4g})")
+        raise CheckFailure(f"refutation (width): E_{k} width along c >= {short(lower(total))} "
+                           f"is not above the width of C, {short(up + lo)}")
+    return (f"no RPI set in C: E_{k} is wider along c ({short(lower(total), 4)}) than C "
+            f"({short(up + lo, 4)})")
 
 
-def _point(ref: dict, ctx) -> str:
+def point_outside_C(ref: dict, ctx) -> str:
+    """A ``point`` refutation, verified: a point of the stated X_F outside C. It shows only that
+    the stated X_F is not inside C, so it supports ``inconclusive`` (never ``failed``)."""
     d = ctx.data
     if d.XF_A is None:
         raise CheckFailure("refutation (point): there is no X_F")
@@ -103,24 +159,25 @@ def _point(ref: dict, ctx) -> str:
     a, b = ctx.row(ref_row, "refutation.violates")
     if not dot(a, x) > b:
         raise CheckFailure(f"refutation.x satisfies {ref_row['set']}[{ref_row['row']}]")
-    return f"a point of X_F violates {ref_row['set']}[{ref_row['row']}]"
+    return (f"the stated X_F is not inside C (a point of it violates {ref_row['set']}"
+            f"[{ref_row['row']}]); another terminal set may exist")
 
 
-def verify_refutation(evidence: dict, ctx, *, allow_point: bool) -> str:
+def verify_refutation(evidence: dict, ctx) -> str:
+    """A ``mode`` or ``width`` refutation in ``evidence``, verified (the message), or a
+    CheckFailure."""
     ref = evidence.get("refutation")
     if not isinstance(ref, dict):
         raise CheckFailure("a 'failed' claim needs evidence.refutation")
     kind = ref.get("kind")
-    if kind in ("mode", "width") and ctx.data.XF_A is not None:
-        raise CheckFailure(f"a '{kind}' refutation shows that no nonempty RPI set lies in C; it "
-                           "refutes the existence of a terminal set, so data.X_F must be null")
-    if kind in ("mode", "width") and getattr(ctx.design.S_e_outer, "kind", None) == "exact":
-        raise CheckFailure(f"a '{kind}' refutation takes its points in S_e_bar, but with "
-                           "S_e_outer.kind = \"exact\" the disturbance is W = T_r S_e + p")
+    if kind in ("mode", "width"):
+        _region(ctx, kind)
     if kind == "mode":
         return _mode(ref, ctx)
     if kind == "width":
         return _width(ref, ctx)
-    if kind == "point" and allow_point:
-        return _point(ref, ctx)
+    if kind == "point":
+        raise CheckFailure("a 'point' refutation shows only that the stated X_F (a choice of the "
+                           "certificate) is not inside C; it refutes nothing of the design (another "
+                           "terminal set may exist): state the claim 'inconclusive'")
     raise CheckFailure(f"refutation kind {kind!r} is not accepted here")

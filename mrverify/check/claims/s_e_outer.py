@@ -3,6 +3,12 @@
 Per facet: h(S_e, g_i) = sqrt(g_i' Q_e^{-1} g_i) <= b_i, checked as b_i >= 0 and
 g_i' Q_e^{-1} g_i <= b_i^2 in rationals, with Q_e^{-1} from the evidence and
 Q_e Q_e^{-1} = I verified exactly.
+
+``failed`` only for ``S_e_outer.kind = "given"``, where the design file gives the polytope
+itself (its rows derived by the checker): a given S_e_bar may well cut S_e. For ``box``,
+``exact`` and ``polytope`` the design defines S_e_bar as a set containing S_e (a bounding box, or
+supporting half-spaces), and the stated rows are checked to contain S_e when ``data`` is compared
+(:func:`mrverify.check.design_data.outer_containment_problem`): the claim cannot fail.
 """
 
 from __future__ import annotations
@@ -36,6 +42,11 @@ def _proved(evidence: dict, ctx) -> str:
 
 
 def _failed(evidence: dict, ctx) -> str:
+    kind = ctx.design.S_e_outer.kind
+    if kind != "given":
+        raise CheckFailure(f"S_e_outer.kind = {kind!r} defines S_e_bar as a set containing S_e "
+                           "(the stated rows must contain it, data.S_e_outer): 'failed' is never "
+                           "accepted for this kind")
     P = _inverse(evidence, ctx)
     d = ctx.data
     i = evidence.get("failing_facet")

@@ -22,8 +22,9 @@ from fractions import Fraction
 import sympy
 from flint import arb
 
+from mrverify.check._exact import q
 from mrverify.check.assumption2.arb import Tape, q_ball, q_hull
-from mrverify.check.assumption2.derive import dec, derive
+from mrverify.check.assumption2.derive import derive
 from mrverify.check.assumption2.domain import check_domain
 from mrverify.check.assumption2.leaves import Evaluator, root_problem, walk_tree
 from mrverify.check.claims._common import verdict_of
@@ -86,7 +87,7 @@ def _shift(claim: dict, design, nu: dict) -> tuple[dict, str | None]:
         if not any("low_level.sampled_data_margin" in str(t) for t in claim.get("trusted", [])):
             return nu, "without low_level_margin the low level's tightening by nu must be listed as trusted"
         return nu, None
-    m = Fraction(ev["low_level_margin"])
+    m = q(ev["low_level_margin"], "low_level_margin")
     written = design.exact.get("low_level.sampled_data_margin")
     if design.low_level.sampled_data_margin == "auto" or written is None or Fraction(written) != m:
         return nu, "low_level_margin is not the design's low_level.sampled_data_margin"
@@ -112,21 +113,21 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
         return False, f"the checker cannot re-derive the condition: {exc}"
     if der.u_lower is None or der.u_upper is None:
         return False, "the margin needs U bounded"
-    dt = Fraction(ev["dt"])
-    if dt != dec(design.low_level_period):
+    dt = q(ev["dt"], "dt")
+    if der.low_level_period is None or dt != der.low_level_period:
         return False, "dt is not the design's low-level period"
-    u_max = Fraction(ev["u_max"])
+    u_max = q(ev["u_max"], "u_max")
     if u_max < max(abs(der.u_lower), abs(der.u_upper)):
         return False, "u_max does not bound U"
-    root = [(Fraction(a), Fraction(b)) for a, b in ev["box"]]
+    root = [(q(a, "box"), q(b, "box")) for a, b in ev["box"]]
     why = root_problem(der, root) or check_domain(claim, der, flows=True)[0]
     if why:
         return False, why
     n = len(der.names)
-    delta = [Fraction(x) for x in ev["delta"]]
-    M = [Fraction(x) for x in ev["M"]]
-    L = {k: [Fraction(x) for x in v] for k, v in ev["L"].items()}
-    nu = {k: Fraction(x) for k, x in ev["nu"].items()}
+    delta = [q(x, "delta") for x in ev["delta"]]
+    M = [q(x, "M") for x in ev["M"]]
+    L = {k: [q(x, "L") for x in v] for k, v in ev["L"].items()}
+    nu = {k: q(x, "nu") for k, x in ev["nu"].items()}
     if len(delta) != n or len(M) != n or set(L) != set(der.row_names) or set(nu) != set(der.row_names) \
             or any(len(v) != n for v in L.values()):
         return False, "delta, M, L and nu must have one entry per variable and row"

@@ -5,6 +5,10 @@ Per facet (H_i, h_i): mu >= 0 with H' mu = A~' H_i and nu >= 0 with G' nu = T_r'
 w >= 0 with w^2 >= d' Q_e^{-1} d, d = T_r' H_i, in place of nu'g), where
 pert_i = Σ_j (Σ_l |H_il| R_lj) M_j and M bounds |x_j| on X_F (a certified box).
 ``failed``: a refutation (no nonempty RPI set inside C). See SPEC.md.
+
+The form follows the design's ``S_e_outer.kind`` (the ellipsoid form exactly for ``"exact"``),
+never the evidence's keys: ``Q_e_inverse`` or a facet's ``w`` in the polytope form, or a facet's
+``nu`` in the ellipsoid form, is a rejection naming the key.
 """
 
 from __future__ import annotations
@@ -18,12 +22,13 @@ from mrverify.check._exact import (
     fmt,
     matvec,
     q,
+    short,
     transpose,
     verify_box,
 )
 from mrverify.check.claims._common import run
 from mrverify.check.claims.refutation import verify_refutation
-from mrverify.check.claims.tube import q_e_inverse
+from mrverify.check.claims.tube import ellipsoid_form, form_problem, q_e_inverse
 from mrverify.check.verdict import Verdict
 
 __all__ = ["verify"]
@@ -39,10 +44,19 @@ def _proved(evidence: dict, ctx) -> str:
     if not isinstance(facets, list) or len(facets) != len(H):
         raise CheckFailure(f"evidence.facets: expected one entry per row of X_F ({len(H)})")
     AcT, TrT, R = transpose(d.AK_center), transpose(d.reset_T), d.AK_radius
-    Pinv = q_e_inverse(evidence, ctx) if "Q_e_inverse" in evidence else None
+    form_problem(evidence, ctx, ("Q_e_inverse",), ())
+    Pinv = q_e_inverse(evidence, ctx) if ellipsoid_form(ctx) else None
     least = None
     for i, (Hi, hi) in enumerate(zip(H, h, strict=True)):
         what = f"facet {i}"
+        if not isinstance(facets[i], dict):
+            raise CheckFailure(f"evidence.facets[{i}]: expected an object")
+        wrong = "nu" if Pinv is not None else "w"
+        if wrong in facets[i]:
+            raise CheckFailure(f"evidence.facets[{i}].{wrong}: the design's S_e_outer.kind = "
+                               f"{ctx.design.S_e_outer.kind!r} gives the "
+                               f"{'ellipsoid' if Pinv is not None else 'polytope'} form, which has "
+                               f"no {wrong}")
         mu_h = dual_value(H, h, [dot(r, Hi) for r in AcT], facets[i]["mu"], f"{what}.mu")
         dT = [dot(r, Hi) for r in TrT]
         if Pinv is not None:     # W = T_r S_e + p: h(T_r S_e, H_i) = sqrt(d' Q_e^-1 d) <= w
@@ -70,11 +84,11 @@ def _proved(evidence: dict, ctx) -> str:
             raise CheckFailure(f"{what}: h(A_K X_F ⊕ W, H_i) <= {fmt(lhs)} is not <= h_i = {fmt(hi)}")
         least = hi - lhs if least is None else min(least, hi - lhs)
     return (f"{len(H)} facets invariant for every A_K in the enclosure; least slack "
-            f"{float(least or 0):.3g}")
+            f"{short(least or 0, 3)}")
 
 
 def _failed(evidence: dict, ctx) -> str:
-    return verify_refutation(evidence, ctx, allow_point=False)
+    return verify_refutation(evidence, ctx)
 
 
 def verify(claim: dict, ctx) -> Verdict:
