@@ -16,8 +16,10 @@ import multiprocessing
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from typing import Any
 
+from mrverify.certify.constraint_sets import claim_constraint_sets
 from mrverify.certify.context import CertContext, build_context
 from mrverify.certify.error_set import claim_property_4, claim_S_e_outer
 from mrverify.certify.lipschitz import claim_assumption_1
@@ -26,75 +28,140 @@ from mrverify.certify.record import claim
 from mrverify.certify.terminal import claim_assumption_3, claim_terminal_set_rpi
 from mrverify.certify.tube import claim_tube
 
-__all__ = ["CLAIM_IDS", "DERIVED", "certify", "derive_status"]
+__all__ = ["CLAIMS", "CLAIM_IDS", "DERIVED", "ClaimSpec", "certify", "derive_status"]
 
 logger = logging.getLogger(__name__)
 
-CLAIM_IDS = ("S_e_outer", "tube", "terminal_set_rpi", "assumption_1", "assumption_2",
-             "assumption_3", "mpc_initial_feasibility", "property_3", "property_4",
-             "sampled_data", "theorem_1", "theorem_1_sampled_data")
-DERIVED = {
-    "property_3": ("S_e_outer", "tube", "assumption_3", "mpc_initial_feasibility"),
-    "theorem_1": ("assumption_1", "assumption_2", "assumption_3", "mpc_initial_feasibility",
-                  "property_3", "property_4"),
-    "theorem_1_sampled_data": ("theorem_1", "sampled_data"),
-}
-
-_CTX: CertContext | None = None       # the context of the current run (inherited by workers)
-_A2 = True                            # use the Assumption 2 methods of this run
-_A2_RUN: dict = {"workers": 1, "dask": None}   # where Assumption 2's branch and bound runs
 ENVELOPE = "assumption_2_envelope"    # the optional claim of ``certify(envelope=True)``
 
 
-def _placeholder_a2(design: Any, sets: Any, use_methods: bool = True) -> list[dict]:
-    """``assumption_2`` and ``sampled_data``, from the Assumption 2 issue's module when present."""
-    a2_claims = None
-    if use_methods:
-        try:
-            from mrverify.certify.assumption2 import claims as a2_claims
-        except ImportError:
-            a2_claims = None
-    if a2_claims is not None:
-        return list(a2_claims(design, sets, budget=None, **_A2_RUN))
+@dataclass(frozen=True)
+class Run:
+    """What the runners of one certificate share: the context and the options of the run."""
+
+    ctx: CertContext
+    assumption2: bool = True          # use the Assumption 2 methods
+    workers: int = 1                  # processes of Assumption 2's branch and bound
+    dask: str | None = None           # or a Dask scheduler for it
+
+
+#: A runner: ``(run, done) -> (claims, extras)``; ``done`` holds the claims already made
+#: (by id) and the extras of earlier runners (``"supports"``: the tube's stated supports).
+Runner = Callable[[Run, dict], tuple[list[dict], dict]]
+
+
+def _one(make: Callable[[CertContext], dict]) -> Runner:
+    return lambda run, done: ([make(run.ctx)], {})
+
+
+def _run_tube(run: Run, done: dict) -> tuple[list[dict], dict]:
+    tube, supports = claim_tube(run.ctx)
+    return [tube], {"supports": supports}
+
+
+def _run_assumption_2(run: Run, done: dict) -> tuple[list[dict], dict]:
+    """``assumption_2`` and ``sampled_data`` (one derivation of the condition serves both)."""
+    if run.assumption2:
+        from mrverify.certify.assumption2 import claims as a2_claims
+
+        return list(a2_claims(run.ctx.design, run.ctx.sets, budget=None, workers=run.workers,
+                              dask=run.dask)), {}
+    return _a2_not_run(), {}
+
+
+def _run_assumption_3(run: Run, done: dict) -> tuple[list[dict], dict]:
+    return [claim_assumption_3(run.ctx, done["claims"]["terminal_set_rpi"])], {}
+
+
+def _run_mpc(run: Run, done: dict) -> tuple[list[dict], dict]:
+    return [claim_mpc_initial_feasibility(run.ctx, done["claims"]["tube"],
+                                          done["extras"].get("supports", {}))], {}
+
+
+@dataclass(frozen=True)
+class ClaimSpec:
+    """One row of the claim table.
+
+    ``depends_on``: the claims it rests on (written into the certificate as they are here);
+    ``runner``: what makes it (None: made by another row's runner, ``made_by``, or derived);
+    ``pooled``: it needs the context only, so it may run in the process pool;
+    ``derived``: its status is deduced from its dependencies (no runner);
+    ``optional``: only written on request (``certify(envelope=True)``).
+    """
+
+    id: str
+    depends_on: tuple[str, ...] = ()
+    runner: Runner | None = None
+    pooled: bool = False
+    derived: bool = False
+    made_by: str | None = None
+    optional: bool = False
+
+
+#: The claims of a certificate, in the order they are written (SPEC.md, "Claims").
+CLAIMS: tuple[ClaimSpec, ...] = (
+    ClaimSpec("constraint_sets", (), _one(claim_constraint_sets), pooled=True),
+    ClaimSpec("S_e_outer", (), _one(claim_S_e_outer), pooled=True),
+    ClaimSpec("tube", (), _run_tube, pooled=True),
+    ClaimSpec("terminal_set_rpi", (), _one(claim_terminal_set_rpi), pooled=True),
+    ClaimSpec("assumption_1", (), _one(claim_assumption_1), pooled=True),
+    ClaimSpec("assumption_2", (), _run_assumption_2, pooled=True),
+    ClaimSpec("assumption_3", ("terminal_set_rpi",), _run_assumption_3),
+    ClaimSpec("mpc_initial_feasibility", ("tube",), _run_mpc),
+    ClaimSpec("property_3", ("S_e_outer", "tube", "assumption_3", "mpc_initial_feasibility"),
+              derived=True),
+    ClaimSpec("property_4", ("assumption_1",), _one(claim_property_4), pooled=True),
+    ClaimSpec("sampled_data", ("assumption_2",), made_by="assumption_2"),
+    ClaimSpec("theorem_1", ("constraint_sets", "assumption_1", "assumption_2", "assumption_3",
+                            "mpc_initial_feasibility", "property_3", "property_4"), derived=True),
+    ClaimSpec("theorem_1_sampled_data", ("theorem_1", "sampled_data"), derived=True),
+    ClaimSpec(ENVELOPE, (), optional=True),
+)
+SPECS = {s.id: s for s in CLAIMS}
+CLAIM_IDS = tuple(s.id for s in CLAIMS if not s.optional)
+DERIVED = {s.id: s.depends_on for s in CLAIMS if s.derived}
+
+
+def _a2_not_run() -> list[dict]:
+    """``assumption_2`` and ``sampled_data`` when the run skips their methods (benchmarks)."""
+    from mrverify.certify.assumption2.claims import trusted_items as a2_trusted
+    from mrverify.certify.assumption2.sampled import trusted_items as sd_trusted
+
     return [
         claim("assumption_2", words="Assumption 2: the CLF-CBF QP is feasible on I and V",
               symbols="∀ z = (x, x_bar) ∈ I ∩ (D × D), ∀ v ∈ V: QP (CLF-CBF-QP) is feasible, "
                       "I = {z : h_e(x - x_bar) >= 0, h_x(x) >= 0}",
-              status="inconclusive", method="none (the Assumption 2 methods are not installed)",
+              status="inconclusive", method="none (the Assumption 2 methods were not run)",
+              trusted=a2_trusted(None, "inconclusive"),
               remaining="prove that for every z in I within the verification domain and every "
                         "v in V the CLF-CBF QP is feasible"),
         claim("sampled_data", words="the continuous-time guarantees of the CLF-CBF QP survive "
                                     "its sampling at the low-level period",
               symbols="h_x(x(t)) >= 0, h_e(e(t)) >= 0 for t ∈ (t_k, t_k + δ) under the ZOH "
                       "input of the 1 kHz QP",
-              status="inconclusive", method="none (the Assumption 2 methods are not installed)",
+              status="inconclusive", method="none (the Assumption 2 methods were not run)",
+              depends_on=["assumption_2"], trusted=sd_trusted(domain_proved=False, margin_used=False),
               remaining="bound the inter-sample drift of h_x and h_e under the zero-order hold "
                         "of the low-level input"),
     ]
 
 
-def _run(name: str) -> Any:
-    ctx = _CTX
+def _execute(spec: ClaimSpec, run: Run, done: dict) -> tuple[list[dict], dict, float]:
     t0 = time.perf_counter()
-    if name == "S_e_outer":
-        out = claim_S_e_outer(ctx)
-    elif name == "tube":
-        out = claim_tube(ctx)
-    elif name == "terminal_set_rpi":
-        out = claim_terminal_set_rpi(ctx)
-    elif name == "assumption_1":
-        out = claim_assumption_1(ctx)
-    elif name == "property_4":
-        out = claim_property_4(ctx)
-    elif name == "assumption_2":
-        out = _placeholder_a2(ctx.design, ctx.sets, _A2)
-    else:
-        raise ValueError(f"unknown independent claim {name!r}")
-    return out, time.perf_counter() - t0
+    claims, extras = spec.runner(run, done)
+    return claims, extras, time.perf_counter() - t0
 
 
-INDEPENDENT = ("tube", "terminal_set_rpi", "assumption_1", "S_e_outer", "property_4",
-               "assumption_2")
+_WORKER: Run | None = None    # in a pool worker only: the run its initializer received
+
+
+def _init_worker(run: Run) -> None:
+    global _WORKER
+    _WORKER = run
+
+
+def _pooled(cid: str) -> tuple[list[dict], dict, float]:
+    return _execute(SPECS[cid], _WORKER, {"claims": {}, "extras": {}})
 
 
 def derive_status(statuses: list[str]) -> str:
@@ -173,8 +240,8 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
     design_path : str, optional
         The path recorded in the certificate (default: ``design.path``).
     assumption2 : bool
-        Use the Assumption 2 methods (issue 10) when installed; ``False`` writes the
-        ``inconclusive`` placeholders (benchmarks of the rest).
+        Use the Assumption 2 methods; ``False`` writes ``assumption_2`` and
+        ``sampled_data`` as ``inconclusive`` without running them (benchmarks of the rest).
     envelope : bool
         Also the claim ``assumption_2_envelope`` (last in the list; no claim depends on it),
         scaling the variables ``envelope_scale`` names (see
@@ -184,53 +251,45 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
         A Dask scheduler address (or ``"local:N"``) for Assumption 2's branch and bound,
         which otherwise runs on ``workers`` processes.
     """
-    global _CTX, _A2
     t0 = time.perf_counter()
     ctx = build_context(design)
     logger.info("%s: sets and enclosure in %.2f s", design.name, time.perf_counter() - t0)
-    _CTX, _A2 = ctx, bool(assumption2)
-    _A2_RUN.update(workers=workers, dask=dask)
+    run = Run(ctx, bool(assumption2), workers, dask)
+    runners = [s for s in CLAIMS if s.runner is not None]
+    pooled = [s.id for s in runners
+              if s.pooled and workers > 1 and not (dask and s.id == "assumption_2")]
     results: dict = {}
-    pooled = [n for n in INDEPENDENT if workers > 1 and not (dask and n == "assumption_2")]
-    try:
-        if pooled:
-            mp = multiprocessing.get_context("fork")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=mp) as pool:
-                futs = {name: pool.submit(_run, name) for name in pooled}
-                for name in pooled:
-                    results[name] = futs[name].result()
-        for name in INDEPENDENT:
-            if name not in results:
-                results[name] = _run(name)
-    finally:
-        _CTX, _A2 = None, True
-        _A2_RUN.update(workers=1, dask=None)
+    if pooled:
+        mp = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp, initializer=_init_worker,
+                                 initargs=(run,)) as pool:
+            futs = {cid: pool.submit(_pooled, cid) for cid in pooled}
+            for cid in pooled:
+                results[cid] = futs[cid].result()
     by_id: dict = {}
+    done = {"claims": by_id, "extras": {}}
 
     def add(c: dict, seconds: float) -> None:
+        spec = SPECS[c["id"]]
+        c["depends_on"] = list(spec.depends_on)       # the table is the one place they are set
         c["seconds"] = round(float(seconds), 3)
         by_id[c["id"]] = c
         if progress is not None:
             progress(c)
 
-    (tube, supports), sec = results["tube"]
-    for name in INDEPENDENT:
-        out, sec = results[name]
-        if name == "tube":
-            add(tube, sec)
-        elif name == "assumption_2":
-            for c in out:
-                add(c, sec / max(1, len(out)))
-        else:
-            add(out, sec)
-    t1 = time.perf_counter()
-    add(claim_assumption_3(ctx, by_id["terminal_set_rpi"]), time.perf_counter() - t1)
-    t1 = time.perf_counter()
-    add(claim_mpc_initial_feasibility(ctx, tube, supports), time.perf_counter() - t1)
+    for spec in runners:                  # the table's order: dependencies come first
+        if spec.optional:
+            continue
+        got = results.get(spec.id) or _execute(spec, run, done)
+        out, extras, sec = got
+        done["extras"].update(extras)
+        for c in out:
+            add(c, sec / max(1, len(out)))
     _own_status_property_4(by_id)
     _demote_unsupported(by_id)
-    for cid in ("property_3", "theorem_1", "theorem_1_sampled_data"):
-        add(_derived(cid, by_id), 0.0)
+    for spec in CLAIMS:
+        if spec.derived:
+            add(_derived(spec.id, by_id), 0.0)
     ids = list(CLAIM_IDS)
     if envelope:
         from mrverify.certify.assumption2.envelope_claim import envelope_claim, step_budget
@@ -257,9 +316,9 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
 def _demote_unsupported(by_id: dict) -> None:
     """A claim whose own evidence holds but which rests on a claim that is not proved is
     written ``inconclusive`` (its evidence kept), as the checker requires."""
-    for cid in CLAIM_IDS:
-        c = by_id.get(cid)
-        if c is None or c["status"] != "proved" or cid in DERIVED:
+    for spec in CLAIMS:
+        c = by_id.get(spec.id)
+        if c is None or c["status"] != "proved" or spec.derived:
             continue
         waiting = [d for d in c["depends_on"] if by_id[d]["status"] != "proved"]
         if waiting:

@@ -65,7 +65,7 @@ class CertContext:
                 for c in range(self.n)]
 
 
-def _halfspaces(H: Any, design: Any = None, key: str | None = None,
+def halfspaces(H: Any, design: Any = None, key: str | None = None,
                 names: tuple = ()) -> QPoly:
     """A set of the design as exact rows: from ``design.exact`` at ``key`` when it is there
     (``lower``/``upper``, ``bounds.<name>`` or ``A``/``b``, rows in the loader's order), else
@@ -102,7 +102,7 @@ def _halfspaces(H: Any, design: Any = None, key: str | None = None,
 
 
 def _state_set(design: Any) -> QPoly:
-    X = _halfspaces(design.X_d, design, "sets.X_d", tuple(design.states))
+    X = halfspaces(design.X_d, design, "sets.X_d", tuple(design.states))
     if design.h_x is None or getattr(design, "h_x_affine", True) is None:
         return X            # a nonlinear h_x: X_d only (the tube floor refuses such a design)
     from mrverify.design.symbolic import make_symbols
@@ -122,7 +122,7 @@ def _state_set(design: Any) -> QPoly:
 
 def _outer_polytope(design: Any, sets: Any) -> QPoly:
     if design.S_e_outer.kind == "given":
-        return _halfspaces(design.S_e_outer.given, design, "sets.S_e_outer.set",
+        return halfspaces(design.S_e_outer.given, design, "sets.S_e_outer.set",
                            tuple(design.states))
     if sets is None:
         from mrverify.tube.sets_for_design import error_set_outer
@@ -206,7 +206,7 @@ def build_context(design: Any) -> CertContext:
     S_bar = _outer_polytope(design, sets)
     S_box, S_box_ev = box_radius(S_bar)
     X = _state_set(design)
-    V = _halfspaces(design.V, design, "sets.V", tuple(design.inputs))
+    V = halfspaces(design.V, design, "sets.V", tuple(design.inputs))
     KV = mat_mul(V.H, model.K) if V.m else []
     C = QPoly(X.H + KV, X.b + V.b)
     X_F = _terminal(sets, C, model.A_K.centre)

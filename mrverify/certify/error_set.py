@@ -4,6 +4,8 @@ S_e = {e : e' Q_e e <= 1}. A half-space ``a'e <= b`` contains it iff ``b >= 0`` 
 ``a' Q_e^{-1} a <= b^2`` (the support of S_e along ``a`` is ``sqrt(a' Q_e^{-1} a)``),
 decided in rationals. When a facet fails, the point ``e* = Q_e^{-1} a / sqrt(a'Q_e^{-1}a)``
 of S_e violates it; a rational point just inside S_e near ``e*`` is the counterexample.
+``failed`` only for ``S_e_outer.kind = "given"`` (the design's own polytope); for ``box``,
+``polytope`` and ``exact`` the design's S_e_bar contains S_e by definition (SPEC.md).
 """
 
 from __future__ import annotations
@@ -60,6 +62,15 @@ def claim_S_e_outer(ctx: Any) -> dict:
         return claim("S_e_outer", words=words, symbols=symbols, status="proved",
                      method="exact ellipsoid-in-half-space test g_i' Q_e^{-1} g_i <= g_i^2, "
                             "g_i >= 0 per facet", evidence=ev)
+    kind = getattr(getattr(getattr(ctx, "design", None), "S_e_outer", None), "kind", None)
+    if kind in ("box", "polytope", "exact"):
+        # box / polytope / exact define S_e_bar as a set containing S_e: rows that cut S_e are
+        # not the design's (the checker rejects them, data.S_e_outer), never a refutation
+        return claim("S_e_outer", words=words, symbols=symbols, status="inconclusive",
+                     method="exact ellipsoid-in-half-space test per facet", evidence=ev,
+                     remaining=f"row {bad} of the computed S_e_bar (S_e_outer.kind = {kind!r}) "
+                               "does not contain S_e exactly: the outward rounding of the outer "
+                               "bound fell short, so these rows are not the design's")
     ev["failing_facet"] = bad
     return claim("S_e_outer", words=words, symbols=symbols, status="failed",
                  method=f"facet {bad} of S_e_bar cuts S_e: g' Q_e^{{-1}} g > b^2 or b < 0",

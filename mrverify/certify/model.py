@@ -92,7 +92,7 @@ def _lin_point(design: Any) -> tuple[list, list]:
     return x0, u0
 
 
-def _planning_AB(design: Any) -> tuple[list, list, str]:
+def planning_AB(design: Any) -> tuple[list, list, str]:
     """Exact A, B: the design's matrices, or the exact Jacobians at the linearisation point."""
     if not design.planning_model_source.startswith("linearised"):
         return (design_array(design, "planning_model.A", design.A),
@@ -156,7 +156,7 @@ def _widen(M: arb_mat, rows: range, cols: range) -> tuple[list, list, Fraction]:
 
 def exact_model(design: Any) -> ExactModel:
     """Exact A, B, T, K, reset and the balls of A_bar, B_bar, A_K, B_K."""
-    A, B, src = _planning_AB(design)
+    A, B, src = planning_AB(design)
     n, d = len(A), len(B[0])
     T = design_number(design, "timing.planner_period", design.planner_period)
     old = ctx.prec

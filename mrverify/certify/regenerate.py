@@ -19,6 +19,7 @@ DESIGNS = (
     "examples/segway/published-code/example1.toml",
     "examples/segway/published-code/example2.toml",
     "examples/scalar/scalar.toml",
+    "examples/scalar/scalar-floor.toml",
     "examples/scalar/scalar-unstable.toml",
     "examples/scalar/scalar-infeasible-start.toml",
     "examples/scalar/scalar-expression-error-set.toml",
@@ -83,7 +84,7 @@ NOTES = {
         "terminal set X_F (a cylinder, unbounded along p_x) that is robust positive invariant "
         "for every A_K in the enclosure, and a plan from x(0). Theorem 1 is nevertheless "
         "**not** proved: Assumption 2 is refuted (the CLF-CBF QP is infeasible at a point of I "
-        "with v in V; the Assumption 2 methods of issue 10 carry the counterexample).",
+        "with v in V; the Assumption 2 methods carry the counterexample).",
     "segway-example2": "With the paper's X_d = {|theta| <= 0.78} and the box S_e_bar, **no** "
         "terminal set exists: the tube along theta grows wider than the 1.56 the constraint "
         "allows (width refutation after about 30 steps), so Assumption 3 fails for every "
@@ -98,16 +99,25 @@ NOTES = {
         "about 40 steps the tube is wider than C.",
     "segway-published-example2": "As published-code Example 1: no robust positive invariant "
         "set exists inside C (width refutation).",
-    "scalar": "x_dot = -x + w: every claim, Theorem 1 included, is proved; only the "
-        "sampled-data extension is inconclusive (its margin is not computed yet).",
+    "scalar": "x_dot = -x + w: every claim of the tube floor, Assumptions 1-3 and Properties "
+        "3-4 are proved, but Theorem 1 is **not**: X_c = [-2, 2] is bounded and the design has "
+        "no h_x, so S_x = R is not inside X_c (`constraint_sets` is refuted by the point "
+        "x = 3 of S_x), and the paper's proof of x(t) ∈ X_c needs S_x ⊆ X_c. An h_x with "
+        "S_x ⊆ X_c (or X_c = R) would leave nothing refuted: see scalar-floor.",
+    "scalar-floor": "The scalar system with the floor X_c = {x >= -2} kept by the state barrier "
+        "h_x = x + 3/2: S_x = {x >= -3/2} lies in X_c (one LP-duality bound), Assumption 2 "
+        "holds with the h_x row, and Theorem 1 is proved. The sampled-data claim is "
+        "inconclusive: U is unbounded, so no bound on the QP's input (and no hold margin) "
+        "is proved.",
     "scalar-unstable": "A_K ≈ 1.58: the width refutation shows that no terminal set exists.",
     "scalar-infeasible-start": "x(0) = 1.5 violates x <= 1: the MPC is infeasible at t = 0.",
     "scalar-expression-error-set": "S_e given by an expression: S_e_outer is inconclusive "
-        "(its methods belong to issue 10), so everything resting on it is inconclusive.",
+        "(the ellipsoid test of S_e ⊆ S_e_bar does not apply to an expression), so everything resting on it is inconclusive.",
     "scalar-singular-dynamics": "f has a pole inside the verification domain: no finite "
         "Jacobian bound exists there, so assumption_1 is inconclusive (and property_4 with it).",
     "double-integrator": "Every claim of the tube floor is proved (A_K is known exactly up to "
-        "the enclosure: A is nilpotent, e^{AT} = I + A T).",
+        "the enclosure: A is nilpotent, e^{AT} = I + A T); Theorem 1 is not, because X_c is a "
+        "bounded box and there is no h_x, so S_x = R^2 is not inside X_c (`constraint_sets`).",
     "double-integrator-no-position-feedback": "Without position feedback no terminal set "
         "exists (width refutation along the left eigenvector of the eigenvalue 1).",
     "double-integrator-outside-start": "p(0) = 6 violates p <= 5: the MPC is infeasible at t = 0.",
@@ -127,7 +137,10 @@ on each. Check one by hand with `mrverify check certificates/<name>.json`.
 
 A claim is `proved` only with exact evidence that the independent checker re-verifies;
 `failed` carries a refutation it re-verifies too; `inconclusive` says what is left.
-`theorem_1` is proved only when every claim it rests on is.
+`theorem_1` is proved only when every claim it rests on is, `constraint_sets` among them
+(X_d ⊆ X_c, S_x = {h_x >= 0} ⊆ X_c and x(0) ∈ S_x ∩ X_d, the paper's standing hypotheses): a
+design with a bounded X_c and no h_x has S_x = R^n, which is not inside X_c, so its Theorem 1
+is not proved even when everything else is.
 """
 
 

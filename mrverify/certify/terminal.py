@@ -14,6 +14,7 @@ direction c where that exceeds the width of C proves that no terminal set exists
 from __future__ import annotations
 
 import logging
+import math
 from fractions import Fraction
 from typing import Any
 
@@ -47,7 +48,62 @@ def _no_set_reason(ctx: Any) -> str:
     return f"no terminal set was produced ({ctx.sets.terminal.status}): {ctx.sets.terminal.reason}"
 
 
-def _points(ctx: Any, d: list) -> tuple[list, list] | None:
+def _sqrt_recip_down(s: Fraction, bits: int = 52) -> Fraction:
+    """A dyadic ``r`` with ``0 <= r <= 1/sqrt(s)`` (``s > 0``) and about ``bits`` significant
+    bits, from ``math.isqrt`` on scaled integers: r = isqrt(floor(4^B / s)) / 2^B."""
+    B = bits + max(0, (s.numerator.bit_length() - s.denominator.bit_length()) // 2 + 1)
+    return Fraction(math.isqrt(s.denominator * 4 ** B // s.numerator), 2 ** B)
+
+
+def _ellipsoid_point(ctx: Any, es: EllipsoidSupport, d: list) -> list | None:
+    """A rational point e of S_e ∩ S_e_bar near the maximiser of d'e over S_e, checked exactly.
+
+    The maximiser over S_e is Q_e^{-1} d / sqrt(d' Q_e^{-1} d). Its direction v is rounded to
+    dyadics, then scaled by r <= 1/sqrt(v' Q_e v), so e = r v has e' Q_e e <= 1 exactly; when S_e
+    is not inside S_e_bar (a ``given`` S_e_bar may cut it), e is shrunk towards 0 into S_e_bar.
+    """
+    Q = ctx.Q_e
+    v = [dyadic(float(dot(row, d)), 52) for row in es.Qinv]
+    s = dot(v, [dot(row, v) for row in Q])
+    if s <= 0:
+        return None
+    r = _sqrt_recip_down(s)
+    e = [r * t for t in v]
+    t = Fraction(1)
+    for a, b in zip(ctx.S_bar.H, ctx.S_bar.b, strict=True):
+        ae = dot(a, e)
+        if b < 0:
+            return None
+        if ae > b:
+            t = min(t, b / ae)
+    if t < 1:
+        t = Fraction(math.floor(t * 2 ** 52), 2 ** 52)
+        e = [t * x for x in e]
+    if dot(e, [dot(row, e) for row in Q]) > 1 or not ctx.S_bar.contains(e):
+        return None
+    return e
+
+
+def _box_point(ctx: Any, es: EllipsoidSupport, d: list) -> list | None:
+    """The corner of the tight bounding box B* = {|e_i| <= sqrt((Q_e^-1)_ii)} of S_e that
+    maximises d'e, rounded inwards (e_i^2 <= (Q_e^-1)_ii exactly; also inside S_e_bar)."""
+    half = [_sqrt_down(es.Qinv[i][i]) for i in range(len(d))]
+    e = [h if v > 0 else -h if v < 0 else ZERO for h, v in zip(half, d, strict=True)]
+    if any(x * x > es.Qinv[i][i] for i, x in enumerate(e)) or not ctx.S_bar.contains(e):
+        return None
+    return e
+
+
+def _sqrt_down(s: Fraction, bits: int = 52) -> Fraction:
+    """A dyadic ``r`` with ``0 <= r <= sqrt(s)`` (``s >= 0``) and about ``bits`` significant bits:
+    r = isqrt(floor(4^B s)) / 2^B."""
+    if s <= 0:
+        return ZERO
+    B = bits + max(0, (s.denominator.bit_length() - s.numerator.bit_length()) // 2 + 1)
+    return Fraction(math.isqrt(s.numerator * 4 ** B // s.denominator), 2 ** B)
+
+
+def _vertex_points(ctx: Any, d: list) -> tuple[list, list] | None:
     """Rational points of S_e_bar (checked exactly) maximising / minimising d'e (nearly)."""
     V = ctx.S_vertices
     if V is None or len(V) == 0:
@@ -65,11 +121,36 @@ def _points(ctx: Any, d: list) -> tuple[list, list] | None:
     return out[0], out[1]
 
 
+def _points(ctx: Any, es: EllipsoidSupport | None, d: list) -> tuple[list, list] | None:
+    """Points e+, e- nearly maximising / minimising d'e over the set the refutations take their
+    points in (SPEC.md, "Refutations"), each checked exactly: S_e_bar itself for
+    ``S_e_outer.kind = "given"`` (the design's own rows); the tight bounding box of S_e for
+    ``box``; S_e = {e' Q_e e <= 1} for ``polytope`` and ``exact``. Every design-meant S_e_bar
+    contains that set, whatever rows the certificate states."""
+    kind = ctx.design.S_e_outer.kind
+    if kind == "given":
+        return _vertex_points(ctx, d)
+    if es is None:
+        return None
+    one = _box_point if kind == "box" else _ellipsoid_point
+    ep = one(ctx, es, d)
+    em = one(ctx, es, [-v for v in d])
+    if ep is None or em is None:
+        return None
+    return ep, em
+
+
+def _gain_is_stated(ctx: Any) -> bool:
+    """K is a design choice computed in floats (``planner.K.lqr``): ``data.K`` is stated."""
+    return "planner.K.gain" not in (getattr(ctx.design, "exact", None) or {})
+
+
 def width_refutation(ctx: Any) -> dict | None:
     """A ``width`` refutation (SPEC.md) for some row of C or unstable left eigenvector."""
     C = ctx.C
     if C.m == 0:
         return None
+    es = None if ctx.Q_e is None else EllipsoidSupport(ctx.Q_e)
     cands = [list(r) for r in C.H]
     if ctx.sets is not None:
         for m in ctx.sets.terminal.modes:
@@ -89,7 +170,7 @@ def width_refutation(ctx: Any) -> dict | None:
         plus, minus = [], []
         for k in range(1, MAX_STEPS + 1):
             dm, dr = row_times(mid, Tr), row_times(rad, absTr)
-            pts = _points(ctx, dm)
+            pts = _points(ctx, es, dm)
             if pts is None:
                 break
             ep, em = pts
@@ -112,6 +193,7 @@ def mode_refutation(ctx: Any) -> dict | None:
     ε = A_K'l - λ l over the whole enclosure, M the box of C (every entry needed)."""
     if ctx.sets is None:
         return None
+    es = None if ctx.Q_e is None else EllipsoidSupport(ctx.Q_e)
     C = ctx.C
     box, box_ev = box_radius(C)
     if any(b is None for b in box):
@@ -130,7 +212,7 @@ def mode_refutation(ctx: Any) -> dict | None:
         rad = row_times([abs(v) for v in l_], R)
         eta = sum(((abs(a) + r) * M for a, r, M in zip(mid, rad, box, strict=True)), ZERO)
         d = row_times(l_, Tr)
-        pts = _points(ctx, d)
+        pts = _points(ctx, es, d)
         if pts is None:
             continue
         wp, wm = pts
@@ -185,10 +267,11 @@ class _Stated:
 def claim_terminal_set_rpi(ctx: Any) -> dict:
     kw = {"words": RPI_WORDS, "symbols": RPI_SYMBOLS, "depends_on": []}
     XF = ctx.X_F
-    if XF is None and uses_ellipsoid(ctx):   # the refutations use points of S_e_bar, not of S_e
+    if XF is None and _gain_is_stated(ctx):
         return claim("terminal_set_rpi", status="inconclusive", method="none", **kw,
-                     remaining=_no_set_reason(ctx) + "; no refutation is attempted for "
-                               "S_e_outer.kind = \"exact\"")
+                     remaining=_no_set_reason(ctx) + "; no refutation is attempted: K is the "
+                               "LQR gain computed in floating point (data.K is stated), and "
+                               "a refutation for the stated K refutes nothing of the design")
     if XF is None:
         ref = width_refutation(ctx) if ctx.sets is not None else None
         if ref is not None:
@@ -204,7 +287,9 @@ def claim_terminal_set_rpi(ctx: Any) -> dict:
                                 "RPI set lies in C", **kw)
         return claim("terminal_set_rpi", status="inconclusive", method="none", **kw,
                      remaining=_no_set_reason(ctx) + "; neither an invariant set nor a "
-                               "refutation was found")
+                               "refutation (with its points in S_e = {e : e' Q_e e <= 1}) was "
+                               "found" + ("" if ctx.Q_e is not None else
+                                          "; S_e is given by an expression, so none is tried"))
     box, box_ev = box_radius(XF)
     facets, bad = _facet_evidence(ctx, XF, box)
     if bad:

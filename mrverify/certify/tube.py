@@ -117,7 +117,7 @@ def claim_tube(ctx: Any) -> tuple[dict, dict]:
     return claim("tube", status="proved", evidence=ev, trusted=_trusted(ctx, supports), **base,
                  method="exact ball arithmetic on the stated enclosure of A_K; LP duals "
                         "(HiGHS) rounded to dyadic rationals, residuals charged to the box of "
-                        "S_e_bar; sums rounded up"), supports
+                        "S_e_bar; sums rounded up" + _gap_note(ctx, supports)), supports
 
 
 def uses_ellipsoid(ctx: Any) -> bool:
@@ -150,18 +150,25 @@ def _claim_tube_ellipsoid(ctx: Any, base: dict) -> tuple[dict, dict]:
     return claim("tube", status="proved", evidence=ev, trusted=_trusted(ctx, supports), **base,
                  method="S_e_outer.kind = \"exact\": the ellipsoid's support, exact rational "
                         "square-root bounds on the stated enclosure of A_K (triangle "
-                        "inequality for its radius); sums rounded up"), supports
+                        "inequality for its radius); sums rounded up" + _gap_note(ctx, supports)), supports
+
+
+#: What a proved tube takes on trust (the measured gap to the floor's floats is in ``method``).
+PLANNER_ENFORCES = ("the planner enforces the stated tightened constraints a'x_k <= b - s_k(a) and "
+                    "a'(v_k + K x_k) <= b - s_k(K'a)")
 
 
 def _trusted(ctx: Any, supports: dict) -> list:
-    """The side condition that the planner enforces the stated constraints, with the measured
-    gap between the stated supports and the tube floor's floating-point ones."""
+    """The side condition that the planner enforces the stated constraints."""
+    return [PLANNER_ENFORCES]
+
+
+def _gap_note(ctx: Any, supports: dict) -> str:
+    """The measured gap between the stated supports and the tube floor's floating-point ones."""
     gap = _floor_gap(ctx, supports)
-    measured = ("" if gap is None else
-                f"; the tube floor's floating-point supports the planner uses differ from the "
-                f"stated ones by at most {gap:.1e} (absolute)")
-    return ["the planner enforces the stated tightened constraints a'x_k <= b - s_k(a) and "
-            "a'(v_k + K x_k) <= b - s_k(K'a)" + measured]
+    return ("" if gap is None else
+            f"; the tube floor's floating-point supports the planner uses differ from the "
+            f"stated ones by at most {gap:.1e} (absolute)")
 
 
 def _floor_gap(ctx: Any, supports: dict) -> float | None:

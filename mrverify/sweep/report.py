@@ -8,7 +8,8 @@ from mrverify.sweep import SweepResult
 
 __all__ = ["sweep_json", "sweep_plot", "sweep_table"]
 
-_SHORT = {"terminal_set_rpi": "X_F RPI", "assumption_1": "A1", "assumption_2": "A2", "assumption_3": "A3",
+#: Short column names of some claims (the columns are the certificate's claims, in its order).
+_SHORT = {"constraint_sets": "sets", "terminal_set_rpi": "X_F RPI", "assumption_1": "A1", "assumption_2": "A2", "assumption_3": "A3",
           "mpc_initial_feasibility": "MPC x(0)", "property_3": "P3", "property_4": "P4",
           "sampled_data": "sampled", "theorem_1_sampled_data": "thm1 sampled", "theorem_1": "theorem_1"}
 

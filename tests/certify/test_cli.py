@@ -11,14 +11,16 @@ from mrverify.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 SCALAR = ROOT / "examples" / "scalar" / "scalar.toml"
+#: the scalar system with a floor kept by h_x: theorem_1 proved (scalar.toml refutes S_x ⊆ X_c)
+FLOOR = ROOT / "examples" / "scalar" / "scalar-floor.toml"
 
 
 def test_certify_proved_exit_0_default_path(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    assert main(["-q", "certify", str(SCALAR)]) == 0
-    cert = json.loads((tmp_path / "certificates" / "scalar.json").read_text())
+    assert main(["-q", "certify", str(FLOOR)]) == 0
+    cert = json.loads((tmp_path / "certificates" / "scalar-floor.json").read_text())
     assert cert["schema"] == "mrverify-certificate/1"
-    assert cert["design"]["path"] == str(SCALAR)
+    assert cert["design"]["path"] == str(FLOOR)
     out = capsys.readouterr().out
     assert "theorem_1: proved" in out
 
@@ -54,11 +56,11 @@ def test_certify_usage_errors(argv):
 
 
 def test_certify_reports_progress_per_claim(tmp_path, capsys):
-    assert main(["certify", str(SCALAR), "-o", str(tmp_path / "c.json"), "--workers", "2"]) == 0
+    assert main(["certify", str(FLOOR), "-o", str(tmp_path / "c.json"), "--workers", "2"]) == 0
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if line.startswith("[")]
-    assert len(lines) == 12
-    assert lines[-1].startswith("[12/12] theorem_1_sampled_data: inconclusive")
+    assert len(lines) == 13
+    assert lines[-1].startswith("[13/13] theorem_1_sampled_data: inconclusive")
 
 
 @pytest.mark.parametrize("target", ["missing-dir/sub/c.json", "."])

@@ -52,7 +52,7 @@ def test_readme_table_matches_the_certificates():
     section = text[text.index("## Certificates"):]
     section = section[: section.index("\n## ", 3)]
     header = next(line for line in section.splitlines() if line.startswith("| design |"))
-    short = {"X_F RPI": "terminal_set_rpi", "A1": "assumption_1", "A2": "assumption_2",
+    short = {"sets": "constraint_sets", "X_F RPI": "terminal_set_rpi", "A1": "assumption_1", "A2": "assumption_2",
              "A3": "assumption_3", "MPC at x(0)": "mpc_initial_feasibility", "P3": "property_3",
              "P4": "property_4"}
     cols = [short.get(c.strip(), c.strip()) for c in header.strip("|").split("|")[1:]]

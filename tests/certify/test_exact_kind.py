@@ -107,26 +107,25 @@ def test_tampered_exact_certificate_is_rejected(certificate, tmp_path, capsys, t
     assert named in text
 
 
-def test_a_box_refutation_is_not_accepted_for_the_exact_kind(tmp_path, capsys):
-    """scalar-unstable with kind = "exact": no refutation is stated (inconclusive), and the box
-    certificate's width refutation, pasted in, is rejected: its points lie in S_e_bar, not S_e."""
+def test_a_refutation_for_the_exact_kind_takes_its_points_in_S_e(tmp_path, capsys):
+    """scalar-unstable with kind = "exact": W is T_r S_e + p itself, and a width refutation
+    whose points lie in S_e refutes every terminal set (failed, verified); the same refutation
+    with a point outside S_e is rejected."""
     design = tmp_path / "scalar-unstable-exact.toml"
     src = ROOT / "examples" / "scalar" / "scalar-unstable.toml"
     design.write_text(src.read_text().replace('kind = "box"', 'kind = "exact"'))
     out = tmp_path / "c.json"
-    assert main(["-q", "certify", str(design), "-o", str(out)]) in (0, 1)
+    assert main(["-q", "certify", str(design), "-o", str(out)]) == 1
     cert = json.loads(out.read_text())
     mine = _claims(cert)
-    assert mine["terminal_set_rpi"]["status"] == "inconclusive"
-    assert main(["-q", "check", str(out), "--design", str(design)]) in (0, 1)
-    box = _claims(json.loads((ROOT / "certificates" / "scalar-unstable.json").read_text()))
-    # (in 1D the box is the ellipsoid, so this refutation is even true: the form is refused)
-    for cid in ("terminal_set_rpi", "assumption_3", "property_3", "theorem_1",
-                "theorem_1_sampled_data"):
-        for key in ("status", "evidence", "remaining", "method"):
-            mine[cid][key] = box[cid][key]
+    assert mine["terminal_set_rpi"]["status"] == "failed"
+    ref = mine["terminal_set_rpi"]["evidence"]["refutation"]
+    assert main(["-q", "check", str(out), "--design", str(design)]) == 1
+    key = "e_plus" if ref["kind"] == "width" else "w_plus"
+    point = ref[key][0] if ref["kind"] == "width" else ref[key]
+    point[0] = str(2 * Fraction(point[0]) + 1)          # now outside S_e = [-1/10, 1/10]
     write_certificate(out, cert)
     capsys.readouterr()
     assert main(["check", str(out), "--design", str(design)]) == 3
     got = capsys.readouterr()
-    assert "terminal_set_rpi" in got.out + got.err and "S_e_outer.kind" in got.out + got.err
+    assert "terminal_set_rpi" in got.out + got.err

@@ -19,11 +19,16 @@ from mrverify.format import write_certificate
 ROOT = Path(__file__).resolve().parents[2]
 
 P, F, INC = "proved", "failed", "inconclusive"
-# claim -> expected status, per design (assumption_2 / sampled_data belong to issue 10)
+# claim -> expected status, per design. A bounded X_c without h_x refutes S_x ⊆ X_c
+# (constraint_sets), so such a design's theorem_1 is failed at that hypothesis.
 EXPECTED = {
     "scalar/scalar.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P, assumption_1=P,
                                assumption_3=P, mpc_initial_feasibility=P, property_3=P,
-                               property_4=P),
+                               property_4=P, constraint_sets=F, theorem_1=F),
+    "scalar/scalar-floor.toml": dict(constraint_sets=P, S_e_outer=P, tube=P, terminal_set_rpi=P,
+                                     assumption_1=P, assumption_2=P, assumption_3=P,
+                                     mpc_initial_feasibility=P, property_3=P, property_4=P,
+                                     theorem_1=P),
     "scalar/scalar-unstable.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=F, assumption_3=F,
                                         mpc_initial_feasibility=INC, property_3=F, theorem_1=F),
     "scalar/scalar-infeasible-start.toml": dict(terminal_set_rpi=P, mpc_initial_feasibility=F,
@@ -35,7 +40,8 @@ EXPECTED = {
     "double-integrator/double-integrator.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P,
                                                      assumption_1=P, assumption_3=P,
                                                      mpc_initial_feasibility=P, property_3=P,
-                                                     property_4=P),
+                                                     property_4=P, constraint_sets=F,
+                                                     theorem_1=F),
     "double-integrator/double-integrator-no-position-feedback.toml": dict(terminal_set_rpi=F,
                                                                  assumption_3=F, theorem_1=F),
     "double-integrator/double-integrator-outside-start.toml": dict(mpc_initial_feasibility=F,
@@ -62,8 +68,11 @@ def test_claim_statuses(certs, rel):
 
 
 def test_scalar_proves_theorem_1(certs):
-    got = _status(certs["scalar/scalar.toml"])
-    assert got["assumption_2"] == P and got["theorem_1"] == P
+    got = _status(certs["scalar/scalar-floor.toml"])
+    assert got["assumption_2"] == P and got["constraint_sets"] == P and got["theorem_1"] == P
+    refuted = _status(certs["scalar/scalar.toml"])      # the same system without h_x
+    assert refuted["assumption_2"] == P and refuted["constraint_sets"] == F
+    assert refuted["theorem_1"] == F
 
 
 @pytest.mark.parametrize("rel", sorted(EXPECTED))
@@ -164,7 +173,8 @@ def test_design_features_proved_and_checked(name, tmp_path):
     for cid in ("S_e_outer", "tube", "terminal_set_rpi", "assumption_1", "assumption_3",
                 "mpc_initial_feasibility", "property_3", "property_4"):
         assert got[cid] == P, (name, cid, got[cid])
-    assert got["assumption_2"] == INC and got["theorem_1"] == INC
+    # the double integrator's X_c is bounded: S_x (all of R^2, or a half-space) is not inside it
+    assert got["assumption_2"] == INC and got["constraint_sets"] == F and got["theorem_1"] == F
     out = tmp_path / "c.json"
     write_certificate(out, cert)
     assert main(["-q", "check", str(out), "--design", str(design_file)]) == 1

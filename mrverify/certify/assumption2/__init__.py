@@ -1,4 +1,4 @@
-"""Assumption 2 (CLF-CBF QP feasibility) proved or refuted: issue 10.
+"""Assumption 2 (CLF-CBF QP feasibility) proved or refuted.
 
 :func:`claims` returns the ``assumption_2`` and ``sampled_data`` claim dicts of
 the certificate (``mrverify/format/SPEC.md``).

@@ -1,4 +1,4 @@
-"""The ``assumption_2`` and ``sampled_data`` claims of the certificate (issue 10).
+"""The ``assumption_2`` and ``sampled_data`` claims of the certificate.
 
 ``assumption_2`` is decided by interval branch and bound (:mod:`.bnb`): proved
 when every leaf of the bisection tree is closed, failed when a counterexample
@@ -26,7 +26,7 @@ from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.witness import Witness
 from mrverify.errors import UnsupportedDesign
 
-__all__ = ["claims", "assumption_2_claim"]
+__all__ = ["claims", "assumption_2_claim", "trusted_items"]
 
 log = logging.getLogger(__name__)
 
@@ -34,7 +34,7 @@ _TRUSTED = [
     "the design file's f and g model the plant (x_dot = f(x) + g(x) w)",
     STAYS_IN_DOMAIN,
     "python-flint's arb ball arithmetic is correct",
-    "regularity (issue 10 item 7, not proved): the QP's solution is locally Lipschitz in (x, x_bar, v), "
+    "regularity (not proved): the QP's solution is locally Lipschitz in (x, x_bar, v), "
     "as the CBF invariance argument needs; grad h_e != 0 where h_e = 0 holds for the ellipsoid "
     "(h_e = 0 gives e != 0, and grad h_e = -2 Q_e e)",
 ]
@@ -52,6 +52,10 @@ def _trusted(fact: DomainFact | None, status: str) -> list[str]:
     if status == "failed" or (fact is not None and fact.proved):
         return [t for t in _TRUSTED if t != STAYS_IN_DOMAIN]
     return list(_TRUSTED)
+
+
+#: What an ``assumption_2`` claim takes on trust, given the domain decision and its status.
+trusted_items = _trusted
 
 
 def _statement(fact: DomainFact | None) -> dict:
@@ -125,7 +129,7 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
     try:
         cond = derive_condition(design)
         if len(cond.u_lower) != 1:
-            raise UnsupportedDesign("system.inputs", "one input (the methods of issue 10 handle d = 1)")
+            raise UnsupportedDesign("system.inputs", "one input (the Assumption 2 methods handle d = 1)")
         proposals = propose_witness(cond, Enclosure(cond.symbols, layout(cond)))
     except UnsupportedDesign as exc:
         return _inconclusive(f"Assumption 2 was not attempted: {exc}", time.perf_counter() - start, method)

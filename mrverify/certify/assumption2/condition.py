@@ -25,13 +25,15 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-import re
 from dataclasses import dataclass
 from fractions import Fraction
 
 import sympy
 
-from mrverify.design.schema import Design, HalfSpaces
+from mrverify.certify.context import halfspaces
+from mrverify.certify.exact import design_array, design_number
+from mrverify.certify.model import planning_AB
+from mrverify.design.schema import Design
 from mrverify.errors import UnsupportedDesign
 
 __all__ = ["Condition", "Row", "derive_condition", "exact", "rationalize"]
@@ -59,6 +61,10 @@ def rationalize(expr: sympy.Expr) -> sympy.Expr:
     expr = sympy.sympify(expr)
     floats = expr.atoms(sympy.Float)
     return expr.xreplace({fl: sympy.Rational(str(exact(float(fl)))) for fl in floats})
+
+
+def _q(q: Fraction) -> sympy.Rational:
+    return sympy.Rational(q.numerator, q.denominator)
 
 
 @dataclass(frozen=True)
@@ -118,17 +124,19 @@ class Condition:
         return all(b is None for b in self.u_lower + self.u_upper)
 
 
-def _box(hs: HalfSpaces, what: str) -> tuple[list[Fraction | None], list[Fraction | None]]:
-    """Bounds of an axis-aligned H-representation (None = unbounded side)."""
+def _box(design: Design, what: str) -> tuple[list[Fraction | None], list[Fraction | None]]:
+    """Bounds of an axis-aligned set of the design (None = unbounded side), from the exact rows."""
+    hs = getattr(design, what)
+    P = halfspaces(hs, design, f"sets.{what}", design.inputs)
     n = hs.dim
     lo: list[Fraction | None] = [None] * n
     hi: list[Fraction | None] = [None] * n
-    for row, rhs in zip(hs.A.tolist(), hs.b.tolist(), strict=True):
-        nz = [i for i, c in enumerate(row) if c != 0.0]
+    for row, rhs in zip(P.H, P.b, strict=True):
+        nz = [i for i, c in enumerate(row) if c != 0]
         if len(nz) != 1:
             raise UnsupportedDesign(f"sets.{what}", "an axis-aligned box for Assumption 2 (one variable per row)")
         i = nz[0]
-        bound = exact(rhs) / exact(row[i])
+        bound = Fraction(rhs) / Fraction(row[i])
         if row[i] > 0:
             hi[i] = bound if hi[i] is None else min(hi[i], bound)
         else:
@@ -136,26 +144,12 @@ def _box(hs: HalfSpaces, what: str) -> tuple[list[Fraction | None], list[Fractio
     return lo, hi
 
 
-def _planning_model(design: Design, f: sympy.Matrix, g: sympy.Matrix,
-                    x: tuple[sympy.Symbol, ...]) -> tuple[sympy.Matrix, sympy.Matrix]:
-    """Exact A and B: re-linearised when the design linearises, else the decimals given."""
-    A = sympy.Matrix([[sympy.Rational(str(exact(c))) for c in r] for r in design.A.tolist()])
-    B = sympy.Matrix([[sympy.Rational(str(exact(c))) for c in r] for r in design.B.tolist()])
-    m = re.fullmatch(r"linearised at x = \[(.*)\], u = \[(.*)\]", design.planning_model_source)
-    if m is None:
-        return A, B
-    x0 = [sympy.Rational(str(exact(float(t)))) for t in m.group(1).split(",")]
-    u0 = [sympy.Rational(str(exact(float(t)))) for t in m.group(2).split(",")]
-    at = dict(zip(x, x0, strict=True))
-    field = f + g * sympy.Matrix(u0)
-    A_ex = field.jacobian(sympy.Matrix(x)).xreplace(at).applyfunc(sympy.nsimplify)
-    B_ex = g.xreplace(at).applyfunc(sympy.nsimplify)
-    # The exact linearisation must be the one the design floor computed in floats.
-    if any(abs(float(A_ex[i, j]) - design.A[i, j]) > 1e-9 * (1 + abs(design.A[i, j]))
-           for i in range(A.rows) for j in range(A.cols)):
-        log.warning("exact re-linearisation differs from the design's A; using the decimals of A")
-        return A, B
-    return A_ex, B_ex
+def _planning_model(design: Design) -> tuple[sympy.Matrix, sympy.Matrix]:
+    """Exact A and B, as the certificate's ``data`` states them: the numbers the design file
+    wrote, or the exact Jacobians at ``planning_model.linearize_at`` (never a float's decimal)."""
+    A, B, _ = planning_AB(design)
+    return (sympy.Matrix([[sympy.Rational(c.numerator, c.denominator) for c in r] for r in A]),
+            sympy.Matrix([[sympy.Rational(c.numerator, c.denominator) for c in r] for r in B]))
 
 
 def _error_box(h_e: sympy.Expr, e: tuple[sympy.Symbol, ...]) -> tuple[list[Fraction], list[Fraction]]:
@@ -195,10 +189,11 @@ def derive_condition(design: Design) -> Condition:
     state_syms = {sympy.Symbol(s, real=True): xi for s, xi in zip(design.states, x, strict=True)}
     f = rationalize(design.f).xreplace(state_syms)
     g = rationalize(design.g).xreplace(state_syms)
-    A, B = _planning_model(design, f, g, x)
+    A, B = _planning_model(design)
     err_syms = {sympy.Symbol(f"e_{s}", real=True): ei for s, ei in zip(design.states, e, strict=True)}
     h_e = sympy.expand(rationalize(design.S_e.h_e).xreplace(err_syms))
     ll = design.low_level
+    alpha_e = design_number(design, "low_level.alpha_e", ll.alpha_e)
     X, E, Vv = sympy.Matrix(x), sympy.Matrix(e), sympy.Matrix(v)
     grad_e = sympy.Matrix([[sympy.diff(h_e, s) for s in e]])
     drift_e = f + g * Vv - A * (X - E) - B * Vv
@@ -208,16 +203,18 @@ def derive_condition(design: Design) -> Condition:
         h_x = sympy.expand(rationalize(design.h_x).xreplace(state_syms))
         grad_x = sympy.Matrix([[sympy.diff(h_x, s) for s in x]])
         rows.append(Row("h_x", tuple(sympy.expand((grad_x * g)[0, j]) for j in range(d)),
-                        sympy.expand((grad_x * (f + g * Vv))[0, 0] + sympy.Rational(str(exact(ll.alpha_x))) * h_x)))
+                        sympy.expand((grad_x * (f + g * Vv))[0, 0] + _q(design_number(design, "low_level.alpha_x", ll.alpha_x)) * h_x)))
     rows.append(Row("h_e", tuple(sympy.expand((grad_e * g)[0, j]) for j in range(d)),
-                    sympy.expand((grad_e * drift_e)[0, 0] + sympy.Rational(str(exact(ll.alpha_e))) * h_e)))
+                    sympy.expand((grad_e * drift_e)[0, 0] + _q(alpha_e) * h_e)))
     used = set().union(*(r.psi.free_symbols | set().union(*(a.free_symbols for a in r.a)) for r in rows),
                        h_e.free_symbols, h_x.free_symbols if h_x is not None else set())
     elo, ehi = _error_box(h_e, e)
-    ulo, uhi = _box(design.U, "U")
-    vlo, vhi = _box(design.V, "V")
+    ulo, uhi = _box(design, "U")
+    vlo, vhi = _box(design, "V")
+    dlo = design_array(design, "verification.domain.lower", design.domain_lower)
+    dhi = design_array(design, "verification.domain.upper", design.domain_upper)
     names, syms, lower, upper, dropped = [], [], [], [], []
-    cands = [(s, exact(design.domain_lower[i]), exact(design.domain_upper[i])) for i, s in enumerate(x)]
+    cands = [(s, dlo[i], dhi[i]) for i, s in enumerate(x)]
     cands += [(s, elo[i], ehi[i]) for i, s in enumerate(e)]
     cands += [(s, vlo[j], vhi[j]) for j, s in enumerate(v)]
     for s, lo, hi in cands:
@@ -239,4 +236,4 @@ def derive_condition(design: Design) -> Condition:
     dom = {s.name: (lo, hi) for s, lo, hi in cands if not s.name.startswith("e_")}
     return Condition(names=tuple(names), symbols=tuple(syms), lower=tuple(lower), upper=tuple(upper),
                      rows=tuple(rows), h_e=h_e, h_x=h_x, u_lower=tuple(ulo), u_upper=tuple(uhi),
-                     dropped=tuple(dropped), alpha_e=exact(ll.alpha_e), flow=flow, domain=dom)
+                     dropped=tuple(dropped), alpha_e=alpha_e, flow=flow, domain=dom)

@@ -110,6 +110,8 @@ def decide_domain(cond: Condition) -> DomainFact:
     if cond.h_x is None:
         return DomainFact(TRUSTED, needed, "the design has no h_x, so only D bounds " + ", ".join(needed))
     syms = sorted(cond.h_x.free_symbols, key=lambda s: s.name)
+    if not syms:
+        return DomainFact(TRUSTED, needed, "h_x is constant: S_x does not bound " + ", ".join(needed))
     try:
         poly = sympy.Poly(cond.h_x, *syms, domain="QQ")
     except sympy.PolynomialError:

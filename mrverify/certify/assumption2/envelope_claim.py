@@ -39,7 +39,7 @@ _TRUSTED = [
     "the closed loop keeps x in D_s and the planner keeps v in V_s (the claim says where Assumption 2 "
     "holds, not that the loop stays there; nothing here proves it)",
     "python-flint's arb ball arithmetic is correct",
-    "regularity (issue 10 item 7, not proved): the QP's solution is locally Lipschitz, as the CBF "
+    "regularity (not proved): the QP's solution is locally Lipschitz, as the CBF "
     "invariance argument needs",
 ]
 
@@ -167,7 +167,7 @@ def envelope_claim(design, *, scale: str = "all", steps: int = 6, budget: Budget
     try:
         cond = derive_condition(design)
         if len(cond.u_lower) != 1:
-            raise UnsupportedDesign("system.inputs", "one input (the methods of issue 10 handle d = 1)")
+            raise UnsupportedDesign("system.inputs", "one input (the Assumption 2 methods handle d = 1)")
     except UnsupportedDesign as exc:
         return _inconclusive(str(exc), start)
     names = resolve_scaled(cond, scale)

@@ -1,4 +1,4 @@
-"""Repair of the error set where Assumption 2 fails at rest (issue 10, item 5 (i)).
+"""Repair of the error set where Assumption 2 fails at rest.
 
 With U = R, at x = 0 and v = 0 the condition on {L_g h_e = 0} needs
 ``e'(Q_e A + A' Q_e) e < 0`` whenever ``B' Q_e e = 0``. With ``P = Q_e^{-1}`` and

@@ -1,4 +1,4 @@
-"""The ``sampled_data`` claim: Assumption 2 with the zero-order-hold margin (issue 10, item 6).
+"""The ``sampled_data`` claim: Assumption 2 with the zero-order-hold margin.
 
 The low level computes u at the samples t_k (period dt) and holds it; v is held by
 the planner. Following Breeden, Garg and Panagou (IEEE L-CSS 2022): if at every
@@ -175,6 +175,17 @@ def with_margin(cond: Condition, nu: dict) -> Condition:
 TIGHTENING = ("the low level tightens its CBF rows by nu (low_level.sampled_data_margin): the design's margin "
               "is \"auto\" (a float the controller computes) or below nu")
 
+HELD = "v is held between planner updates"
+ARB = "python-flint's arb ball arithmetic is correct"
+
+
+def trusted_items(*, domain_proved: bool, margin_used: bool) -> list[str]:
+    """What a ``sampled_data`` claim takes on trust: that x stays in D unless I (and the flows'
+    x variables) are proved to lie in D; the low level's tightening unless the design's margin
+    is a number >= every nu (``evidence.low_level_margin``); the held v; the ball arithmetic."""
+    return ([] if domain_proved else [STAYS_IN_DOMAIN]) + ([] if margin_used else [TIGHTENING]) + [HELD, ARB]
+
+
 _STATEMENT = {
     "words": ("with u computed at the samples of period dt and held (zero-order hold), and every CBF row "
               "tightened by its margin nu (psi - nu + a u >= 0 at the samples), h_e (and h_x) stay "
@@ -186,12 +197,11 @@ _STATEMENT = {
 def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None = None) -> dict:
     """The ``sampled_data`` claim dict (inconclusive, with the reason, where it cannot be done)."""
     start = time.perf_counter()
+    proved = cond is not None and decide_domain(cond).proved and not flows_use_dropped_x(cond)
     base = {"id": "sampled_data", "statement": _STATEMENT, "depends_on": ["assumption_2"],
-            "trusted": [STAYS_IN_DOMAIN, TIGHTENING,
-                        "v is held between planner updates", "python-flint's arb ball arithmetic is correct"]}
-    if cond is not None and decide_domain(cond).proved and not flows_use_dropped_x(cond):   # domain.py
-        base["trusted"] = [t for t in base["trusted"] if t != STAYS_IN_DOMAIN]
+            "trusted": trusted_items(domain_proved=proved, margin_used=False)}
     if cond is None or len(cond.u_lower) != 1 or cond.u_lower[0] is None or cond.u_upper[0] is None:
+        base["trusted"] = trusted_items(domain_proved=False, margin_used=False)   # no evidence: kept
         return {**base, "status": "inconclusive", "method": "none", "seconds": time.perf_counter() - start,
                 "evidence": {}, "remaining": ("the margin needs a bound on u: U is unbounded and no bound on the "
                                               "QP's solution is proved, so the zero-order hold is not covered")}
@@ -207,7 +217,7 @@ def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None 
     if used:
         # the low level enforces psi + a u >= m >= nu at the samples (mrverify.control.lie)
         ev["low_level_margin"] = _q(m)
-        base["trusted"] = [t for t in base["trusted"] if t != TIGHTENING]
+        base["trusted"] = trusted_items(domain_proved=proved, margin_used=True)
     method = ("Lipschitz margin of the zero-order hold (arb bounds over a grid), then interval branch and "
               "bound on the tightened rows")
     if res.witness is None and res.counts["open"] == 0:
