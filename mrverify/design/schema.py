@@ -134,7 +134,7 @@ class LowLevelSpec:
     alpha_x: float
     alpha_e: float
     #: Every CBF row is enforced as ``L_f h + L_g h u + alpha h >= sampled_data_margin``
-    #: (zero-order hold, issue 10 item 6): a number >= 0 or ``"auto"`` (the certified nu).
+    #: (zero-order hold): a number >= 0 or ``"auto"`` (the certified nu).
     sampled_data_margin: float | str = 0.0
 
 

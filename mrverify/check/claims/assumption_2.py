@@ -1,4 +1,4 @@
-"""Checker of the ``assumption_2`` claim (issue 10; SPEC.md, section assumption_2).
+"""Checker of the ``assumption_2`` claim (SPEC.md, section assumption_2).
 
 1. The condition is re-derived from the design (:mod:`mrverify.check.assumption2.derive`):
    the certificate's variables, U, rows (as text) must be the checker's, and its

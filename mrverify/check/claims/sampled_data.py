@@ -1,4 +1,4 @@
-"""Checker of the ``sampled_data`` claim (issue 10, item 6; SPEC.md, section sampled_data).
+"""Checker of the ``sampled_data`` claim (SPEC.md, section sampled_data).
 
 The margin nu of the zero-order hold is re-verified from the checker's own
 derivation: dt is the design's low-level period, u_max bounds U, and on every cell
