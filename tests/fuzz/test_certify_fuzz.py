@@ -119,19 +119,12 @@ def test_certify_fuzz_slow_never_internal_error(raw, capsys):
 
 
 def test_constant_barrier_is_not_an_internal_error(capsys):
-    """``h_x = 0.5`` on the pendulum (a kept x variable in Assumption 2): was exit 4, a sympy
-    ``GeneratorsNeeded`` from ``sympy.Poly`` of a constant in
-    ``mrverify/certify/assumption2/domain.py::decide_domain`` (and the checker's
-    ``mrverify/check/assumption2/domain.py::decide``), the fix is theirs."""
+    """``h_x = 0.5`` on the pendulum (a kept x variable in Assumption 2) was exit 4: a sympy
+    ``GeneratorsNeeded`` from ``sympy.Poly`` of a constant, on both sides (the domain decision
+    of the generator and of the checker). A constant barrier now leaves D trusted."""
     text = (ROOT / "examples" / "assumption2" / "pendulum.toml").read_text()
     assert "\n[sets]\n" in text and "\nh_x" not in text
     raw = text.replace("\n[sets]\n", '\n[sets]\nh_x = "0.5"\n', 1).encode()
     code, err, check, check_err = certify_code(raw, BUDGET_SECONDS, capsys)
-    if code == 4 and "GeneratorsNeeded" in err:
-        pytest.xfail("certify/assumption2/domain.py decide_domain: sympy.Poly of a constant h_x "
-                     "(not yet fixed on the certify floor)")
     assert code in (0, 1, 2), err
-    if check == 4 and "GeneratorsNeeded" in check_err:
-        pytest.xfail("check/assumption2/domain.py decide: sympy.Poly of a constant h_x "
-                     "(not yet fixed in the checker)")
     assert check in (0, 1), check_err
