@@ -12,7 +12,7 @@ Examples
 >>> from pathlib import Path
 >>> import mrverify
 >>> from mrverify.check import check_certificate
->>> report = check_certificate(Path(mrverify.__file__).parents[1] / "certificates" / "scalar.json")
+>>> report = check_certificate(Path(mrverify.__file__).parents[1] / "certificates" / "scalar-floor.json")
 >>> report.exit_code
 0
 """

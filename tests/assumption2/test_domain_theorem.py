@@ -56,10 +56,14 @@ def test_derived_claims_carry_the_trust_of_their_closure(certs, key):
     listed = any(STAYS_PHRASE in t for t in a2["trusted"])
     assert listed is (key == "kept")
     assert a2["evidence"]["domain"]["holds"] == ("implied_by_S_x" if key == "implied" else "trusted")
+    sd_listed = any(STAYS_PHRASE in t for t in by_id["sampled_data"]["trusted"])
     for cid in DERIVED:
         own = by_id[cid]["trusted"]
         assert set(own) >= set(by_id["assumption_2"]["trusted"]) or cid == "property_3"
-        assert any(STAYS_PHRASE in t for t in by_id[cid]["trusted"]) is (listed and cid != "property_3")
+        # a derived claim carries the item where a claim of its closure does
+        expected = {"property_3": False, "theorem_1": listed,
+                    "theorem_1_sampled_data": listed or sd_listed}[cid]
+        assert any(STAYS_PHRASE in t for t in own) is expected, cid
     assert set(by_id["theorem_1_sampled_data"]["trusted"]) >= set(by_id["sampled_data"]["trusted"])
 
 

@@ -40,7 +40,7 @@ def certs(tmp_path_factory):
 def test_pendulum_envelope_is_the_last_claim_and_proved(certs):
     cert, stdout = certs["pendulum"]
     assert [c["id"] for c in cert["claims"]][-1] == "assumption_2_envelope"
-    assert len(cert["claims"]) == 13
+    assert len(cert["claims"]) == 14
     env = _env(cert)
     assert env["status"] == "proved" and env["depends_on"] == []
     ev = env["evidence"]
@@ -131,7 +131,7 @@ def test_without_envelope_there_is_no_envelope_claim(tmp_path):
     out = tmp_path / "c.json"
     assert main(["certify", str(SEGWAY), "-o", str(out)]) == 1
     ids = [c["id"] for c in json.loads(out.read_text())["claims"]]
-    assert len(ids) == 12 and "assumption_2_envelope" not in ids
+    assert len(ids) == 13 and "assumption_2_envelope" not in ids
 
 
 def test_dask_runs_the_envelope_branch_and_bound():

@@ -34,9 +34,10 @@ EXPECTED = {
     "scalar/scalar-infeasible-start.toml": dict(terminal_set_rpi=P, mpc_initial_feasibility=F,
                                                 property_3=F, theorem_1=F),
     "scalar/scalar-expression-error-set.toml": dict(S_e_outer=INC, tube=P, property_3=INC,
-                                                    theorem_1=INC, property_4=P),
+                                                    constraint_sets=F, theorem_1=F, property_4=P),
     "scalar/scalar-singular-dynamics.toml": dict(assumption_1=INC, property_4=INC, tube=P,
-                                                 terminal_set_rpi=P, theorem_1=INC),
+                                                 terminal_set_rpi=P, constraint_sets=F,
+                                                 theorem_1=F),
     "double-integrator/double-integrator.toml": dict(S_e_outer=P, tube=P, terminal_set_rpi=P,
                                                      assumption_1=P, assumption_3=P,
                                                      mpc_initial_feasibility=P, property_3=P,
@@ -187,9 +188,10 @@ def test_nonlinear_h_x_is_inconclusive_not_an_error(tmp_path):
     cert = certify(load_design(design_file), assumption2=False)
     got = _status(cert)
     assert got["S_e_outer"] == P and got["assumption_1"] == P
-    for cid in ("tube", "terminal_set_rpi", "assumption_3", "mpc_initial_feasibility",
-                "theorem_1"):
+    for cid in ("tube", "terminal_set_rpi", "assumption_3", "mpc_initial_feasibility"):
         assert got[cid] == INC, cid
+    # S_x = {p^2 + v^2 <= 16} reaches v = 4, outside X_c's |v| <= 3: the hypothesis is refuted
+    assert got["constraint_sets"] == F and got["theorem_1"] == F
     out = tmp_path / "c.json"
     write_certificate(out, cert)
     assert main(["-q", "check", str(out), "--design", str(design_file)]) == 1

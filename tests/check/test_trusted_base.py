@@ -35,7 +35,7 @@ def stated() -> dict[str, int]:
     section = section[:section.index("\n## ", 3)]
     out = {}
     for part in PARTS:
-        m = re.search(re.escape(f"`{part}`") + r"\s*\(([0-9,]+) lines", section)
+        m = re.search(re.escape(f"`{part}`") + r"\s*\(([0-9,]+) (?:non-blank )?lines", section)
         assert m, f"SPEC.md's trusted base does not state the lines of {part}"
         out[part] = int(m.group(1).replace(",", ""))
     return out

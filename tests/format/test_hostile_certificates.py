@@ -397,8 +397,9 @@ def test_tree_node_limit_through_validate():
 
 
 @pytest.mark.parametrize("mutate, match", [
-    (lambda c: c["data"].__setitem__("period", "1" * 20_001), r"\$\.data\.period.*too long"),
-    (lambda c: c["data"].__setitem__("period", "1" * 20_000), None),
+    (lambda c: c["data"].__setitem__("period", "1" * 8_603), r"\$\.data\.period.*too long"),
+    (lambda c: c["data"].__setitem__("period", "1" * 4_301), r"\$\.data\.period"),
+    (lambda c: c["data"].__setitem__("period", "1" * 4_300 + "/" + "1" * 4_300), None),
     (lambda c: c["claims"][0].__setitem__("trusted", ["t"] * 1001), r"trusted.*too long"),
     (lambda c: c["claims"][0].__setitem__("method", "m" * 10_001), r"method.*too long"),
     (lambda c: c["design"].__setitem__("path", "p" * 4097), r"design\.path"),

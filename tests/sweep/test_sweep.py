@@ -46,7 +46,12 @@ def test_the_answers_name_the_slowest_rates(di_sweep):
     assert data["slowest_planner_period_theorem_1_proved"] == (str(max(proved)) if proved else None)
     assert data["slowest_planner_period_simulated_safe"] == (str(max(safe)) if safe else None)
     assert code == (0 if proved else 1)
-    assert Decimal("0.5") in proved                     # the design's own rate (certificates/README.md)
+    # X_c is bounded and there is no h_x: S_x ⊆ X_c is refuted at every rate, so no rate proves
+    # theorem_1; the rate-dependent claims still hold at the design's own rate
+    assert proved == [] and code == 1
+    assert all(r["claims"]["constraint_sets"] == "failed" for r in data["rows"])
+    own = next(r for r in data["rows"] if Decimal(r["planner_period"]) == Decimal("0.5"))
+    assert own["claims"]["assumption_3"] == "proved" and own["claims"]["property_3"] == "proved"
     assert (out / "s.png").stat().st_size > 1000
 
 
@@ -121,7 +126,7 @@ def test_readme_rate_sweep_table_is_the_stored_sweeps():
 
 
 def test_low_level_periods_multiply_the_rows(tmp_path):
-    scalar = ROOT / "examples" / "scalar" / "scalar.toml"
+    scalar = ROOT / "examples" / "scalar" / "scalar-floor.toml"     # theorem_1 proved at 0.5 s
     out = tmp_path / "s.json"
     assert main(["-q", "sweep", str(scalar), "--planner-periods", "0.5,1", "--low-level-periods",
                  "0.001,0.002", "-o", str(out)]) == 0

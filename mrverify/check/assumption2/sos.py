@@ -39,7 +39,7 @@ __all__ = ["MAX_GRAM", "MAX_GRAM_BITS", "check_sos", "psd_exact"]
 MAX_GRAM = 500
 #: Most bits (numerators and denominators together) of one Gram matrix's entries; the
 #: exact PSD test's cost grows with them (the largest shipped matrix holds about 95,000).
-MAX_GRAM_BITS = 1 << 22
+MAX_GRAM_BITS = 1 << 23
 #: Largest total degree of a Gram basis monomial.
 MAX_HALF = 64
 #: Below this size the exact LDL' runs directly (no congruence attempt).
