@@ -20,9 +20,9 @@ import itertools
 from fractions import Fraction
 
 import sympy
-from flint import arb
+from flint import arb, fmpq
 
-from mrverify.check._exact import q
+from mrverify.check._exact import q, upper_fmpq
 from mrverify.check.assumption2.arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2.derive import derive
 from mrverify.check.assumption2.domain import check_domain
@@ -35,11 +35,9 @@ __all__ = ["check", "verify"]
 _MAX_CELLS = 200_000
 
 
-def _ub(x: arb) -> Fraction | None:
-    if not x.is_finite():
-        return None
-    man, exp = x.upper().man_exp()
-    return Fraction(int(man)) * Fraction(2) ** int(exp)
+def _ub(x: arb) -> fmpq | None:
+    """The exact upper end of ``x`` (None when it is not finite), as an fmpq."""
+    return upper_fmpq(x) if x.is_finite() else None
 
 
 def _grid_problem(der, ev, region, M, L, u_max) -> str | None:
@@ -63,19 +61,21 @@ def _grid_problem(der, ev, region, M, L, u_max) -> str | None:
     if k ** n > _MAX_CELLS:
         return f"{k}^{n} cells is more than the checker evaluates ({_MAX_CELLS})"
     U = q_ball(u_max)
+    M_q = [fmpq(v.numerator, v.denominator) for v in M]
+    L_q = {name: [fmpq(v.numerator, v.denominator) for v in L[name]] for name in der.row_names}
     edges = [[lo + (hi - lo) * Fraction(j, k) for j in range(k + 1)] for lo, hi in region]
     for idx in itertools.product(range(k), repeat=n):
         X = [q_hull(edges[i][j], edges[i][j + 1]) for i, j in enumerate(idx)]
         fv = flow_tape.run(X + fixed)
         for i in range(n):
             ub = _ub(abs(fv[i]))
-            if ub is None or ub > M[i]:
+            if ub is None or ub > M_q[i]:
                 return f"cell {list(idx)}: |d/dt {der.names[i]}| <= M[{i}] is not proved"
         G = grad_tape.run(X)
         for r, name in enumerate(der.row_names):
             for i in range(n):
                 ub = _ub(abs(G[r * n + i]) + U * abs(G[(m + r) * n + i]))
-                if ub is None or ub > L[name][i]:
+                if ub is None or ub > L_q[name][i]:
                     return f"cell {list(idx)}: the bound L[{name}][{i}] is not proved"
     return None
 
