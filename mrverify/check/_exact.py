@@ -30,7 +30,7 @@ import flint
 from flint import arb, arb_mat, fmpq, fmpq_mat
 
 __all__ = [
-    "PREC", "CheckFailure", "precision", "q", "qvec", "qmat", "fmt", "short", "to_arb", "arb_matrix",
+    "PREC", "CheckFailure", "within", "precision", "q", "qvec", "qmat", "fmt", "short", "to_arb", "arb_matrix",
     "upper", "lower", "certainly_le", "dot", "matvec", "transpose", "matmul",
     "column", "entries", "verify_bound", "verify_box", "ball", "in_polytope", "dual_value",
     "q_fmpq", "qvec_fmpq", "qmat_fmpq", "as_fmpq", "as_fraction", "fmpq_matrix", "upper_fmpq", "fmpq_rows",
@@ -44,7 +44,46 @@ Mat = tuple[Vec, ...]
 
 
 class CheckFailure(Exception):
-    """Evidence that does not verify; the message names the item (caught by the claim verifier)."""
+    """Evidence that does not verify; the message names the item (caught by the claim verifier).
+
+    The one way the checker reports a failure. ``str(exc)`` is the message alone; ``key``
+    names the certificate key at fault (e.g. ``"evidence.sos.rows[h_e]"``, or None), and
+    ``claim`` the claim being verified (filled in by the dispatcher, ``verify._verify_one``).
+
+    >>> exc = CheckFailure("row 0: too wide", key="evidence.rows[0]")
+    >>> str(exc), exc.key, exc.claim
+    ('row 0: too wide', 'evidence.rows[0]', None)
+    """
+
+    def __init__(self, message: str = "", *, key: str | None = None, claim: str | None = None):
+        super().__init__(message)
+        self.key = key
+        self.claim = claim
+
+
+def _join(outer: str | None, inner: str | None) -> str | None:
+    return f"{outer}.{inner}" if outer and inner else outer or inner
+
+
+@contextlib.contextmanager
+def within(prefix: str = "", key: str | None = None) -> Iterator[None]:
+    """Re-raise a :class:`CheckFailure` from inside with ``prefix`` before its message and
+    ``key`` before its key (the caller's place in the certificate). A failure with no key (a
+    rational :func:`q` cannot read: malformed evidence) passes unchanged.
+
+    >>> try:
+    ...     with within("sos: ", key="evidence"):
+    ...         raise CheckFailure("sos.rows must be a list", key="sos.rows")
+    ... except CheckFailure as exc:
+    ...     print(exc, "|", exc.key)
+    sos: sos.rows must be a list | evidence.sos.rows
+    """
+    try:
+        yield
+    except CheckFailure as exc:
+        if exc.key is None:
+            raise
+        raise CheckFailure(f"{prefix}{exc}", key=_join(key, exc.key), claim=exc.claim) from None
 
 
 @contextlib.contextmanager

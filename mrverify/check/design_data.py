@@ -19,7 +19,18 @@ from typing import Any
 
 import sympy
 
-from mrverify.check._exact import CheckFailure, Mat, Vec, dot, fmt, matmul, matvec, qmat, qvec
+from mrverify.check._exact import (
+    CheckFailure,
+    Mat,
+    Vec,
+    dot,
+    fmt,
+    matmul,
+    matvec,
+    qmat,
+    qvec,
+    within,
+)
 from mrverify.design.exact import inverse_pd, is_symmetric
 
 __all__ = ["ExactData", "parse_data", "derive", "compare", "state_rows_complete", "exact_number",
@@ -27,6 +38,7 @@ __all__ = ["ExactData", "parse_data", "derive", "compare", "state_rows_complete"
            "q_e_inverse_exact"]
 
 _INF = float("inf")
+_OUTER = "data.S_e_outer"
 
 
 @dataclass(frozen=True)
@@ -307,8 +319,9 @@ def derive(design: Any) -> dict[str, Any]:
     return out
 
 
-def outer_form_problem(kind: str, facets: int | None, G: Mat, n: int) -> str | None:
-    """None when the stated rows of S_e_bar have the form the design's ``S_e_outer.kind`` gives.
+def outer_form_problem(kind: str, facets: int | None, G: Mat, n: int) -> None:
+    """Check that the stated rows of S_e_bar have the form the design's ``S_e_outer.kind`` gives
+    (a :class:`CheckFailure` at ``data.S_e_outer`` when not).
 
     ``box`` and ``exact`` (whose S_e_bar is the bounding box): exactly the rows e_i and -e_i,
     once each. ``polytope``: ``facets`` rows, in ± pairs (the rows negated are the same rows).
@@ -319,16 +332,17 @@ def outer_form_problem(kind: str, facets: int | None, G: Mat, n: int) -> str | N
         unit = Counter(tuple(Fraction(s if j == i else 0) for j in range(n))
                        for i in range(n) for s in (1, -1))
         if rows != unit:
-            return (f"S_e_outer.kind = {kind!r} gives the box rows e_i, -e_i ({2 * n} rows); "
-                    f"the certificate states {len(G)} other rows")
-        return None
+            raise CheckFailure(f"S_e_outer.kind = {kind!r} gives the box rows e_i, -e_i ({2 * n} rows); "
+                               f"the certificate states {len(G)} other rows", key=_OUTER)
+        return
     if kind == "polytope":
         if len(G) != facets:
-            return f"S_e_outer.kind = 'polytope' with facets = {facets}; the certificate states {len(G)} rows"
+            raise CheckFailure(f"S_e_outer.kind = 'polytope' with facets = {facets}; the certificate "
+                               f"states {len(G)} rows", key=_OUTER)
         if rows != Counter(tuple(-v for v in r) for r in G):
-            return "S_e_outer.kind = 'polytope': the rows are not in ± pairs"
-        return None
-    return f"S_e_outer.kind = {kind!r}: unknown kind"
+            raise CheckFailure("S_e_outer.kind = 'polytope': the rows are not in ± pairs", key=_OUTER)
+        return
+    raise CheckFailure(f"S_e_outer.kind = {kind!r}: unknown kind", key=_OUTER)
 
 
 def q_e_inverse_exact(Q_e: Mat) -> Mat:
@@ -340,8 +354,9 @@ def q_e_inverse_exact(Q_e: Mat) -> Mat:
     return P
 
 
-def outer_containment_problem(kind: str, Q_e: Mat | None, G: Mat, g: Vec) -> str | None:
-    """None when every stated row of S_e_bar contains S_e, as the design's kind requires.
+def outer_containment_problem(kind: str, Q_e: Mat | None, G: Mat, g: Vec) -> None:
+    """Check that every stated row of S_e_bar contains S_e, as the design's kind requires (a
+    :class:`CheckFailure` at ``data.S_e_outer`` when not).
 
     ``box``, ``exact`` (the bounding box of S_e) and ``polytope`` (supporting half-spaces of
     S_e) define an S_e_bar that contains S_e; the generator rounds outward. A stated row
@@ -350,15 +365,14 @@ def outer_containment_problem(kind: str, Q_e: Mat | None, G: Mat, g: Vec) -> str
     stated (no test here), and with ``Q_e`` null (S_e an expression) nothing is decided.
     """
     if kind == "given" or Q_e is None:
-        return None
+        return
     P = q_e_inverse_exact(Q_e)
     for i, (a, b) in enumerate(zip(G, g, strict=True)):
         quad = dot(a, matvec(P, a))
         if b < 0 or quad > b * b:
-            return (f"row {i} cuts S_e (g'Q_e^-1 g = {fmt(quad)} > b^2 = {fmt(b * b)}, or b < 0): "
-                    f"S_e_outer.kind = {kind!r} defines S_e_bar as a set containing S_e, so "
-                    "these are not the design's rows")
-    return None
+            raise CheckFailure(f"row {i} cuts S_e (g'Q_e^-1 g = {fmt(quad)} > b^2 = {fmt(b * b)}, or "
+                               f"b < 0): S_e_outer.kind = {kind!r} defines S_e_bar as a set containing "
+                               "S_e, so these are not the design's rows", key=f"{_OUTER}[{i}]")
 
 
 def state_rows_complete(design: Any) -> bool:
@@ -380,10 +394,9 @@ def compare(derived: dict[str, Any], data: ExactData) -> None:
     }
     for key, value in derived.items():
         if key == "S_e_outer.form":
-            why = (outer_form_problem(*value, data.G, data.n)
-                   or outer_containment_problem(value[0], derived.get("Q_e"), data.G, data.g))
-            if why:
-                raise CheckFailure(f"data.S_e_outer: {why}")
+            with within("data.S_e_outer: "):
+                outer_form_problem(*value, data.G, data.n)
+                outer_containment_problem(value[0], derived.get("Q_e"), data.G, data.g)
         elif key in ("X", "V", "S_e_outer"):
             A, b = {"X": (data.X_A, data.X_b), "V": (data.V_A, data.V_b),
                     "S_e_outer": (data.G, data.g)}[key]

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from mrverify.check._exact import CheckFailure
+
 __all__ = ["parse_dask", "run_leaves"]
 
 #: Trees with fewer closed leaves than this are checked in the calling process.
@@ -50,8 +52,9 @@ def parse_dask(spec: str) -> tuple[str, int | None]:
 
 class _Job:
     """One run: the derivation, the ``(index, node)`` pairs of the closed leaves, and the
-    caller's ``make(der) -> evaluator`` and ``check(ev, idx, node, box) -> problem or None``
-    (module-level functions, so they travel by name; this module imports neither)."""
+    caller's ``make(der) -> evaluator`` and ``check(ev, idx, node, box)``, which raises a
+    CheckFailure for a failing leaf (module-level functions, so they travel by name; this
+    module imports neither)."""
 
     def __init__(self, der, pairs: list, make: Callable, check: Callable) -> None:
         self.der, self.pairs, self.make, self.check = der, pairs, make, check
@@ -61,7 +64,7 @@ def _init(job: _Job) -> None:
     _WORKER["job"], _WORKER["ev"] = job, job.make(job.der)
 
 
-def _slice(part: tuple[int, int, int]) -> list[tuple[int, str]]:
+def _slice(part: tuple[int, int, int]) -> list[tuple[int, str, str | None]]:
     """The first failing leaf of ``pairs[start:stop:step]`` of the worker's job, as a list.
 
     A leaf's box is read from the node's own text, which the caller has already found
@@ -72,13 +75,14 @@ def _slice(part: tuple[int, int, int]) -> list[tuple[int, str]]:
     ev, job = _WORKER["ev"], _WORKER["job"]
     for idx, node in job.pairs[slice(*part)]:
         box = [(Fraction(lo), Fraction(hi)) for lo, hi in node["box"]]
-        why = job.check(ev, idx, node, box)
-        if why is not None:
-            return [(idx, why)]
+        try:
+            job.check(ev, idx, node, box)
+        except CheckFailure as exc:     # sent back as data: (index, message, key)
+            return [(idx, str(exc), exc.key)]
     return []
 
 
-def _dask_slice(der, pairs: list, make: Callable, check: Callable) -> list[tuple[int, str]]:
+def _dask_slice(der, pairs: list, make: Callable, check: Callable) -> list[tuple[int, str, str | None]]:
     """A Dask task: the leaves ``pairs`` (their own slice of the tree, sent with the task)."""
     if _WORKER.get("der") is not der:       # one evaluator per worker process and derivation
         _init(_Job(der, [], make, check))
@@ -87,7 +91,7 @@ def _dask_slice(der, pairs: list, make: Callable, check: Callable) -> list[tuple
     return _slice((0, len(pairs), 1))
 
 
-def _on_processes(job: _Job, workers: int) -> list[tuple[int, str]]:
+def _on_processes(job: _Job, workers: int) -> list[tuple[int, str, str | None]]:
     import gc
     from concurrent.futures import ProcessPoolExecutor
 
@@ -102,7 +106,7 @@ def _on_processes(job: _Job, workers: int) -> list[tuple[int, str]]:
         gc.unfreeze()
 
 
-def _on_dask(job: _Job, spec: str) -> list[tuple[int, str]]:
+def _on_dask(job: _Job, spec: str) -> list[tuple[int, str, str | None]]:
     from distributed import Client, LocalCluster
 
     where, n = parse_dask(spec)
@@ -124,18 +128,20 @@ def _on_dask(job: _Job, spec: str) -> list[tuple[int, str]]:
 
 
 def run_leaves(ev, closed: list, make: Callable, check: Callable, *, workers: int = 1,
-               dask: str | None = None) -> str | None:
-    """The problem of the first failing leaf of ``closed`` (``(index, node, box)``), or None.
+               dask: str | None = None) -> None:
+    """Check every leaf of ``closed`` (``(index, node, box)``); the :class:`CheckFailure` of
+    the first failing leaf is raised.
 
-    ``check(ev, idx, node, box)`` judges one leaf with the evaluator ``ev``; a worker builds
-    its own as ``make(ev.der)``. Both must be module-level functions (they are sent by name).
+    ``check(ev, idx, node, box)`` judges one leaf with the evaluator ``ev`` (it raises a
+    CheckFailure when the leaf fails); a worker builds its own as ``make(ev.der)``. Both must
+    be module-level functions (they are sent by name).
     """
     if len(closed) > MIN_PARALLEL and (dask is not None or workers > 1):
         job = _Job(ev.der, [(idx, node) for idx, node, _ in closed], make, check)
         found = _on_dask(job, dask) if dask is not None else _on_processes(job, workers)
-        return min(found)[1] if found else None
+        if found:
+            _, message, key = min(found)
+            raise CheckFailure(message, key=key)
+        return
     for idx, node, box in closed:
-        why = check(ev, idx, node, box)
-        if why is not None:
-            return why
-    return None
+        check(ev, idx, node, box)

@@ -199,9 +199,11 @@ def _verify_one(claim: dict, ctx: CheckContext, known: dict[str, tuple[str, ...]
     if len(stated) > MAX_TRUSTED:
         return Verdict(False, "inconclusive", f"trusted: {len(stated)} items, more than the "
                        f"{MAX_TRUSTED} a claim may list")
-    why = remaining_problem(claim)
-    if why:
-        return Verdict(False, "inconclusive", why)
+    try:
+        remaining_problem(claim)
+    except CheckFailure as exc:
+        exc.claim = claim["id"]
+        return Verdict(False, "inconclusive", str(exc))
     for dep in claim["depends_on"]:
         if not ctx.verdicts[dep].ok:
             return Verdict(False, "inconclusive", f"{CASCADE} '{dep}'")
@@ -211,6 +213,8 @@ def _verify_one(claim: dict, ctx: CheckContext, known: dict[str, tuple[str, ...]
     try:
         verdict = verifier(claim["id"])(claim, ctx)
     except (CheckFailure, KeyError, TypeError, IndexError, ValueError, ArithmeticError) as exc:
+        if isinstance(exc, CheckFailure):
+            exc.claim = claim["id"]
         logger.debug("claim %s: malformed evidence", claim["id"], exc_info=True)
         return Verdict(False, "inconclusive", f"malformed evidence ({type(exc).__name__}: "
                        f"{str(exc)[:80]})")

@@ -6,7 +6,11 @@ from fractions import Fraction
 
 import pytest
 
-from mrverify.check.claims.assumption_2 import check
+from mrverify.check.claims.assumption_2 import check as _check
+
+from .outcome import outcome
+
+check = outcome(_check)
 
 
 def test_b_over_c_positive_is_proved_and_verified(di):

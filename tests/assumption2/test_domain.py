@@ -21,8 +21,12 @@ from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, derive_condi
 from mrverify.certify.assumption2.domain import decide_domain
 from mrverify.check.assumption2.derive import derive
 from mrverify.check.assumption2.domain import STAYS_PHRASE, decide
-from mrverify.check.claims.assumption_2 import check
+from mrverify.check.claims.assumption_2 import check as _check
 from mrverify.design import load_design
+
+from .outcome import outcome
+
+check = outcome(_check)
 
 ROOT = Path(__file__).resolve().parents[2]
 SCALAR = (ROOT / "examples" / "scalar" / "scalar.toml").read_text()
@@ -183,7 +187,8 @@ def test_sampled_data_also_needs_the_x_its_flows_use(tmp_path, di):
     import sympy
 
     from mrverify.certify.assumption2.domain import flows_use_dropped_x
-    from mrverify.check.assumption2.domain import check_domain
+    from mrverify.check._exact import CheckFailure
+    from mrverify.check.assumption2.domain import check_domain, domain_proved
 
     assert flows_use_dropped_x(derive_condition(di("pendulum")[0])) == ["x_omega"]    # theta' = omega
     design = scalar(tmp_path, "4 - x**2")
@@ -194,11 +199,12 @@ def test_sampled_data_also_needs_the_x_its_flows_use(tmp_path, di):
     assert flows_use_dropped_x(fake) == ["x_y"]
     der = derive(design)
     claim = {"status": "proved", "trusted": [], "evidence": {}}
-    assert check_domain(claim, der, flows=True) == (None, True)
+    assert check_domain(claim, der, flows=True) is True
     moved = dataclasses.replace(der, flow={**der.flow, "x_x": der.flow["x_x"] + y})
-    why, proved = check_domain(claim, moved, flows=True)
-    assert not proved and "the flows use the range in D of x_y" in why
-    assert check_domain({**claim, "trusted": [STAYS_IN_DOMAIN]}, moved, flows=True) == (None, False)
+    assert not domain_proved(claim, moved, flows=True)
+    with pytest.raises(CheckFailure, match="the flows use the range in D of x_y"):
+        check_domain(claim, moved, flows=True)
+    assert check_domain({**claim, "trusted": [STAYS_IN_DOMAIN]}, moved, flows=True) is False
 
 
 def test_an_ellipsoid_that_pokes_out_cannot_be_passed_off_as_inside(tmp_path):

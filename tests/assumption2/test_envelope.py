@@ -12,11 +12,15 @@ from mrverify.certify.assumption2.condition import derive_condition
 from mrverify.certify.assumption2.envelope import centre, scaled, scaled_box
 from mrverify.certify.assumption2.envelope_claim import envelope_claim, resolve_scaled
 from mrverify.check.assumption2.derive import derive
-from mrverify.check.claims.assumption_2_envelope import check, scale
+from mrverify.check.claims.assumption_2_envelope import check as _check
+from mrverify.check.claims.assumption_2_envelope import scale
 from mrverify.design import load_design
 from mrverify.errors import UsageError
 
 from .conftest import DESIGNS
+from .outcome import outcome
+
+check = outcome(_check)
 
 #: A box budget that binds before the time budget: the bisection is the same on a loaded machine.
 _BUDGET = {"budget": Budget(boxes=20_000, seconds=600), "seconds": 3600.0}

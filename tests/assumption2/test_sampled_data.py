@@ -9,10 +9,13 @@ import numpy as np
 import pytest
 
 from mrverify.certify.assumption2 import claims
-from mrverify.check.claims.sampled_data import check
+from mrverify.check.claims.sampled_data import check as _check
 from mrverify.design import load_design
 
 from .conftest import DESIGNS
+from .outcome import outcome
+
+check = outcome(_check)
 
 
 @pytest.fixture(scope="module")

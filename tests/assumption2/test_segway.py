@@ -9,10 +9,13 @@ import pytest
 from mrverify.certify.assumption2.claims import assumption_2_claim
 from mrverify.certify.assumption2.condition import derive_condition
 from mrverify.certify.assumption2.envelope import equilibrium_witness, linear_margin
-from mrverify.check.claims.assumption_2 import check
+from mrverify.check.claims.assumption_2 import check as _check
 from mrverify.design import load_design
 
 from .conftest import DESIGNS
+from .outcome import outcome
+
+check = outcome(_check)
 
 SEGWAY = DESIGNS.parent / "segway"
 PATHS = ["example1.toml", "example2.toml", "published-code/example1.toml", "published-code/example2.toml"]

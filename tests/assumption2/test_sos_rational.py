@@ -13,12 +13,15 @@ import pytest
 from mrverify.certify.assumption2.condition import derive_condition
 from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.sos_poly import polynomial_rows
-from mrverify.check.claims.assumption_2 import check
+from mrverify.check.claims.assumption_2 import check as _check
 from mrverify.cli import main
 from mrverify.design import load_design
 from mrverify.format import write_certificate
 
 from .conftest import DESIGNS
+from .outcome import outcome
+
+check = outcome(_check)
 
 ROOT = Path(__file__).resolve().parents[2]
 SEGWAY = ["example1.toml", "example2.toml", "published-code/example1.toml", "published-code/example2.toml"]

@@ -8,7 +8,12 @@ import re
 
 import pytest
 
-from mrverify.check.claims.assumption_2 import check, verify
+from mrverify.check.claims.assumption_2 import check as _check
+from mrverify.check.claims.assumption_2 import verify
+
+from .outcome import outcome
+
+check = outcome(_check)
 
 
 def _first(nodes, pred):

@@ -30,7 +30,11 @@ def test_same_tree_on_a_local_dask_cluster():
 def test_checker_leaves_on_two_workers(di):
     import copy
 
-    from mrverify.check.claims.assumption_2 import check
+    from mrverify.check.claims.assumption_2 import check as _check
+
+    from .outcome import outcome
+
+    check = outcome(_check)
 
     design, claim = di("pendulum")
     no_sos = copy.deepcopy(claim)

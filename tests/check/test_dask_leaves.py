@@ -16,10 +16,14 @@ from pathlib import Path
 
 import pytest
 
-from mrverify.check.claims.assumption_2 import check
+from mrverify.check.claims.assumption_2 import check as _check
 from mrverify.check.leaf_pool import MIN_PARALLEL, parse_dask
 from mrverify.cli import main
 from mrverify.format import dumps
+
+from ..assumption2.outcome import outcome
+
+check = outcome(_check)
 
 pytest.importorskip("distributed")
 

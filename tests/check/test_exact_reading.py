@@ -115,9 +115,10 @@ def test_a_condition_stated_with_the_rounded_U_is_rejected(design):
             for n, a, p in zip(der.row_names, der.row_a, der.row_psi, strict=True)]
     cond = {"variables": list(der.names), "rows": rows, "h_e": str(der.h_e), "h_x": str(der.h_x),
             "U": [["-500000000000000000001/100000000000000000000", "99999999999999999999/100000000000000000000"]]}
-    assert condition_problem(cond, der) is None
+    condition_problem(cond, der)                                       # no CheckFailure
     cond["U"] = [["-5", "1"]]                                          # the float reading of U
-    assert "condition.U" in condition_problem(cond, der)
+    with pytest.raises(CheckFailure, match="condition.U"):
+        condition_problem(cond, der)
 
 
 def _data_text(derived) -> dict:

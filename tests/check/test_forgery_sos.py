@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 import time
 from fractions import Fraction
 from pathlib import Path
@@ -29,6 +30,7 @@ import pytest
 import sympy
 
 from mrverify.check import check_certificate
+from mrverify.check._exact import CheckFailure
 from mrverify.check.assumption2.derive import derive
 from mrverify.check.assumption2.sos import MAX_GRAM, check_sos, psd_exact
 from mrverify.design import load_design
@@ -505,23 +507,23 @@ STRUCTURE = [
 def test_shipped_sos_proofs_verify():
     for name in ("pendulum", "pendulum-gain"):
         der, sos = _shipped_sos(name)
-        assert check_sos(der, sos) is None, name
+        check_sos(der, sos)                 # no CheckFailure
 
 
 @pytest.mark.parametrize("name, tamper, said", STRUCTURE, ids=[t.__name__ for _, t, _ in STRUCTURE])
 def test_structural_element_rejected(name, tamper, said):
     der, sos = _shipped_sos(name)
     tamper(sos)
-    why = check_sos(der, sos)
-    assert why is not None and said in why, why
+    with pytest.raises(CheckFailure, match=re.escape(said)):
+        check_sos(der, sos)
 
 
 def test_gram_dimension_bounded():
     der, sos = _shipped_sos("pendulum-gain")
     n, k = MAX_GRAM + 1, len(sos["variables"])
     sos["rows"][0]["sigma0"] = {"basis": [[0] * k] * n, "gram": [["0"] * n for _ in range(n)]}
-    why = check_sos(der, sos)
-    assert why is not None and f"at most {MAX_GRAM}" in why, why
+    with pytest.raises(CheckFailure, match=re.escape(f"at most {MAX_GRAM}")):
+        check_sos(der, sos)
 
 
 @pytest.mark.parametrize("n", [100, 225])
@@ -539,9 +541,9 @@ def test_large_gram_fast(n):
     assert k == 2 and len(basis) == n
     sos["rows"][0]["sigma0"] = {"basis": basis, "gram": gram}
     start = time.perf_counter()
-    why = check_sos(der, sos)
+    with pytest.raises(CheckFailure, match="identity fails"):   # PSD, but not the row's identity
+        check_sos(der, sos)
     took = time.perf_counter() - start
-    assert why is not None and "identity fails" in why, why     # PSD, but not the row's identity
     assert took < 60, took
 
 
@@ -567,15 +569,12 @@ def test_forgery_is_arithmetically_exact(kind):
     if der.u_lower is not None:
         names.append("u_lower"), a_list.append(sympy.Integer(1)), psi_list.append(-sympy.Rational(der.u_lower))
     cleared = cleared_rows(der, ring, st, sos.get("denominators", []), names, a_list, psi_list, budget)
-    assert not isinstance(cleared, str), cleared
     rows = {r["row"]: r for r in sos["rows"]}
     for rname, psi, a in cleared:
         r = rows[rname]
-        rhs, why = _sigma(ring, r["sigma0"], budget, rname, "sigma0")
-        assert why is None, why
+        rhs = _sigma(ring, r["sigma0"], budget, rname, "sigma0")      # no CheckFailure
         for m in r["multipliers"]:
-            sig, why = _sigma(ring, m, budget, rname, m["g"])
-            assert why is None, why
+            sig = _sigma(ring, m, budget, rname, m["g"])
             rhs += sig * g_defs[m["g"]]
         for lam in r["lambda"]:
             rhs += ring.terms(lam["poly"], budget) * (gen[lam["s"]] ** 2 + gen[lam["c"]] ** 2 - 1)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from mrverify.check._exact import q
+from mrverify.check._exact import CheckFailure, q, within
 from mrverify.check.assumption2.derive import Derived, derive
 
 __all__ = ["condition_problem", "derived_for"]
@@ -18,40 +18,44 @@ def _side(s) -> Fraction | None:
     return None if s is None else q(s, "condition.U")
 
 
-def condition_problem(cond: dict, der: Derived) -> str | None:
-    """None when ``cond`` (``evidence.condition``) states the checker's variables, U, rows and barriers."""
+def condition_problem(cond: dict, der: Derived) -> None:
+    """Check that ``cond`` (``evidence.condition``) states the checker's variables, U, rows and
+    barriers; a :class:`CheckFailure` names what differs."""
     if tuple(cond["variables"]) != der.names:
-        return f"condition.variables {cond['variables']} differ from the design's {list(der.names)}"
+        raise CheckFailure(f"condition.variables {cond['variables']} differ from the design's {list(der.names)}",
+                           key="condition.variables")
     if [[_side(a), _side(b)] for a, b in cond["U"]] != [[der.u_lower, der.u_upper]]:
-        return "condition.U differs from the design's U"
+        raise CheckFailure("condition.U differs from the design's U", key="condition.U")
     rows = cond["rows"]
     if tuple(r["name"] for r in rows) != der.row_names:
-        return "condition.rows name other rows than the design's"
+        raise CheckFailure("condition.rows name other rows than the design's", key="condition.rows")
     for r, a, psi in zip(rows, der.row_a, der.row_psi, strict=True):
         if r["a"] != [str(a)] or r["psi"] != str(psi):
-            return f"condition.rows[{r['name']}] is not the row the design gives"
+            raise CheckFailure(f"condition.rows[{r['name']}] is not the row the design gives",
+                               key=f"condition.rows[{r['name']}]")
     if cond["h_e"] != str(der.h_e) or cond["h_x"] != (None if der.h_x is None else str(der.h_x)):
-        return "condition.h_e or h_x differs from the design's"
-    return None
+        raise CheckFailure("condition.h_e or h_x differs from the design's", key="condition.h_e")
 
 
-def derived_for(claim: dict, design) -> tuple[tuple[bool, str] | None, Derived | None]:
+def derived_for(claim: dict, design) -> tuple[str | None, Derived | None]:
     """The checker's derivation for a claim that states ``evidence.condition``.
 
-    Returns ``(answer, None)`` when the answer is known at once (an inconclusive claim with
-    no evidence, a missing condition, a design the checker cannot derive, a stated condition
-    that is not the design's), else ``(None, derived)``.
+    Returns ``(message, None)`` when the claim is accepted at once (an inconclusive claim with
+    no evidence), else ``(None, derived)``; a :class:`CheckFailure` when it is rejected at once
+    (a missing condition, a design the checker cannot derive, a stated condition that is not
+    the design's).
     """
     status, ev = claim.get("status"), claim.get("evidence", {})
     if status == "inconclusive" and not ev:
-        return (bool(claim.get("remaining")), "inconclusive with no evidence"), None
+        if not claim.get("remaining"):
+            raise CheckFailure("inconclusive with no evidence", key="remaining")
+        return "inconclusive with no evidence", None
     if "condition" not in ev:
-        return (False, f"a {status} claim needs evidence.condition"), None
+        raise CheckFailure(f"a {status} claim needs evidence.condition", key="evidence.condition")
     try:
         der = derive(design)
     except (ValueError, ZeroDivisionError, TypeError) as exc:
-        return (False, f"the checker cannot re-derive the condition: {exc}"), None
-    why = condition_problem(ev["condition"], der)
-    if why:
-        return (False, why), None
+        raise CheckFailure(f"the checker cannot re-derive the condition: {exc}", key="design") from None
+    with within(key="evidence"):
+        condition_problem(ev["condition"], der)
     return None, der

@@ -20,9 +20,9 @@ from fractions import Fraction
 
 import sympy
 
-from mrverify.check._exact import q
+from mrverify.check._exact import CheckFailure, q
 
-__all__ = ["STAYS_PHRASE", "decide", "check_domain"]
+__all__ = ["STAYS_PHRASE", "decide", "check_domain", "domain_proved"]
 
 #: The words a trusted item must contain when D is not proved to hold on I.
 STAYS_PHRASE = "keeps x in the verification domain D"
@@ -95,8 +95,9 @@ def decide(der) -> tuple[str, dict]:
     return "implied_by_S_x", {"r": _fr(r), "center": centre, "half_width_sq": wsq}
 
 
-def check_domain(claim: dict, der, *, flows: bool = False) -> tuple[str | None, bool]:
-    """``(problem, proved)`` for the claim's ``evidence.domain`` and its ``trusted`` list.
+def check_domain(claim: dict, der, *, flows: bool = False) -> bool:
+    """``proved`` for the claim's ``evidence.domain`` and its ``trusted`` list; a problem is a
+    :class:`CheckFailure`.
 
     ``proved`` is True when the checker itself proved that I lies in D on the kept
     x variables (from its own decision; a claim with no ``evidence.domain``, such as
@@ -108,6 +109,19 @@ def check_domain(claim: dict, der, *, flows: bool = False) -> tuple[str | None, 
     With ``flows`` (``sampled_data``, whose margin bounds the kept variables' flows over D),
     an x variable those flows use that is not kept makes D trusted as well.
     """
+    proved, failure = _judged(claim, der, flows)
+    if failure is not None:
+        raise failure
+    return proved
+
+
+def domain_proved(claim: dict, der, *, flows: bool = False) -> bool:
+    """The ``proved`` of :func:`check_domain`, also where it rejects the claim (for the caveats)."""
+    return _judged(claim, der, flows)[0]
+
+
+def _judged(claim: dict, der, flows: bool) -> tuple[bool, CheckFailure | None]:
+    """``(proved, the rejection or None)`` of :func:`check_domain`."""
     holds, data = decide(der)
     if flows and holds != "trusted":      # sampled_data bounds the kept variables' flows over D too
         kept = set(der.names)
@@ -120,17 +134,20 @@ def check_domain(claim: dict, der, *, flows: bool = False) -> tuple[str | None, 
     needed = [n for n in der.names if n.startswith("x_")]
     if stated is not None:
         if stated["needed"] != needed:
-            return f"domain.needed {stated['needed']} differs from the kept x variables {needed}", proved
+            return proved, CheckFailure(f"domain.needed {stated['needed']} differs from the kept x variables "
+                                        f"{needed}", key="evidence.domain.needed")
         if stated["holds"] != "trusted" and stated["holds"] != holds:
-            return (f"domain.holds is '{stated['holds']}' but the checker finds '{holds}'"
-                    + (f" ({data['why']})" if "why" in data else "")), proved
+            return proved, CheckFailure(f"domain.holds is '{stated['holds']}' but the checker finds '{holds}'"
+                                        + (f" ({data['why']})" if "why" in data else ""),
+                                        key="evidence.domain.holds")
         if stated["holds"] == "implied_by_S_x":
             given = (_q(stated["r"]), [_q(s) for s in stated["center"]], [_q(s) for s in stated["half_width_sq"]])
             if given != (data["r"], data["center"], data["half_width_sq"]):
-                return "domain: r, center or half_width_sq is not the checker's (exact)", proved
+                return proved, CheckFailure("domain: r, center or half_width_sq is not the checker's (exact)",
+                                            key="evidence.domain")
         proved = proved and stated["holds"] != "trusted"
     listed = any(STAYS_PHRASE in str(t) for t in claim.get("trusted", []))
     if claim.get("status") != "failed" and not proved and not listed:
-        return (f"I is not proved to lie in D ({data.get('why', 'evidence.domain says trusted')}), so 'trusted' must "
-                f"list that the closed loop {STAYS_PHRASE}"), proved
-    return None, proved
+        return proved, CheckFailure(f"I is not proved to lie in D ({data.get('why', 'evidence.domain says trusted')}), "
+                                    f"so 'trusted' must list that the closed loop {STAYS_PHRASE}", key="trusted")
+    return proved, None

@@ -13,7 +13,7 @@ import flint
 import sympy
 from flint import arb
 
-from mrverify.check._exact import CheckFailure, q
+from mrverify.check._exact import CheckFailure, q, within
 from mrverify.check.assumption2.arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2.derive import Derived
 from mrverify.check.leaf_pool import run_leaves
@@ -139,67 +139,74 @@ def _box_json(b) -> list[tuple[Fraction, Fraction]]:
     return [(_frac(lo), _frac(hi)) for lo, hi in b]
 
 
-def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> str | None:
-    """None when the leaf's reason holds on its box, else what fails."""
+def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> None:
+    """Check that the leaf's reason holds on its box (a :class:`CheckFailure` names what fails)."""
     reason = node["leaf"]
     bx = ev.box(box)
     one = arb(1)
     if reason == "outside_S_e":
-        return None if bx.lin([(0, one)]) < 0 else "h_e < 0 is not proved on the box"
+        if not bx.lin([(0, one)]) < 0:
+            raise CheckFailure("h_e < 0 is not proved on the box", key="box")
+        return
     if reason == "outside_S_x":
         if ev.der.h_x is None:
-            return "the design has no h_x"
-        return None if bx.lin([(1, one)]) < 0 else "h_x < 0 is not proved on the box"
+            raise CheckFailure("the design has no h_x", key="leaf")
+        if not bx.lin([(1, one)]) < 0:
+            raise CheckFailure("h_x < 0 is not proved on the box", key="box")
+        return
     if reason == "sign":
         if u_lo is not None or u_hi is not None:
-            return "a sign leaf needs U = R"
+            raise CheckFailure("a sign leaf needs U = R", key="leaf")
         if node["sign"] not in (-1, 1) or isinstance(node["sign"], bool):
-            return "sign must be -1 or 1"
+            raise CheckFailure("sign must be -1 or 1", key="sign")
         s = arb(int(node["sign"]))
         for ka, _ in ev.k_row:
             if not (bx.lin([(ka, s)]) > 0):
-                return "the sign of a row's L_g h is not fixed on the box"
-        return None
+                raise CheckFailure("the sign of a row's L_g h is not fixed on the box", key="box")
+        return
     mu = _frac(node.get("mu", "0"))
     if mu < 0:
-        return "mu must be >= 0"
+        raise CheckFailure("mu must be >= 0", key="mu")
     MU = q_ball(mu)
     if reason == "u":
         if len(node["u"]) != 1:
-            return "u must have one entry"
+            raise CheckFailure("u must have one entry", key="u")
         u = _frac(node["u"][0])
         if (u_lo is not None and u < u_lo) or (u_hi is not None and u > u_hi):
-            return "u is not in U"
+            raise CheckFailure("u is not in U", key="u")
         U = q_ball(u)
         for ka, kp in ev.k_row:
             if not (bx.lin([(kp, one), (ka, U), (0, -MU)]) >= 0):
-                return f"psi + a u - mu h_e >= 0 is not proved on the box for u = {node['u'][0]}"
-        return None
+                raise CheckFailure(f"psi + a u - mu h_e >= 0 is not proved on the box for u = {node['u'][0]}",
+                                   key="box")
+        return
     if reason == "gain":
         k = _frac(node["gain"])
         if k < 0:
-            return "the gain must be >= 0"
+            raise CheckFailure("the gain must be >= 0", key="gain")
         K = q_ball(k)
         kj = ev.k_row[-1][0]                       # u = k * (L_g h_e)(z)
         u_box = K * bx.lin([(kj, one)])
         if (u_lo is not None and not u_box >= q_ball(u_lo)) or (u_hi is not None and not u_box <= q_ball(u_hi)):
-            return "u = k L_g h_e is not proved inside U on the box"
+            raise CheckFailure("u = k L_g h_e is not proved inside U on the box", key="box")
         for ka, kp in ev.k_row:
             if not (bx.gain_row(kp, ka, kj, K, MU) >= 0):
-                return f"psi + a k L_g h_e - mu h_e >= 0 is not proved on the box for k = {node['gain']}"
-        return None
-    return f"unknown leaf reason {reason!r}"
+                raise CheckFailure(f"psi + a k L_g h_e - mu h_e >= 0 is not proved on the box for "
+                                   f"k = {node['gain']}", key="box")
+        return
+    raise CheckFailure(f"unknown leaf reason {reason!r}", key="leaf")
 
 
-def leaf_problem(ev: Evaluator, idx: int, node: dict, box) -> str | None:
-    """None when closed leaf ``idx`` holds on ``box``, else the rejection message."""
-    why = _leaf_ok(ev, node, box, ev.der.u_lower, ev.der.u_upper)
-    return None if why is None else f"tree node {idx} ({node['leaf']}): {why}"
+def leaf_problem(ev: Evaluator, idx: int, node: dict, box) -> None:
+    """Check that closed leaf ``idx`` holds on ``box`` (a :class:`CheckFailure` when not)."""
+    with within(f"tree node {idx} ({node['leaf']}): ", key=f"tree[{idx}]"):
+        _leaf_ok(ev, node, box, ev.der.u_lower, ev.der.u_upper)
 
 
 def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str | None = None,
-              design=None, shift: dict | None = None) -> tuple[str | None, int, int]:
-    """Check the cover and every closed leaf; returns (problem or None, leaves, open leaves).
+              design=None, shift: dict | None = None) -> tuple[int, int]:
+    """Check the cover and every closed leaf; returns (leaves, open leaves), or raises a
+    :class:`CheckFailure` naming the first node that fails.
 
     The cover is walked here; the closed leaves are re-evaluated on ``workers`` local
     processes or on the Dask scheduler ``dask`` (:mod:`mrverify.check.leaf_pool`), each
@@ -212,13 +219,15 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str |
     closed: list = []
     for idx, node in enumerate(nodes):
         if not stack:
-            return f"tree node {idx}: past the end of the cover (extra nodes)", leaves, opened
+            raise CheckFailure(f"tree node {idx}: past the end of the cover (extra nodes)",
+                               key=f"tree[{idx}]")
         box = stack.pop()
         if "split" in node:
             i, at = node["split"], _frac(node["at"])
             if not isinstance(i, int) or isinstance(i, bool) or not 0 <= i < len(box) \
                     or not (box[i][0] < at < box[i][1]):
-                return f"tree node {idx}: split {i} at {node['at']} is not inside its box", leaves, opened
+                raise CheckFailure(f"tree node {idx}: split {i} at {node['at']} is not inside its box",
+                                   key=f"tree[{idx}]")
             left, right = list(box), list(box)
             left[i] = (box[i][0], at)
             right[i] = (at, box[i][1])
@@ -228,15 +237,17 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str |
         leaves += 1
         stated = _box_json(node["box"])
         if stated != box:
-            return (f"tree node {idx}: the leaf's box is not the box its place in the tree implies "
-                    "(the leaves do not cover the domain)"), leaves, opened
+            raise CheckFailure(f"tree node {idx}: the leaf's box is not the box its place in the tree implies "
+                               "(the leaves do not cover the domain)", key=f"tree[{idx}].box")
         if node["leaf"] == "open":
             opened += 1
             continue
         closed.append((idx, node, box))
     if stack:
-        return f"the tree ends with {len(stack)} boxes of the domain not covered", leaves, opened
-    return run_leaves(ev, closed, Evaluator, leaf_problem, workers=workers, dask=dask), leaves, opened
+        raise CheckFailure(f"the tree ends with {len(stack)} boxes of the domain not covered",
+                           key="tree")
+    run_leaves(ev, closed, Evaluator, leaf_problem, workers=workers, dask=dask)
+    return leaves, opened
 
 
 def _in_box(z, domain) -> bool:
@@ -249,48 +260,51 @@ def _in_i(ev: Evaluator, vals) -> bool:
     return vals[0] >= 0 and (ev.der.h_x is None or vals[1] >= 0)
 
 
-def check_point(ev: Evaluator, z, domain) -> str | None:
-    """None when no u in U satisfies the rows at the rational point z in I and the domain."""
+def check_point(ev: Evaluator, z, domain) -> None:
+    """Check that no u in U satisfies the rows at the rational point z in I and the domain
+    (a :class:`CheckFailure` names what is not proved)."""
     if not _in_box(z, domain):
-        return "the witness point is outside the domain and V"
+        raise CheckFailure("the witness point is outside the domain and V", key="z")
     vals = ev.point(z)
     if not _in_i(ev, vals):
-        return "h_e >= 0 (and h_x >= 0) is not proved at the witness"
+        raise CheckFailure("h_e >= 0 (and h_x >= 0) is not proved at the witness", key="z")
     lows = [] if ev.der.u_lower is None else [q_ball(ev.der.u_lower)]
     highs = [] if ev.der.u_upper is None else [q_ball(ev.der.u_upper)]
     for ka, kp in ev.k_row:
         a, psi = vals[ka], vals[kp]
         if a.is_zero():
             if psi < 0:
-                return None
+                return
             if psi >= 0:
                 continue
-            return "the sign of psi is not decided at the witness (a = 0 there)"
+            raise CheckFailure("the sign of psi is not decided at the witness (a = 0 there)", key="z")
         if a > 0:
             lows.append(-psi / a)
         elif a < 0:
             highs.append(-psi / a)
         else:
-            return "the sign of a row's L_g h is not decided at the witness"
+            raise CheckFailure("the sign of a row's L_g h is not decided at the witness", key="z")
     if any(lo > hi for lo in lows for hi in highs):
-        return None
-    return "the rows are not proved infeasible at the witness point"
+        return
+    raise CheckFailure("the rows are not proved infeasible at the witness point", key="z")
 
 
-def check_segment(ev: Evaluator, z0, z1, row: str, pieces: int, domain) -> str | None:
-    """None when the IVT argument of a segment witness holds (see the generator's SPEC)."""
+def check_segment(ev: Evaluator, z0, z1, row: str, pieces: int, domain) -> None:
+    """Check the IVT argument of a segment witness (see the generator's SPEC); a
+    :class:`CheckFailure` names what fails."""
     if ev.der.u_lower is not None or ev.der.u_upper is not None:
-        return "a segment witness needs U = R"
+        raise CheckFailure("a segment witness needs U = R", key="kind")
     if not isinstance(pieces, int) or not 1 <= pieces <= MAX_PIECES:
-        return f"pieces must be an integer in [1, {MAX_PIECES}]"   # 0 pieces would check no psi
+        # 0 pieces would check no psi
+        raise CheckFailure(f"pieces must be an integer in [1, {MAX_PIECES}]", key="pieces")
     if not (_in_box(z0, domain) and _in_box(z1, domain)):
-        return "a segment end is outside the domain and V"
+        raise CheckFailure("a segment end is outside the domain and V", key="z0")
     if row not in ev.der.row_names:
-        return f"no row {row!r}"
+        raise CheckFailure(f"no row {row!r}", key="row")
     ka, kp = ev.k_row[ev.der.row_names.index(row)]
     a0, a1 = ev.point(z0)[ka], ev.point(z1)[ka]
     if not ((a0 < 0 and a1 > 0) or (a0 > 0 and a1 < 0)):
-        return "L_g h does not change sign between the segment's ends"
+        raise CheckFailure("L_g h does not change sign between the segment's ends", key="row")
     one = arb(1)
     for j in range(pieces):
         t0, t1 = Fraction(j, pieces), Fraction(j + 1, pieces)
@@ -298,35 +312,36 @@ def check_segment(ev: Evaluator, z0, z1, row: str, pieces: int, domain) -> str |
         pb = [p + t1 * (q - p) for p, q in zip(z0, z1, strict=True)]
         bx = ev.box([(min(s, t), max(s, t)) for s, t in zip(pa, pb, strict=True)])
         if not bx.lin([(kp, one)]) < 0:
-            return f"piece {j}: psi < 0 is not proved"
+            raise CheckFailure(f"piece {j}: psi < 0 is not proved", key="pieces")
         if not bx.lin([(0, one)]) >= 0:
-            return f"piece {j}: h_e >= 0 is not proved"
+            raise CheckFailure(f"piece {j}: h_e >= 0 is not proved", key="pieces")
         if ev.der.h_x is not None and not bx.lin([(1, one)]) >= 0:
-            return f"piece {j}: h_x >= 0 is not proved"
-    return None
+            raise CheckFailure(f"piece {j}: h_x >= 0 is not proved", key="pieces")
 
 
-def witness_problem(ev: Evaluator, witness: dict, domain) -> str | None:
-    """None when the stated point or segment ``witness`` is proved (:func:`check_point`,
-    :func:`check_segment`) within ``domain``; else what fails."""
+def witness_problem(ev: Evaluator, witness: dict, domain) -> None:
+    """Check that the stated point or segment ``witness`` is proved (:func:`check_point`,
+    :func:`check_segment`) within ``domain``; a :class:`CheckFailure` names what fails."""
     if witness["kind"] == "point":
-        return check_point(ev, [_frac(q) for q in witness["z"]], domain)
+        check_point(ev, [_frac(q) for q in witness["z"]], domain)
+        return
     if witness["kind"] != "segment":
-        return f"unknown witness kind {str(witness['kind'])[:20]!r}"
+        raise CheckFailure(f"unknown witness kind {str(witness['kind'])[:20]!r}", key="kind")
     pieces = witness["pieces"]
-    return check_segment(ev, [_frac(q) for q in witness["z0"]], [_frac(q) for q in witness["z1"]],
-                         witness["row"], pieces if isinstance(pieces, int) and not isinstance(pieces, bool)
-                         else -1, domain)
+    check_segment(ev, [_frac(q) for q in witness["z0"]], [_frac(q) for q in witness["z1"]],
+                  witness["row"], pieces if isinstance(pieces, int) and not isinstance(pieces, bool)
+                  else -1, domain)
 
 
-def root_problem(der, root) -> str | None:
-    """None when the root box contains D x (bounding box of S_e) x V, else which side does not."""
+def root_problem(der, root) -> None:
+    """Check that the root box contains D x (bounding box of S_e) x V (a :class:`CheckFailure`
+    names the side that does not)."""
     if len(root) != len(der.names):
-        return f"the root box has {len(root)} sides, the condition {len(der.names)} variables"
+        raise CheckFailure(f"the root box has {len(root)} sides, the condition {len(der.names)} variables",
+                           key="box")
     for name, (lo, hi), dlo, dhi, sq in zip(der.names, root, der.lower, der.upper, der.half_sq, strict=True):
         if sq is not None:
             if not (lo <= 0 <= hi and lo * lo >= sq and hi * hi >= sq):
-                return f"the root box side of {name} does not contain S_e's range"
+                raise CheckFailure(f"the root box side of {name} does not contain S_e's range", key="box")
         elif not (lo <= dlo and dhi <= hi):
-            return f"the root box side of {name} does not contain [{dlo}, {dhi}]"
-    return None
+            raise CheckFailure(f"the root box side of {name} does not contain [{dlo}, {dhi}]", key="box")

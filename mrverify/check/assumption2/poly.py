@@ -50,23 +50,21 @@ MAX_GRAM_ENTRIES = 2_000_000
 
 
 class Budget:
-    """Counts what a certificate makes the checker read; a string once a bound is passed."""
+    """Counts what a certificate makes the checker read; a :class:`CheckFailure` once a bound is passed."""
 
     def __init__(self) -> None:
         self.terms = 0
         self.entries = 0
 
-    def take_terms(self, k: int) -> str | None:
+    def take_terms(self, k: int) -> None:
         self.terms += k
         if self.terms > MAX_TERMS:
-            return f"more than {MAX_TERMS} stated terms in the SOS proof"
-        return None
+            raise CheckFailure(f"more than {MAX_TERMS} stated terms in the SOS proof", key="sos")
 
-    def take_entries(self, k: int) -> str | None:
+    def take_entries(self, k: int) -> None:
         self.entries += k
         if self.entries > MAX_GRAM_ENTRIES:
-            return f"more than {MAX_GRAM_ENTRIES} Gram entries in the SOS proof"
-        return None
+            raise CheckFailure(f"more than {MAX_GRAM_ENTRIES} Gram entries in the SOS proof", key="sos")
 
 
 def rat(s) -> fmpq:
@@ -95,8 +93,9 @@ class Structure:
     boxes: dict[str, tuple[Fraction, Fraction]]   # x_i / v_i of the SOS variables -> design bounds
 
 
-def structure(der) -> Structure | str:
-    """The checker's own SOS structure of ``der`` (or why the rows are not polynomial)."""
+def structure(der) -> Structure:
+    """The checker's own SOS structure of ``der`` (a :class:`CheckFailure` says why the rows are
+    not polynomial)."""
     exprs = [der.h_e] + ([der.h_x] if der.h_x is not None else []) + list(der.row_psi) + list(der.row_a)
     exprs = [sympy.sympify(ex) for ex in exprs]
     subs, back, trig_x, extra = {}, {}, {}, []
@@ -113,11 +112,13 @@ def structure(der) -> Structure | str:
     for ex in exprs:
         ex = ex.xreplace(subs)
         if ex.atoms(sympy.Function):
-            return "a row is not rational in the condition's variables and s = sin, c = cos of them"
+            raise CheckFailure("a row is not rational in the condition's variables and s = sin, "
+                               "c = cos of them", key="condition.rows")
         used |= ex.free_symbols
     gens = [s for s in der.symbols if s in used] + extra
     if used - set(gens):
-        return "a row has a symbol that is not a variable of the condition"
+        raise CheckFailure("a row has a symbol that is not a variable of the condition",
+                           key="condition.rows")
     pairs = {}
     for name in trig_x:
         if name.startswith("s_") and "c_" + name[2:] in trig_x:
@@ -153,9 +154,7 @@ class Ring:
         """The polynomial of stated ``[[exponents, q], ...]`` (repeated monomials add up)."""
         if not isinstance(terms, list):
             raise ValueError("terms must be a list")
-        why = budget.take_terms(len(terms))
-        if why:
-            raise ValueError(why)
+        budget.take_terms(len(terms))
         acc: dict = {}
         for t in terms:
             if not isinstance(t, list) or len(t) != 2:
@@ -228,26 +227,30 @@ def _within(fn, box: list[tuple[Fraction, Fraction]], lo: Fraction, hi: Fraction
     return True
 
 
-def trig_bounds(der, st: Structure, stated) -> dict[str, tuple[Fraction, Fraction]] | str:
-    """``s_b / c_b -> (lo, hi)`` proved from ``sos.trig_box`` (default [-1, 1]), or what fails."""
+def trig_bounds(der, st: Structure, stated) -> dict[str, tuple[Fraction, Fraction]]:
+    """``s_b / c_b -> (lo, hi)`` proved from ``sos.trig_box`` (default [-1, 1]); a
+    :class:`CheckFailure` names what fails."""
     if not isinstance(stated, dict):
-        return "sos.trig_box must map s_b / c_b to [lo, hi]"
+        raise CheckFailure("sos.trig_box must map s_b / c_b to [lo, hi]", key="sos.trig_box")
     bounds = dict(zip(der.names, zip(der.lower, der.upper, strict=True), strict=True))
     out = {name: (Fraction(-1), Fraction(1)) for name in st.trig_x}
     for name, pair in stated.items():
         if name not in st.trig_x:
-            return f"sos.trig_box names {name!r}, not an s_/c_ variable the checker introduces"
+            raise CheckFailure(f"sos.trig_box names {name!r}, not an s_/c_ variable the checker "
+                               "introduces", key="sos.trig_box")
         if not isinstance(pair, list) or len(pair) != 2:
-            return f"sos.trig_box[{name}] is not [lo, hi]"
+            raise CheckFailure(f"sos.trig_box[{name}] is not [lo, hi]", key=f"sos.trig_box[{name}]")
         lo, hi = _frac(rat(pair[0])), _frac(rat(pair[1]))
         x = st.trig_x[name]
         xlo, xhi = bounds[x.name]
         if xlo is None or xhi is None:
-            return f"sos.trig_box[{name}]: {x.name} has no range in the domain"
+            raise CheckFailure(f"sos.trig_box[{name}]: {x.name} has no range in the domain",
+                               key=f"sos.trig_box[{name}]")
         fn = (lambda X: X[0].sin()) if name[0] == "s" else (lambda X: X[0].cos())
         if not (lo <= hi and _within(fn, [(xlo, xhi)], lo, hi, clamp=True)):
-            return (f"sos.trig_box[{name}] = [{pair[0]}, {pair[1]}] does not contain "
-                    f"{'sin' if name[0] == 's' else 'cos'}({x.name}) over [{xlo}, {xhi}]")
+            raise CheckFailure(f"sos.trig_box[{name}] = [{pair[0]}, {pair[1]}] does not contain "
+                               f"{'sin' if name[0] == 's' else 'cos'}({x.name}) over [{xlo}, {xhi}]",
+                               key=f"sos.trig_box[{name}]")
         out[name] = (lo, hi)
     return out
 
@@ -270,16 +273,16 @@ def _exact_quotient(p, d):
 def cleared_rows(der, ring: Ring, st: Structure, stated, names, a_list, psi_list, budget: Budget):
     """``[(name, psi_poly, a_poly)]``: each row times ``sign * q`` where it has a denominator.
 
-    ``stated`` is ``sos.denominators``; returns a string naming what fails instead.
+    ``stated`` is ``sos.denominators``; a :class:`CheckFailure` names what fails.
     """
     if not isinstance(stated, list):
-        return "sos.denominators must be a list"
+        raise CheckFailure("sos.denominators must be a list", key="sos.denominators")
     by_row: dict[str, dict] = {}
     for d in stated:
         if not isinstance(d, dict) or not isinstance(d.get("row"), str):
-            return "sos.denominators: an entry without a row name"
+            raise CheckFailure("sos.denominators: an entry without a row name", key="sos.denominators")
         if d["row"] in by_row:
-            return f"sos.denominators lists row {d['row']} twice"
+            raise CheckFailure(f"sos.denominators lists row {d['row']} twice", key="sos.denominators")
         by_row[d["row"]] = d
     bounds = dict(zip(der.names, zip(der.lower, der.upper, strict=True), strict=True))
     out = []
@@ -287,52 +290,64 @@ def cleared_rows(der, ring: Ring, st: Structure, stated, names, a_list, psi_list
         a_s, psi_s = sympy.sympify(a).xreplace(st.subs), sympy.sympify(psi).xreplace(st.subs)
         sp, sa = _split(ring, psi_s), _split(ring, a_s)
         if sp is None or sa is None:
-            return f"row {name}: not a ratio of polynomials in sos.variables"
+            raise CheckFailure(f"row {name}: not a ratio of polynomials in sos.variables",
+                               key=f"condition.rows[{name}]")
         (np_, dp), (na, da) = sp, sa
         own = dp * _exact_quotient(da, dp.gcd(da))
         own = own * (1 / own.leading_coefficient())          # monic, for the messages
         d = by_row.pop(name, None)
         if own.total_degree() <= 0:
             if d is not None:
-                return f"sos.denominators: row {name} has no denominator"
+                raise CheckFailure(f"sos.denominators: row {name} has no denominator",
+                                   key=f"sos.denominators[{name}]")
             out.append((name, np_ * (1 / dp.coeffs()[0]), na * (1 / da.coeffs()[0])))
             continue
         if d is None:
-            return f"row {name}: its denominator {own} has no side condition in sos.denominators"
+            raise CheckFailure(f"row {name}: its denominator {own} has no side condition in "
+                               "sos.denominators", key="sos.denominators")
         q = ring.terms(d.get("q"), budget)
         m0, c0 = own.monoms()[0], own.coeffs()[0]
         r = q.to_dict().get(tuple(m0), fmpq(0)) / c0
         if r == 0 or q != own * r:
-            return f"sos.denominators[{name}]: q is not the row's denominator {own} (times a nonzero constant)"
+            raise CheckFailure(f"sos.denominators[{name}]: q is not the row's denominator {own} "
+                               "(times a nonzero constant)", key=f"sos.denominators[{name}].q")
         sign = d.get("sign")
         if type(sign) is not int or sign not in (1, -1):
-            return f"sos.denominators[{name}]: sign must be 1 or -1"
+            raise CheckFailure(f"sos.denominators[{name}]: sign must be 1 or -1",
+                               key=f"sos.denominators[{name}].sign")
         enc = d.get("enclosure")
         if not isinstance(enc, list) or len(enc) != 2:
-            return f"sos.denominators[{name}]: the enclosure is not [lo, hi]"
+            raise CheckFailure(f"sos.denominators[{name}]: the enclosure is not [lo, hi]",
+                               key=f"sos.denominators[{name}].enclosure")
         lo, hi = _frac(rat(enc[0])), _frac(rat(enc[1]))
         if not (lo <= hi and sign * lo > 0 and sign * hi > 0):
-            return f"sos.denominators[{name}]: the enclosure [{lo}, {hi}] does not have the sign {sign}"
+            raise CheckFailure(f"sos.denominators[{name}]: the enclosure [{lo}, {hi}] does not have "
+                               f"the sign {sign}", key=f"sos.denominators[{name}].enclosure")
         q_x = ring.to_expr(q, st.back)
         xs = sorted(q_x.free_symbols, key=lambda s: s.name)
         if any(s.name not in bounds or bounds[s.name][0] is None or bounds[s.name][1] is None for s in xs):
-            return f"sos.denominators[{name}]: q depends on a variable without a domain range"
+            raise CheckFailure(f"sos.denominators[{name}]: q depends on a variable without a domain "
+                               "range", key=f"sos.denominators[{name}].q")
         tape = Tape(xs, [q_x])
         if not _within(lambda X, tape=tape: tape.run(X)[0], [bounds[s.name] for s in xs], lo, hi):
-            return f"sos.denominators[{name}]: q is not proved within [{lo}, {hi}] on the domain"
+            raise CheckFailure(f"sos.denominators[{name}]: q is not proved within [{lo}, {hi}] on "
+                               "the domain", key=f"sos.denominators[{name}].enclosure")
         rows = []
         for num, den in ((np_, dp), (na, da)):
             p = _exact_quotient(q * num * sign, den)
             if p is None:
-                return f"sos.denominators[{name}]: q does not clear the row's denominator"
+                raise CheckFailure(f"sos.denominators[{name}]: q does not clear the row's denominator",
+                                   key=f"sos.denominators[{name}].q")
             rows.append(p)
         for key, mine in zip(("psi", "a"), rows, strict=True):
             diff = mine - ring.terms(d.get(key), budget)
             if diff != 0:
                 at, coeff = ring.first_term(diff)
-                return (f"sos.denominators[{name}]: the numerator {key} is not sign * q * {key} of the "
-                        f"condition (at monomial {at}, off by {coeff})")
+                raise CheckFailure(f"sos.denominators[{name}]: the numerator {key} is not sign * q * "
+                                   f"{key} of the condition (at monomial {at}, off by {coeff})",
+                                   key=f"sos.denominators[{name}].{key}")
         out.append((name, rows[0], rows[1]))
     if by_row:
-        return f"sos.denominators names rows {sorted(by_row)} that the condition does not have"
+        raise CheckFailure(f"sos.denominators names rows {sorted(by_row)} that the condition does "
+                           "not have", key="sos.denominators")
     return out

@@ -30,6 +30,7 @@ from operator import add, mul
 import sympy
 from flint import fmpq, fmpq_mat
 
+from mrverify.check._exact import CheckFailure
 from mrverify.check.assumption2.derive import Derived
 from mrverify.check.assumption2.poly import Budget, Ring, cleared_rows, rat, structure, trig_bounds
 
@@ -190,16 +191,16 @@ def _psd(M: list[list[fmpq]]) -> bool:
     return len(M) <= _LDL_MAX and _ldl(M)
 
 
-def _matrix(rows, n: int) -> list[list[fmpq]] | str:
+def _matrix(rows, n: int) -> list[list[fmpq]]:
     if not isinstance(rows, list) or len(rows) != n or any(not isinstance(r, list) or len(r) != n for r in rows):
-        return f"a Gram matrix is not {n} x {n}"
+        raise CheckFailure(f"a Gram matrix is not {n} x {n}", key="gram")
     M = [[rat(x) for x in r] for r in rows]
     size = sum(x.p.bit_length() + x.q.bit_length() for r in M for x in r)
     if size > MAX_GRAM_BITS:
-        return (f"a Gram matrix holds {size} bits of numerators and denominators (the checker "
-                f"accepts at most {MAX_GRAM_BITS})")
+        raise CheckFailure(f"a Gram matrix holds {size} bits of numerators and denominators (the "
+                           f"checker accepts at most {MAX_GRAM_BITS})", key="gram")
     if any(M[i][j] != M[j][i] for i in range(n) for j in range(i)):
-        return "a Gram matrix is not symmetric"
+        raise CheckFailure("a Gram matrix is not symmetric", key="gram")
     return M
 
 
@@ -210,30 +211,36 @@ def psd_exact(rows: list[list[str]]) -> bool:
     zero pivot requiring its row to vanish; a larger one first tries an exact congruence
     W M W' (W rational, from a float Cholesky) that is diagonally dominant.
     """
-    M = _matrix(rows, len(rows)) if isinstance(rows, list) else "not a matrix"
-    return not isinstance(M, str) and _psd(M)
+    if not isinstance(rows, list):
+        return False
+    try:
+        M = _matrix(rows, len(rows))
+    except CheckFailure:
+        return False
+    return _psd(M)
 
 
-def _sigma(ring: Ring, gram: dict, budget: Budget, where: str, what: str):
-    """(m' G m as a polynomial, None), or (None, why), with G checked PSD."""
+def _sigma(ring: Ring, gram: dict, budget: Budget, where: str, what: str, key: str = "sos"):
+    """m' G m as a polynomial, with G checked PSD (a :class:`CheckFailure` at ``key`` if not)."""
     gram_of = f"the Gram matrix of {what}"
     if not isinstance(gram, dict):
-        return None, f"{where}: {what} is not a Gram object"
+        raise CheckFailure(f"{where}: {what} is not a Gram object", key=key)
     basis, rows = gram.get("basis"), gram.get("gram")
     if not isinstance(basis, list):
-        return None, f"{where}: the basis of {what} is not a list"
+        raise CheckFailure(f"{where}: the basis of {what} is not a list", key=f"{key}.basis")
     n = len(basis)
     if n > MAX_GRAM:
-        return None, f"{where}: {gram_of} has dimension {n} (the checker accepts at most {MAX_GRAM})"
-    why = budget.take_entries(max(n * n, 1))
-    if why:
-        return None, why
+        raise CheckFailure(f"{where}: {gram_of} has dimension {n} (the checker accepts at most {MAX_GRAM})",
+                           key=f"{key}.basis")
+    budget.take_entries(max(n * n, 1))
     B = [ring.exps(b, max_degree=MAX_HALF) for b in basis]
-    M = _matrix(rows, n)
-    if isinstance(M, str):
-        return None, f"{where}: {gram_of} is not positive semidefinite ({M})"
+    try:
+        M = _matrix(rows, n)
+    except CheckFailure as exc:
+        raise CheckFailure(f"{where}: {gram_of} is not positive semidefinite ({exc})",
+                           key=f"{key}.gram") from None
     if not _psd(M):
-        return None, f"{where}: {gram_of} is not positive semidefinite"
+        raise CheckFailure(f"{where}: {gram_of} is not positive semidefinite", key=f"{key}.gram")
     acc: dict = {}
     for i in range(n):
         bi, Mi = B[i], M[i]
@@ -244,36 +251,33 @@ def _sigma(ring: Ring, gram: dict, budget: Budget, where: str, what: str):
             m = tuple(map(add, bi, B[j]))
             v = g if i == j else 2 * g
             acc[m] = acc[m] + v if m in acc else v
-    return ring.ctx.from_dict({m: c for m, c in acc.items() if c != 0}), None
+    return ring.ctx.from_dict({m: c for m, c in acc.items() if c != 0})
 
 
-def check_sos(der: Derived, sos: dict) -> str | None:
-    """None when the SOS evidence proves every row, else what fails."""
+def check_sos(der: Derived, sos: dict) -> None:
+    """Check that the SOS evidence proves every row; a :class:`CheckFailure` names what fails."""
     st = structure(der)
-    if isinstance(st, str):
-        return st
     names = sos.get("variables") if isinstance(sos, dict) else None
     if not isinstance(names, list) or any(not isinstance(nm, str) for nm in names):
-        return "sos.variables must be a list of names"
+        raise CheckFailure("sos.variables must be a list of names", key="sos.variables")
     if len(set(names)) != len(names):
-        return "sos.variables repeats a name"
+        raise CheckFailure("sos.variables repeats a name", key="sos.variables")
     missing, extra = sorted(set(st.symbols) - set(names)), sorted(set(names) - set(st.symbols))
     if missing or extra:
-        return (f"sos.variables must be the checker's {sorted(st.symbols)} (the condition's variables and "
-                f"the s_/c_ of each sin/cos that occurs): missing {missing}, not of the condition {extra}")
+        raise CheckFailure(f"sos.variables must be the checker's {sorted(st.symbols)} (the condition's "
+                           "variables and the s_/c_ of each sin/cos that occurs): missing "
+                           f"{missing}, not of the condition {extra}", key="sos.variables")
     ring = Ring(names, st.symbols)
     budget = Budget()
     try:
-        return _check(der, sos, st, ring, budget)
-    except ValueError as exc:
-        return str(exc)
+        _check(der, sos, st, ring, budget)
+    except ValueError as exc:        # evidence of the wrong shape (Ring, rat)
+        raise CheckFailure(str(exc), key="sos") from None
 
 
-def _check(der: Derived, sos: dict, st, ring: Ring, budget: Budget) -> str | None:
+def _check(der: Derived, sos: dict, st, ring: Ring, budget: Budget) -> None:
     u = ring.terms(sos.get("u"), budget)
     trig = trig_bounds(der, st, sos.get("trig_box", {}))
-    if isinstance(trig, str):
-        return trig
     sym = {nm: ring.ctx.gens()[k] for k, nm in enumerate(ring.names)}
     g_defs = {}
     for key, ex in (("h_e", der.h_e), ("h_x", der.h_x)):
@@ -281,7 +285,7 @@ def _check(der: Derived, sos: dict, st, ring: Ring, budget: Budget) -> str | Non
             continue
         p = ring.from_expr(sympy.sympify(ex).xreplace(st.subs))
         if p is None:
-            return f"{key} is not a polynomial in sos.variables"
+            raise CheckFailure(f"{key} is not a polynomial in sos.variables", key=f"condition.{key}")
         g_defs[key] = p
     for name, (lo, hi) in list(st.boxes.items()) + list(trig.items()):
         z = sym[name]
@@ -298,39 +302,37 @@ def _check(der: Derived, sos: dict, st, ring: Ring, budget: Budget) -> str | Non
         psi_list.append(-sympy.Rational(der.u_lower.numerator, der.u_lower.denominator))
     stated = sos.get("rows")
     if not isinstance(stated, list) or any(not isinstance(r, dict) for r in stated):
-        return "sos.rows must be a list of identities"
+        raise CheckFailure("sos.rows must be a list of identities", key="sos.rows")
     rows = {r.get("row"): r for r in stated}
     if set(rows) != set(names) or len(rows) != len(stated):
-        return "sos.rows must give exactly one identity per row of the condition (and per side of U)"
+        raise CheckFailure("sos.rows must give exactly one identity per row of the condition (and per "
+                           "side of U)", key="sos.rows")
     cleared = cleared_rows(der, ring, st, sos.get("denominators", []), names, a_list, psi_list, budget)
-    if isinstance(cleared, str):
-        return cleared
     for rname, psi, a in cleared:
         r = rows[rname]
+        at_row = f"sos.rows[{rname}]"
         lhs = psi + a * u
-        rhs, why = _sigma(ring, r.get("sigma0"), budget, f"row {rname}", "sigma0")
-        if why:
-            return why
+        rhs = _sigma(ring, r.get("sigma0"), budget, f"row {rname}", "sigma0", key=f"{at_row}.sigma0")
         mults, lams = r.get("multipliers"), r.get("lambda")
         if not isinstance(mults, list) or not isinstance(lams, list):
-            return f"row {rname}: multipliers and lambda must be lists"
+            raise CheckFailure(f"row {rname}: multipliers and lambda must be lists", key=at_row)
         for k, mlt in enumerate(mults):
             g = mlt.get("g") if isinstance(mlt, dict) else None
             if not isinstance(g, str) or g not in g_defs:
-                return (f"row {rname}: multiplier {k} names an unknown constraint {g!r} (the checker derives "
-                        f"{', '.join(sorted(g_defs))})")
-            sig, why = _sigma(ring, mlt, budget, f"row {rname}", f"multiplier {k} ({g})")
-            if why:
-                return why
+                raise CheckFailure(f"row {rname}: multiplier {k} names an unknown constraint {g!r} (the "
+                                   f"checker derives {', '.join(sorted(g_defs))})",
+                                   key=f"{at_row}.multipliers[{k}]")
+            sig = _sigma(ring, mlt, budget, f"row {rname}", f"multiplier {k} ({g})",
+                         key=f"{at_row}.multipliers[{k}]")
             rhs += sig * g_defs[g]
         for lam in lams:
             pair = (lam.get("s"), lam.get("c")) if isinstance(lam, dict) else None
             if pair is None or not all(isinstance(t, str) for t in pair) or pair not in circle:
-                return (f"row {rname}: lambda names {pair!r}, not a pair (s_b, c_b) the checker introduces "
-                        f"({sorted(circle) or 'none'})")
+                raise CheckFailure(f"row {rname}: lambda names {pair!r}, not a pair (s_b, c_b) the checker "
+                                   f"introduces ({sorted(circle) or 'none'})", key=f"{at_row}.lambda")
             rhs += ring.terms(lam.get("poly"), budget) * circle[pair]
         diff = lhs - rhs
         if diff != 0:
             at, coeff = ring.first_term(diff)
-            return f"row {rname}: the identity fails at monomial {at} (coefficient {coeff})"
-    return None
+            raise CheckFailure(f"row {rname}: the identity fails at monomial {at} (coefficient {coeff})",
+                               key=at_row)

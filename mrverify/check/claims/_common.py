@@ -14,33 +14,44 @@ __all__ = ["run", "combine", "remaining_problem", "verdict_of"]
 Check = Callable[[dict, Any], str]
 
 
-def remaining_problem(claim: dict) -> str | None:
-    """What is wrong with ``claim``'s ``remaining`` for its status, or None (every claim kind).
+def remaining_problem(claim: dict) -> None:
+    """Check ``claim``'s ``remaining`` for its status (every claim kind); a
+    :class:`CheckFailure` says what is wrong.
 
     ``inconclusive`` needs a non-empty text saying what is left; ``proved`` and ``failed``
     need null (SPEC.md, "Claims").
     """
     status, remaining = claim.get("status"), claim.get("remaining")
     if status == "inconclusive":
-        return None if remaining else "inconclusive without a 'remaining' statement"
-    return None if remaining is None else f"'remaining' must be null for a {status} claim"
+        if not remaining:
+            raise CheckFailure("inconclusive without a 'remaining' statement", key="remaining")
+    elif remaining is not None:
+        raise CheckFailure(f"'remaining' must be null for a {status} claim", key="remaining")
 
 
-def verdict_of(check: Callable[..., tuple[bool, str]], claim: dict, ctx: Any,
+def verdict_of(check: Callable[..., str], claim: dict, ctx: Any,
                malformed: tuple[type[BaseException], ...]) -> Verdict:
-    """The Verdict of ``check(claim, design, workers=, dask=) -> (ok, message)``.
+    """The Verdict of ``check(claim, design, workers=, dask=) -> message``.
 
-    For the claims whose checkers answer ``(ok, message)`` rather than raise; an exception
-    of ``malformed`` (evidence of the wrong shape) is a rejection, not an internal error.
+    For the claims whose checkers take the whole claim and the design (``assumption_2`` and
+    its kin): a :class:`CheckFailure` is a rejection, and so is an exception of ``malformed``
+    (evidence of the wrong shape), not an internal error. A CheckFailure with no ``key`` (a
+    rational :func:`~mrverify.check._exact.q` cannot read) is left to the dispatcher, which
+    reports it as malformed evidence.
     """
     start = time.perf_counter()
     try:
-        ok, msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
-                        dask=getattr(ctx, "dask", None))
+        msg = check(claim, ctx.design, workers=int(getattr(ctx, "workers", 1) or 1),
+                    dask=getattr(ctx, "dask", None))
+    except CheckFailure as exc:
+        if exc.key is None:
+            raise
+        exc.claim = claim.get("id")
+        return Verdict(False, "inconclusive", str(exc), time.perf_counter() - start)
     except malformed as exc:
-        ok, msg = False, f"malformed evidence: {type(exc).__name__}: {exc}"
-    status = claim.get("status", "inconclusive")
-    return Verdict(ok, status if ok else "inconclusive", msg, time.perf_counter() - start)
+        return Verdict(False, "inconclusive", f"malformed evidence: {type(exc).__name__}: {exc}",
+                       time.perf_counter() - start)
+    return Verdict(True, claim.get("status", "inconclusive"), msg, time.perf_counter() - start)
 
 
 def run(claim: dict, ctx: Any, *, proved: Check | None = None, failed: Check | None = None,
@@ -64,6 +75,7 @@ def run(claim: dict, ctx: Any, *, proved: Check | None = None, failed: Check | N
                     raise CheckFailure(f"status '{status}' is never accepted for this claim")
                 message = check(claim["evidence"], ctx)
     except CheckFailure as exc:
+        exc.claim = claim.get("id")
         return Verdict(False, "inconclusive", str(exc), time.perf_counter() - start)
     return Verdict(True, status, message, time.perf_counter() - start)
 

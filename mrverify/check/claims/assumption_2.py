@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sympy
 
-from mrverify.check._exact import q
+from mrverify.check._exact import CheckFailure, q, within
 from mrverify.check.assumption2.condition import derived_for
 from mrverify.check.assumption2.domain import check_domain
 from mrverify.check.assumption2.leaves import Evaluator, root_problem, walk_tree, witness_problem
@@ -30,65 +30,59 @@ from mrverify.check.verdict import Verdict
 __all__ = ["check", "verify"]
 
 
-def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> tuple[bool, str]:
-    """``(ok, message)`` for an ``assumption_2`` claim against ``design`` (leaves on ``workers`` or ``dask``)."""
-    answer, der = derived_for(claim, design)
-    if answer is not None:
-        return answer
+def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> str:
+    """The message for an ``assumption_2`` claim against ``design`` (leaves on ``workers`` or
+    ``dask``); a :class:`CheckFailure` rejects it."""
+    done, der = derived_for(claim, design)
+    if done is not None:
+        return done
     status, ev = claim.get("status"), claim["evidence"]
     cond = ev["condition"]
     root = [(q(lo, "box"), q(hi, "box")) for lo, hi in cond["box"]]
-    why = root_problem(der, root)
-    if why:
-        return False, why
-    why, in_d = check_domain(claim, der)
-    if why:
-        return False, why
+    with within(key="evidence.condition"):
+        root_problem(der, root)
+    in_d = check_domain(claim, der)
     evaluator = Evaluator(der)
     leaves = opened = 0
     if "tree" in ev:
-        why, leaves, opened = walk_tree(evaluator, ev["tree"], root, workers=workers, dask=dask)
-        if why:
-            return False, why
+        with within(key="evidence"):
+            leaves, opened = walk_tree(evaluator, ev["tree"], root, workers=workers, dask=dask)
     sos_ok = False
     if "sos" in ev:
-        why = check_sos(der, ev["sos"])
-        if why:
-            return False, f"sos: {why}"
+        with within("sos: ", key="evidence"):
+            check_sos(der, ev["sos"])
         sos_ok = True
     witness = ev.get("witness")
     domain = list(zip(der.lower, der.upper, strict=True))
     if status == "proved":
         tree_ok = "tree" in ev and not opened
         if witness or ev.get("at_rest_witness") or not (tree_ok or sos_ok):
-            return False, ("proved needs a complete tree with no open leaf or an SOS certificate, "
-                           "and no witness")
+            raise CheckFailure("proved needs a complete tree with no open leaf or an SOS certificate, "
+                               "and no witness", key="evidence")
         said = ([f"{leaves} leaves verified; they cover the domain"] if tree_ok else [])
         said += (["the SOS identity and Gram matrices verified exactly"] if sos_ok else [])
         said += (["I lies in D (re-decided exactly), so it covers all of I"] if in_d
                  else ["it covers I within D; that x stays in D is trusted"])
-        return True, "; ".join(said)
+        return "; ".join(said)
     if status == "failed":
         if not witness:
-            return False, "failed needs a witness"
-        why = witness_problem(evaluator, witness, domain)
-        if why:
-            return False, f"witness ({witness['kind']}): {why}"
+            raise CheckFailure("failed needs a witness", key="evidence.witness")
+        with within(f"witness ({witness['kind']}): ", key="evidence.witness"):
+            witness_problem(evaluator, witness, domain)
         rest = ev.get("at_rest_witness")
         if rest is None:
-            return True, f"{witness['kind']} witness verified: the QP is infeasible there"
-        why = witness_problem(evaluator, rest, domain)
-        zs = [rest["z"]] if rest["kind"] == "point" else [rest["z0"], rest["z1"]]
-        if why is None and any(q(c, "at_rest_witness") != 0 for z in zs for n, c in zip(der.names, z, strict=True)
-                               if n[0] in "xv"):
-            why = "an x or v coordinate is not 0"
-        if why:
-            return False, f"at_rest_witness ({rest['kind']}): {why}"
-        return True, (f"{witness['kind']} witness verified: the QP is infeasible there; also at rest "
-                      "(x = 0, v = 0), so no scaled envelope of D and V exists")
+            return f"{witness['kind']} witness verified: the QP is infeasible there"
+        with within(f"at_rest_witness ({rest['kind']}): ", key="evidence.at_rest_witness"):
+            witness_problem(evaluator, rest, domain)
+            zs = [rest["z"]] if rest["kind"] == "point" else [rest["z0"], rest["z1"]]
+            if any(q(c, "at_rest_witness") != 0 for z in zs for n, c in zip(der.names, z, strict=True)
+                   if n[0] in "xv"):
+                raise CheckFailure("an x or v coordinate is not 0", key="z")
+        return (f"{witness['kind']} witness verified: the QP is infeasible there; also at rest "
+                "(x = 0, v = 0), so no scaled envelope of D and V exists")
     if witness or sos_ok or ev.get("at_rest_witness"):
-        return False, f"an {status} claim carries a witness or an SOS proof"
-    return True, f"{leaves} leaves verified, {opened} open"
+        raise CheckFailure(f"an {status} claim carries a witness or an SOS proof", key="evidence")
+    return f"{leaves} leaves verified, {opened} open"
 
 
 #: Exceptions that mean evidence of the wrong shape (a rejection, not an internal error).

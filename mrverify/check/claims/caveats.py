@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from mrverify.check.assumption2.domain import STAYS_PHRASE, check_domain
+from mrverify.check.assumption2.domain import STAYS_PHRASE, domain_proved
 
 __all__ = ["MAX_TRUSTED", "required", "missing", "PLANT", "LIPSCHITZ_DOMAIN", "RESET",
            "PLANNER_ENFORCES", "PLANNER_PROBLEM", "STAYS_IN_D", "ARB", "REGULARITY",
@@ -77,7 +77,7 @@ def _decided(claim: dict, ctx: Any, flows: bool) -> bool:
     if der is None:
         return False
     try:
-        return bool(check_domain(claim, der, flows=flows)[1])
+        return bool(domain_proved(claim, der, flows=flows))
     except (KeyError, TypeError, ValueError, IndexError, ArithmeticError):
         return False
 
