@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import json
 import shutil
 from pathlib import Path
 
 DATA = Path(__file__).parent / "data"
+ROOT = Path(__file__).resolve().parents[2]
 
 DEPS = {
     "constraint_sets": [],
@@ -159,6 +161,23 @@ def integrator(design: Path) -> dict:
         },
         "claims": claims,
     }
+
+
+def shipped(name: str) -> dict:
+    """The shipped certificate ``certificates/<name>.json`` (its design path as written)."""
+    return json.loads((ROOT / "certificates" / f"{name}.json").read_text())
+
+
+def closure_of(cert: dict, cid: str) -> list[str]:
+    """The claims ``cid`` rests on in ``cert``, transitively."""
+    by_id = {c["id"]: c for c in cert["claims"]}
+    seen, stack = [], list(by_id[cid]["depends_on"])
+    while stack:
+        c = stack.pop()
+        if c not in seen:
+            seen.append(c)
+            stack.extend(by_id[c]["depends_on"])
+    return seen
 
 
 def find(cert: dict, cid: str) -> dict:

@@ -7,7 +7,6 @@ changed in one place and must be rejected, naming the claim.
 from __future__ import annotations
 
 import copy
-import json
 from fractions import Fraction
 from pathlib import Path
 
@@ -15,17 +14,16 @@ import pytest
 
 from mrverify.check import check_certificate
 from mrverify.format import dumps
+from tests.check import _certs
 
 ROOT = Path(__file__).resolve().parents[2]
 CERTS = ROOT / "certificates"
 
 
-def load(name: str) -> dict:
-    return json.loads((CERTS / f"{name}.json").read_text())
+load = _certs.shipped
 
 
-def claim(cert: dict, cid: str) -> dict:
-    return next(c for c in cert["claims"] if c["id"] == cid)
+claim = _certs.find
 
 
 def lower(text: str, by: Fraction) -> str:

@@ -25,6 +25,7 @@ import pytest
 
 import mrverify
 from mrverify.check import CheckInputError, check_certificate
+from tests.check import _certs
 
 ROOT = Path(mrverify.__file__).resolve().parents[1]
 CERTS = ROOT / "certificates"
@@ -48,15 +49,7 @@ def claim(cert: dict, cid: str) -> dict:
     return next(c for c in cert["claims"] if c["id"] == cid)
 
 
-def _closure(cert: dict, cid: str) -> list[str]:
-    by_id = {c["id"]: c for c in cert["claims"]}
-    seen, stack = [], list(by_id[cid]["depends_on"])
-    while stack:
-        c = stack.pop()
-        if c not in seen:
-            seen.append(c)
-            stack.extend(by_id[c]["depends_on"])
-    return seen
+_closure = _certs.closure_of
 
 
 def _combine(statuses: list[str]) -> str:

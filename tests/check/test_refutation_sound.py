@@ -23,6 +23,7 @@ import pytest
 
 import mrverify
 from mrverify.check import check_certificate
+from tests.check import _certs
 
 ROOT = Path(mrverify.__file__).resolve().parents[1]
 CERTS = ROOT / "certificates"
@@ -44,15 +45,7 @@ def set_status(c: dict, status: str) -> None:
     c["remaining"] = "forged: not proved" if status == "inconclusive" else None
 
 
-def _closure(cert: dict, cid: str) -> list[str]:
-    by_id = {c["id"]: c for c in cert["claims"]}
-    seen, stack = [], list(by_id[cid]["depends_on"])
-    while stack:
-        c = stack.pop()
-        if c not in seen:
-            seen.append(c)
-            stack.extend(by_id[c]["depends_on"])
-    return seen
+_closure = _certs.closure_of
 
 
 def rederive(cert: dict) -> dict:

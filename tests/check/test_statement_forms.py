@@ -10,7 +10,6 @@ of S_e, smaller than those of the planner's S_e_bar), so only the form decides.
 from __future__ import annotations
 
 import copy
-import json
 import math
 from fractions import Fraction as F
 from pathlib import Path
@@ -20,17 +19,16 @@ import pytest
 
 from mrverify.check import check_certificate
 from mrverify.format import dumps
+from tests.check import _certs
 
 ROOT = Path(__file__).resolve().parents[2]
 CERTS = ROOT / "certificates"
 
 
-def load(name: str) -> dict:
-    return json.loads((CERTS / f"{name}.json").read_text())
+load = _certs.shipped
 
 
-def claim(cert: dict, cid: str) -> dict:
-    return next(c for c in cert["claims"] if c["id"] == cid)
+claim = _certs.find
 
 
 def text(x: F) -> str:
