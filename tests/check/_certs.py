@@ -168,6 +168,20 @@ def shipped(name: str) -> dict:
     return json.loads((ROOT / "certificates" / f"{name}.json").read_text())
 
 
+def check_edited(tmp: Path, name: str, edit):
+    """The checker's report on the shipped certificate ``name`` after ``edit(cert)`` (in place),
+    written to ``tmp`` with its design path made absolute."""
+    from mrverify.check import check_certificate
+    from mrverify.format import dumps
+
+    cert = shipped(name)
+    edit(cert)
+    cert["design"]["path"] = str(ROOT / cert["design"]["path"])
+    path = tmp / f"{name}.json"
+    path.write_text(dumps(cert))
+    return check_certificate(path)
+
+
 def closure_of(cert: dict, cid: str) -> list[str]:
     """The claims ``cid`` rests on in ``cert``, transitively."""
     by_id = {c["id"]: c for c in cert["claims"]}

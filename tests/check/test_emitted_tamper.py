@@ -6,14 +6,11 @@ changed in one place and must be rejected, naming the claim.
 
 from __future__ import annotations
 
-import copy
 from fractions import Fraction
 from pathlib import Path
 
 import pytest
 
-from mrverify.check import check_certificate
-from mrverify.format import dumps
 from tests.check import _certs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -90,12 +87,6 @@ CASES = [
 @pytest.mark.parametrize("name, tamper, named", CASES,
                          ids=[f"{n}-{t.__name__}" for n, t, _ in CASES])
 def test_emitted_certificate_tampered(tmp_path, name, tamper, named):
-    cert = load(name)
-    bad = copy.deepcopy(cert)
-    tamper(bad)
-    bad["design"]["path"] = str(ROOT / cert["design"]["path"])
-    path = tmp_path / f"{name}.json"
-    path.write_text(dumps(bad))
-    report = check_certificate(path)
+    report = _certs.check_edited(tmp_path, name, tamper)
     assert report.exit_code == 3, report.table()
     assert named in report.rejected, report.rejected

@@ -9,7 +9,6 @@ of S_e, smaller than those of the planner's S_e_bar), so only the form decides.
 
 from __future__ import annotations
 
-import copy
 import math
 from fractions import Fraction as F
 from pathlib import Path
@@ -17,8 +16,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrverify.check import check_certificate
-from mrverify.format import dumps
 from tests.check import _certs
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -159,13 +156,7 @@ CASES = [
 
 @pytest.mark.parametrize("name, forge, named, key", CASES, ids=[c[1].__name__ for c in CASES])
 def test_forged_form_is_rejected(tmp_path, name, forge, named, key):
-    cert = load(name)
-    bad = copy.deepcopy(cert)
-    forge(bad)
-    bad["design"]["path"] = str(ROOT / cert["design"]["path"])
-    path = tmp_path / f"{name}.json"
-    path.write_text(dumps(bad))
-    report = check_certificate(path)
+    report = _certs.check_edited(tmp_path, name, forge)
     assert report.exit_code == 3, report.table()
     assert named in report.rejected, report.rejected
     assert key in report.rejected, report.rejected
