@@ -35,7 +35,8 @@ import enum
 
 __all__ = [
     "MrverifyError", "BadInput", "DesignError", "UnsupportedDesign", "UsageError",
-    "SetError", "SolverError", "SolverStatus", "SetResult", "excerpt",
+    "SetError", "SolverError", "SolverStatus", "SetResult", "ClaimStatus", "LowLevelStatus",
+    "excerpt",
 ]
 
 #: Longest excerpt of user input quoted in a message.
@@ -192,3 +193,37 @@ class SetResult(enum.Enum):
     SUSPECTED_NOT_FINITELY_DETERMINED = "suspected-not-finitely-determined"
     ITERATION_LIMIT = "iteration-limit"
     UNVERIFIED = "unverified"
+
+
+class ClaimStatus(enum.StrEnum):
+    """The status of a certificate's claim, as the certificate writes it.
+
+    A :class:`enum.StrEnum`: each member equals, and serialises as, its value
+    (``json.dumps(ClaimStatus.PROVED) == '"proved"'``).
+
+    Examples
+    --------
+    >>> ClaimStatus.PROVED == "proved", ClaimStatus("failed") is ClaimStatus.FAILED
+    (True, True)
+    """
+
+    PROVED = "proved"
+    FAILED = "failed"
+    INCONCLUSIVE = "inconclusive"
+
+
+class LowLevelStatus(enum.StrEnum):
+    """The outcome of one low-level solve; a member's position is its code in the compiled flow.
+
+    Examples
+    --------
+    >>> [s.value for s in LowLevelStatus]
+    ['optimal', 'infeasible', 'nonfinite', 'solver_error']
+    >>> list(LowLevelStatus).index(LowLevelStatus.NONFINITE)
+    2
+    """
+
+    OPTIMAL = "optimal"
+    INFEASIBLE = "infeasible"
+    NONFINITE = "nonfinite"
+    SOLVER_ERROR = "solver_error"
