@@ -21,9 +21,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.optimize import linprog
 
-from mrverify.certify.exact import dyadic
-from mrverify.certify.rational import ZERO, dot, row_times
-from mrverify.sets.core import solve_exact
+from mrverify.exact import ZERO, dot, dyadic, row_times, solve_exact
 
 __all__ = ["QPoly", "Support", "bound_with", "box_radius", "support_evidence"]
 

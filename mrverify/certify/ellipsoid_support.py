@@ -12,9 +12,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
-from mrverify.certify.error_set import _inverse
-from mrverify.certify.exact import up
-from mrverify.certify.rational import ZERO, dot
+from mrverify.exact import ZERO, dot, inverse, up
 
 __all__ = ["EllipsoidSupport", "sqrt_up"]
 
@@ -43,7 +41,7 @@ class EllipsoidSupport:
     MARGIN = Fraction(1, 10 ** 9)
 
     def __init__(self, Q_e: list):
-        self.Qinv = _inverse(Q_e)
+        self.Qinv = inverse(Q_e)
         self.roots = [sqrt_up(self.Qinv[i][i]) for i in range(len(Q_e))]
 
     def quad(self, d: list) -> Fraction:

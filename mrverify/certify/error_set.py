@@ -16,10 +16,11 @@ from typing import Any
 import numpy as np
 import sympy
 
-from mrverify.certify.exact import design_array, qs
+from mrverify.certify.exact import design_array
 from mrverify.certify.model import exact_expr
-from mrverify.certify.rational import dot
 from mrverify.certify.record import claim
+from mrverify.errors import ClaimStatus
+from mrverify.exact import dot, from_sympy, inverse, qs
 
 __all__ = ["exact_Q_e", "claim_property_4", "claim_S_e_outer"]
 
@@ -45,12 +46,12 @@ def claim_S_e_outer(ctx: Any) -> dict:
     symbols = "S_e = {e : e' Q_e e <= 1} ⊆ S_e_bar = {e : G e <= g}"
     Q, S_bar = ctx.Q_e, ctx.S_bar
     if Q is None:
-        return claim("S_e_outer", words=words, symbols=symbols, status="inconclusive",
+        return claim("S_e_outer", words=words, symbols=symbols, status=ClaimStatus.INCONCLUSIVE,
                      method="none (S_e is given by an expression)",
                      remaining="S_e is given by an expression h_e; the containment of "
                                "{h_e >= 0} in S_e_bar needs the Assumption 2 methods (sums of "
                                "squares or branch and bound)")
-    Qinv = _inverse(Q)
+    Qinv = inverse(Q)
     bad = None
     for i, (a, b) in enumerate(zip(S_bar.H, S_bar.b, strict=True)):
         lhs = dot(a, [dot(row, a) for row in Qinv])
@@ -59,27 +60,22 @@ def claim_S_e_outer(ctx: Any) -> dict:
             break
     ev = {"Q_e_inverse": [[qs(v) for v in r] for r in Qinv]}
     if bad is None:
-        return claim("S_e_outer", words=words, symbols=symbols, status="proved",
+        return claim("S_e_outer", words=words, symbols=symbols, status=ClaimStatus.PROVED,
                      method="exact ellipsoid-in-half-space test g_i' Q_e^{-1} g_i <= g_i^2, "
                             "g_i >= 0 per facet", evidence=ev)
     kind = getattr(getattr(getattr(ctx, "design", None), "S_e_outer", None), "kind", None)
     if kind in ("box", "polytope", "exact"):
         # box / polytope / exact define S_e_bar as a set containing S_e: rows that cut S_e are
         # not the design's (the checker rejects them, data.S_e_outer), never a refutation
-        return claim("S_e_outer", words=words, symbols=symbols, status="inconclusive",
+        return claim("S_e_outer", words=words, symbols=symbols, status=ClaimStatus.INCONCLUSIVE,
                      method="exact ellipsoid-in-half-space test per facet", evidence=ev,
                      remaining=f"row {bad} of the computed S_e_bar (S_e_outer.kind = {kind!r}) "
                                "does not contain S_e exactly: the outward rounding of the outer "
                                "bound fell short, so these rows are not the design's")
     ev["failing_facet"] = bad
-    return claim("S_e_outer", words=words, symbols=symbols, status="failed",
+    return claim("S_e_outer", words=words, symbols=symbols, status=ClaimStatus.FAILED,
                  method=f"facet {bad} of S_e_bar cuts S_e: g' Q_e^{{-1}} g > b^2 or b < 0",
                  evidence=ev)
-
-
-def _inverse(Q: list) -> list:
-    M = sympy.Matrix([[sympy.Rational(v.numerator, v.denominator) for v in r] for r in Q]).inv()
-    return [[Fraction(int(M[i, j].p), int(M[i, j].q)) for j in range(M.cols)] for i in range(M.rows)]
 
 
 def claim_property_4(ctx: Any) -> dict:
@@ -93,8 +89,8 @@ def claim_property_4(ctx: Any) -> dict:
     h = exact_expr(ctx.design.S_e.h_e)
     val = sympy.simplify(h.subs({s: 0 for s in h.free_symbols}))
     if not val.is_Rational:
-        return claim("property_4", status="inconclusive", **kw,
+        return claim("property_4", status=ClaimStatus.INCONCLUSIVE, **kw,
                      remaining=f"h_e(0) = {val} is not a rational number; decide its sign")
-    v = Fraction(int(val.p), int(val.q))
-    return claim("property_4", status="proved" if v >= 0 else "failed",
+    v = from_sympy(val)
+    return claim("property_4", status=ClaimStatus.PROVED if v >= 0 else ClaimStatus.FAILED,
                  evidence={"h_e_at_zero": qs(v)}, **kw)

@@ -1,79 +1,110 @@
-"""Exact numbers for the certificate generator (floats propose, rationals decide).
+"""The design file's numbers as exact rationals, by dotted key, for the certificate generator.
 
-* :func:`design_number` / :func:`design_array`: the design file's numbers as
-  :class:`~fractions.Fraction`. They read ``design.exact`` (the file's decimals
-  parsed exactly, keyed by dotted key) when the loader provides it; otherwise the
-  shortest decimal of the float (``Fraction(repr(x))``), which is the literal the
-  user wrote for every short decimal the example designs use. This is the one
-  place that choice is made.
-* :func:`q` (a float exactly), :func:`dyadic` (a float rounded to a short
-  dyadic rational), :func:`up` / :func:`down` (a rational rounded outward to a
-  short decimal), :func:`qs` / :func:`parse_q` (the certificate's ``"p/q"``
-  strings).
+:func:`design_number` and :func:`design_array` read ``design.exact`` (the file's
+decimals parsed exactly by the loader, keyed by dotted key; a design built in
+Python goes through the same loader, so it has them too). A key that is not
+there raises :class:`ExactValueMissing` naming it: no float is ever turned
+back into a decimal guess here. Whoever builds or changes a design (a sweep
+that substitutes a rate, a test) records the exact value where the number
+enters, in ``design.exact`` (:func:`mrverify.design.make_design` and the sweep
+do: they build the design's tables and load them).
+
+One rule for a key the file may leave out: its exact value is the design
+format's default (``reset.T`` the identity, ``reset.p`` zero,
+``low_level.alpha_e`` and ``alpha_x`` one, as the loader applies them), and
+only while the loaded value is that default; a loaded value that differs
+with no exact value raises, as the checker refuses it.
+
+Exact arithmetic itself (conversions, the ``"p/q"`` text, outward rounding,
+exact linear algebra) is :mod:`mrverify.exact`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
-__all__ = ["design_array", "design_number", "down", "dyadic", "parse_q", "q", "qs", "qvec",
-           "qmat", "round_bits", "up"]
+__all__ = ["FORMAT_DEFAULTS", "ExactValueMissing", "design_array", "design_number"]
 
 
-def q(x: Any) -> Fraction:
-    """The exact rational value of a float (or int, or Fraction)."""
-    if isinstance(x, Fraction):
-        return x
-    if isinstance(x, int | np.integer):
-        return Fraction(int(x))
-    v = float(x)
-    if not math.isfinite(v):
-        raise ValueError(f"expected a finite number, got {x!r}")
-    return Fraction(v)
+class ExactValueMissing(LookupError):
+    """``design.exact`` has no exact value at a key the certificate needs."""
+
+    def __init__(self, key: str, design: Any = None) -> None:
+        name = getattr(design, "name", None)
+        where = f" of design {name!r}" if name else ""
+        super().__init__(f"{key}: the exact value{where} is not recorded in design.exact (the "
+                         "loader records every number of the file; a design changed in code must "
+                         "record the exact value of each number it changes)")
+        self.key = key
 
 
-def qvec(v: Any) -> list[Fraction]:
-    """Exact rationals of a float vector."""
-    return [q(x) for x in np.asarray(v, dtype=float).reshape(-1)]
-
-
-def qmat(M: Any) -> list[list[Fraction]]:
-    """Exact rationals of a float matrix (a 1-D array is one row)."""
-    return [[q(x) for x in row] for row in np.atleast_2d(np.asarray(M, dtype=float))]
-
-
-def _decimal(x: float) -> Fraction:
-    if not math.isfinite(x):
-        raise ValueError(f"expected a finite number, got {x!r}")
-    return Fraction(repr(float(x)))
-
-
-def design_number(design: Any, key: str, value: float) -> Fraction:
-    """The number the design file wrote at ``key`` (``value`` is the loaded float)."""
+def _exact_map(design: Any) -> Mapping:
     exact = getattr(design, "exact", None)
-    if isinstance(exact, Mapping) and key in exact:
-        got = exact[key]
-        if isinstance(got, Fraction | int):
-            return Fraction(got)
-    return _decimal(float(value))
+    return exact if isinstance(exact, Mapping) else {}
+
+
+def _identity(shape: tuple) -> list:
+    n = shape[0] if shape else 0
+    return [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+
+
+#: The design format's value of a key the file does not write (the loader's defaults).
+FORMAT_DEFAULTS = {
+    "reset.T": _identity,
+    "reset.p": lambda shape: [Fraction(0)] * (shape[0] if shape else 0),
+    "low_level.alpha_e": lambda shape: Fraction(1),
+    "low_level.alpha_x": lambda shape: Fraction(1),
+}
+
+
+def _format_default(design: Any, key: str, values: Any) -> Any:
+    """The format's default at ``key`` when the file did not write it and the loaded value is it."""
+    make = FORMAT_DEFAULTS.get(key)
+    if make is not None and key not in _exact_map(design) and values is not None:
+        arr = np.asarray(values, dtype=float)
+        default = make(arr.shape)
+        if arr.shape == np.shape(default) and np.array_equal(arr, np.asarray(default, dtype=float)):
+            return default
+    raise ExactValueMissing(key, design)
+
+
+def design_number(design: Any, key: str, value: float | None = None) -> Fraction:
+    """The number the design file wrote at ``key`` (``value`` is the loaded float).
+
+    Raises
+    ------
+    ExactValueMissing
+        ``design.exact`` has no rational at ``key`` (and it is not a format default
+        that ``value`` equals).
+    """
+    got = _exact_map(design).get(key)
+    if isinstance(got, Fraction | int) and not isinstance(got, bool):
+        return Fraction(got)
+    return _format_default(design, key, value)
 
 
 def design_array(design: Any, key: str, values: Any) -> list:
     """Nested lists of the numbers the design file wrote at ``key`` (same shape as ``values``).
 
     ``design.exact`` may hold the whole array under ``key`` or its entries under
-    ``key.i`` / ``key.i.j``; entries not found fall back to the float's decimal.
+    ``key.i`` / ``key.i.j``.
+
+    Raises
+    ------
+    ExactValueMissing
+        An entry is in neither place (the error names the entry's dotted key).
     """
     arr = np.asarray(values, dtype=float)
-    exact = getattr(design, "exact", None)
-    whole = exact.get(key) if isinstance(exact, Mapping) else None
+    exact = _exact_map(design)
+    if key in FORMAT_DEFAULTS and key not in exact:
+        return _format_default(design, key, arr)
+    whole = exact.get(key)
 
-    def pick(idx: tuple, x: float) -> Fraction:
+    def pick(idx: tuple) -> Fraction:
         node = whole
         for i in idx:
             if isinstance(node, list | tuple) and i < len(node):
@@ -81,82 +112,12 @@ def design_array(design: Any, key: str, values: Any) -> list:
             else:
                 node = None
                 break
-        if isinstance(node, Fraction | int):
+        if isinstance(node, Fraction | int) and not isinstance(node, bool):
             return Fraction(node)
-        dotted = ".".join([key, *map(str, idx)])
-        return design_number(design, dotted, x)
+        return design_number(design, ".".join([key, *map(str, idx)]))
 
     if arr.ndim == 0:
-        return pick((), float(arr))
+        return pick(())
     if arr.ndim == 1:
-        return [pick((i,), float(x)) for i, x in enumerate(arr)]
-    return [[pick((i, j), float(x)) for j, x in enumerate(row)] for i, row in enumerate(arr)]
-
-
-def dyadic(x: float, bits: int = 52) -> Fraction:
-    """``x`` rounded to ``bits`` significant bits, as an exact rational (0 stays 0)."""
-    if x == 0 or not math.isfinite(x):
-        return Fraction(0) if x == 0 else q(x)
-    m, e = math.frexp(float(x))
-    scale = 2 ** bits
-    return Fraction(round(m * scale)) * Fraction(2) ** (e - bits)
-
-
-def round_bits(x: Fraction, bits: int) -> Fraction:
-    """``x`` rounded to ``bits`` significant bits (nearest), exactly, as a dyadic rational."""
-    x = Fraction(x)
-    if x == 0:
-        return x
-    e = abs(x.numerator).bit_length() - abs(x.denominator).bit_length()
-    scale = Fraction(2) ** (bits - e)
-    return Fraction(round(x * scale)) / scale
-
-
-def _round(x: Fraction, digits: int, ceil: bool) -> Fraction:
-    if x == 0:
-        return Fraction(0)
-    mag = math.floor(math.log10(abs(float(x)))) if abs(float(x)) > 0 else -300
-    unit = Fraction(10) ** (mag - digits + 1)
-    k = x / unit
-    n = math.ceil(k) if ceil else math.floor(k)
-    return n * unit
-
-
-def up(x: Fraction, digits: int = 12) -> Fraction:
-    """Smallest ``digits``-significant-decimal rational ``>= x``.
-
-    Examples
-    --------
-    >>> up(Fraction(1, 3), 3), down(Fraction(1, 3), 3)
-    (Fraction(167, 500), Fraction(333, 1000))
-    """
-    return _round(Fraction(x), digits, ceil=True)
-
-
-def down(x: Fraction, digits: int = 12) -> Fraction:
-    """Largest ``digits``-significant-decimal rational ``<= x``."""
-    return _round(Fraction(x), digits, ceil=False)
-
-
-def qs(x: Fraction | int) -> str:
-    """A rational as the certificate writes it: ``"-7399/1000"``, ``"3"``.
-
-    Examples
-    --------
-    >>> qs(Fraction(-7399, 1000)), parse_q("-7399/1000") == Fraction(-7399, 1000)
-    ('-7399/1000', True)
-    """
-    x = Fraction(x)
-    return str(x.numerator) if x.denominator == 1 else f"{x.numerator}/{x.denominator}"
-
-
-def parse_q(s: str) -> Fraction:
-    """Inverse of :func:`qs` (strict: integers or ``p/q``, no decimals or exponents)."""
-    if not isinstance(s, str):
-        raise TypeError(f"expected a rational string such as \"-7399/1000\", got {s!r}")
-    num, slash, den = s.partition("/")
-    digits = num[1:] if num.startswith("-") else num
-    if not (digits.isascii() and digits.isdigit()) or (
-            slash and not (den.isascii() and den.isdigit() and int(den) > 0)):
-        raise ValueError(f"expected a rational string such as \"-7399/1000\", got {s!r}")
-    return Fraction(int(num), int(den)) if slash else Fraction(int(num))
+        return [pick((i,)) for i in range(arr.shape[0])]
+    return [[pick((i, j)) for j in range(arr.shape[1])] for i in range(arr.shape[0])]

@@ -15,12 +15,13 @@ from fractions import Fraction
 from typing import Any
 
 import sympy
-from flint import arb, fmpq
+from flint import arb
 from flint import ctx as flint_ctx
 
-from mrverify.certify.exact import parse_q, qs, up
 from mrverify.certify.model import exact_expr
 from mrverify.certify.record import claim
+from mrverify.errors import ClaimStatus
+from mrverify.exact import arb_hull, arb_to_fraction, parse_q, qs, shortest_decimal, to_arb, up
 
 __all__ = ["claim_assumption_1", "enclose"]
 
@@ -38,18 +39,14 @@ class _Unsupported(ValueError):
     pass
 
 
-def _q(r: sympy.Rational) -> arb:
-    return arb(fmpq(int(r.p), int(r.q)))
-
-
 def enclose(e: sympy.Expr, env: dict) -> arb:
     """Natural interval extension of ``e`` in arb; ``env`` maps symbols to arb balls."""
     if e.is_Symbol:
         return env[e]
     if e.is_Rational:
-        return _q(e)
+        return to_arb(e)
     if e.is_Float:
-        return _q(sympy.Rational(repr(float(e))))
+        return to_arb(shortest_decimal(e))
     if e is sympy.pi:
         return arb.pi()
     if e is sympy.E:
@@ -73,7 +70,7 @@ def enclose(e: sympy.Expr, env: dict) -> arb:
                 return base ** k
             return arb(1) / (base ** (-k))
         if ex.is_Rational and base > 0:
-            return (base.log() * _q(ex)).exp()
+            return (base.log() * to_arb(ex)).exp()
         if ex == sympy.Rational(1, 2) and base >= 0:
             return base.sqrt()
         raise _Unsupported(f"power {e}")
@@ -93,19 +90,13 @@ def _finite(x: arb) -> bool:
 
 def _interval_bounds(xs: list) -> tuple[Fraction, Fraction]:
     """Rational [lo, hi] containing every arb ball in ``xs`` (outward, 12 digits)."""
-    lo = min(_frac(x.mid()) - _frac(x.rad()) for x in xs)
-    hi = max(_frac(x.mid()) + _frac(x.rad()) for x in xs)
+    lo = min(arb_to_fraction(x.mid()) - arb_to_fraction(x.rad()) for x in xs)
+    hi = max(arb_to_fraction(x.mid()) + arb_to_fraction(x.rad()) for x in xs)
     # a margin of 1e-6 (relative) so that another correct enclosure (other precision,
     # another evaluation order) still lies inside the stated interval
     lo -= MARGIN * (1 + abs(lo))
     hi += MARGIN * (1 + abs(hi))
     return -up(-lo, 8), up(hi, 8)
-
-
-def _frac(a: Any) -> Fraction:
-    """The exact value of an exact arb (a midpoint or a radius)."""
-    m, e = arb(a).mid().man_exp()
-    return Fraction(int(m)) * Fraction(2) ** int(e)
 
 
 def _grid(lo: list, hi: list, s: int):
@@ -115,10 +106,6 @@ def _grid(lo: list, hi: list, s: int):
                 lo[i] + (hi[i] - lo[i]) * Fraction(idx[i] + 1, s)) for i in range(n)]
 
 
-def _ball(a: Fraction, b: Fraction) -> arb:
-    return arb(fmpq(a.numerator, a.denominator)).union(arb(fmpq(b.numerator, b.denominator)))
-
-
 def _enclose_all(exprs: list, syms: list, lo: list, hi: list) -> tuple[int, list] | None:
     """Grid size and per-expression list of cell enclosures (None: not finite up to MAX_SPLITS)."""
     s = 1
@@ -126,7 +113,7 @@ def _enclose_all(exprs: list, syms: list, lo: list, hi: list) -> tuple[int, list
         cells = []
         ok = True
         for cell in _grid(lo, hi, s):
-            env = {sym: _ball(a, b) for sym, (a, b) in zip(syms, cell, strict=True)}
+            env = {sym: arb_hull(a, b) for sym, (a, b) in zip(syms, cell, strict=True)}
             vals = [enclose(e, env) for e in exprs]
             if not all(_finite(v) for v in vals):
                 ok = False
@@ -158,13 +145,13 @@ def claim_assumption_1(ctx: Any) -> dict:
     try:
         got = _enclose_all(Jf + Jg, xs, lo, hi)
     except _Unsupported as exc:
-        return claim("assumption_1", status="inconclusive", method="interval evaluation", **kw,
+        return claim("assumption_1", status=ClaimStatus.INCONCLUSIVE, method="interval evaluation", **kw,
                      remaining=f"the Jacobians contain an expression the interval evaluator "
                                f"does not support ({exc})")
     finally:
         flint_ctx.prec = old
     if got is None:
-        return claim("assumption_1", status="inconclusive", method="interval evaluation", **kw,
+        return claim("assumption_1", status=ClaimStatus.INCONCLUSIVE, method="interval evaluation", **kw,
                      remaining=f"the Jacobian enclosures are not finite on a {MAX_SPLITS}^n grid "
                                "of the domain (a singularity, or too coarse a grid)")
     s, encl = got
@@ -184,7 +171,7 @@ def claim_assumption_1(ctx: Any) -> dict:
 
     def where(k: int) -> str:
         """The cell where the enclosure of expression k reaches its largest magnitude."""
-        mags = [max(abs(_frac(x.mid()) - _frac(x.rad())), abs(_frac(x.mid()) + _frac(x.rad())))
+        mags = [max(abs(arb_to_fraction(x.mid()) - arb_to_fraction(x.rad())), abs(arb_to_fraction(x.mid()) + arb_to_fraction(x.rad())))
                 for x in encl[k]]
         c = cells[max(range(len(mags)), key=lambda t: mags[t])]
         return "[" + ", ".join(f"{d.states[i]} in [{float(a):.4g}, {float(b):.4g}]"
@@ -201,7 +188,7 @@ def claim_assumption_1(ctx: Any) -> dict:
           "jacobian_f": [[[qs(a), qs(b)] for a, b in row] for row in jf],
           "jacobian_g": [[[[qs(a), qs(b)] for a, b in row] for row in M] for M in jg],
           "lipschitz_f": qs(Lf), "lipschitz_g": [qs(L) for L, _ in Lg], "attained": attained}
-    return claim("assumption_1", status="proved", evidence=ev, **kw,
+    return claim("assumption_1", status=ClaimStatus.PROVED, evidence=ev, **kw,
                  method="structural (the design format's reset is Δ(x) = T x + p); natural "
                         "interval extension of the sympy Jacobians in arb over a grid of the "
                         "domain")

@@ -13,19 +13,29 @@ ball arithmetic.
 
 from __future__ import annotations
 
-import ast
 import logging
-import re
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 import sympy
-from flint import arb, arb_mat, ctx, fmpq
+from flint import arb_mat, ctx
 
-from mrverify.certify.exact import design_array, design_number, qmat, round_bits
-from mrverify.certify.rational import Ball, mat_abs, mat_add, mat_mul
+from mrverify.certify.exact import design_array, design_number
+from mrverify.exact import (
+    Ball,
+    arb_to_fraction,
+    from_sympy,
+    mat_abs,
+    mat_add,
+    mat_mul,
+    round_bits,
+    shortest_decimal,
+    to_arb,
+    to_fractions,
+    to_sympy,
+)
 
 __all__ = ["ExactModel", "exact_expr", "exact_model"]
 
@@ -41,10 +51,11 @@ def exact_expr(e: Any) -> sympy.Expr:
     e = sympy.sympify(e)
     if not e.atoms(sympy.Float):
         return e
-    return e.xreplace({fl: sympy.Rational(repr(float(fl))) for fl in e.atoms(sympy.Float)})
+    return e.xreplace({fl: to_sympy(shortest_decimal(fl)) for fl in e.atoms(sympy.Float)})
 
 
-def _to_fraction(v: Any) -> Fraction:
+def _jacobian_entry(v: Any) -> Fraction:
+    """A Jacobian entry at the linearisation point, which must simplify to a rational."""
     r = sympy.simplify(v)
     if not r.is_Rational:
         from mrverify.errors import UnsupportedDesign
@@ -52,7 +63,7 @@ def _to_fraction(v: Any) -> Fraction:
         raise UnsupportedDesign("planning_model.linearize_at",
                                 f"the certificate needs rational Jacobians at the linearisation "
                                 f"point (give planning_model.A and B); got the entry {v}")
-    return Fraction(int(r.p), int(r.q))
+    return from_sympy(r)
 
 
 @dataclass(frozen=True)
@@ -82,33 +93,24 @@ class ExactModel:
         return len(self.B[0])
 
 
-def _lin_point(design: Any) -> tuple[list, list]:
-    src = design.planning_model_source
-    m = re.fullmatch(r"linearised at x = (\[.*\]), u = (\[.*\])", src)
-    if m is None:
-        raise ValueError(f"cannot read the linearisation point from {src!r}")
-    x0 = design_array(design, "planning_model.linearize_at.x", ast.literal_eval(m.group(1)))
-    u0 = design_array(design, "planning_model.linearize_at.u", ast.literal_eval(m.group(2)))
-    return x0, u0
-
-
 def planning_AB(design: Any) -> tuple[list, list, str]:
-    """Exact A, B: the design's matrices, or the exact Jacobians at the linearisation point."""
-    if not design.planning_model_source.startswith("linearised"):
+    """Exact A, B: the design's matrices, or the exact Jacobians at the linearisation point
+    (:attr:`mrverify.design.schema.Design.linearize_at`, exact as the file wrote it)."""
+    at = design.linearize_at
+    if at is None:
         return (design_array(design, "planning_model.A", design.A),
                 design_array(design, "planning_model.B", design.B), "given in the design file")
     from mrverify.design.symbolic import make_symbols
 
     xs = make_symbols(design.states)
     us = sympy.symbols([f"_u{j}" for j in range(design.d)])
-    x0, u0 = _lin_point(design)
     F = exact_expr(design.f) + exact_expr(design.g) * sympy.Matrix(us)
-    sub = {**{s: sympy.Rational(v.numerator, v.denominator) for s, v in zip(xs, x0, strict=True)},
-           **{s: sympy.Rational(v.numerator, v.denominator) for s, v in zip(us, u0, strict=True)}}
+    sub = {**{s: to_sympy(v) for s, v in zip(xs, at.x, strict=True)},
+           **{s: to_sympy(v) for s, v in zip(us, at.u, strict=True)}}
     A = F.jacobian(list(xs)).subs(sub)
     B = F.jacobian(list(us)).subs(sub)
-    A = [[_to_fraction(A[i, j]) for j in range(design.n)] for i in range(design.n)]
-    B = [[_to_fraction(B[i, j]) for j in range(design.d)] for i in range(design.n)]
+    A = [[_jacobian_entry(A[i, j]) for j in range(design.n)] for i in range(design.n)]
+    B = [[_jacobian_entry(B[i, j]) for j in range(design.d)] for i in range(design.n)]
     return A, B, "exact Jacobians of f + g u at the design's linearisation point"
 
 
@@ -122,11 +124,7 @@ def _gain(design: Any, A_bar_float: np.ndarray, B_bar_float: np.ndarray) -> tupl
     from mrverify.tube.discretise import lqr_gain
 
     K = lqr_gain(A_bar_float, B_bar_float, g.lqr_Q, g.lqr_R, states=list(g.lqr_states))
-    return qmat(K), "discrete LQR computed in floating point, used exactly as these binary numbers"
-
-
-def _arb(x: Fraction) -> arb:
-    return arb(fmpq(x.numerator, x.denominator))
+    return to_fractions(K), "discrete LQR computed in floating point, used exactly as these binary numbers"
 
 
 def _widen(M: arb_mat, rows: range, cols: range) -> tuple[list, list, Fraction]:
@@ -136,9 +134,7 @@ def _widen(M: arb_mat, rows: range, cols: range) -> tuple[list, list, Fraction]:
         crow, rrow = [], []
         for j in cols:
             e = M[i, j]
-            mid, rad = e.mid().man_exp(), e.rad().man_exp()
-            c = Fraction(int(mid[0])) * Fraction(2) ** int(mid[1])
-            r = Fraction(int(rad[0])) * Fraction(2) ** int(rad[1])
+            c, r = arb_to_fraction(e.mid()), arb_to_fraction(e.rad())
             worst = max(worst, r)
             if r == 0:
                 crow.append(c)
@@ -165,9 +161,9 @@ def exact_model(design: Any) -> ExactModel:
         M = arb_mat(n + d, n + d)
         for i in range(n):
             for j in range(n):
-                M[i, j] = _arb(A[i][j] * T)
+                M[i, j] = to_arb(A[i][j] * T)
             for j in range(d):
-                M[i, n + j] = _arb(B[i][j] * T)
+                M[i, n + j] = to_arb(B[i][j] * T)
         E = M.exp()
         Ac, Ar, w1 = _widen(E, range(n), range(n))
         Bc, Br, w2 = _widen(E, range(n), range(n, n + d))

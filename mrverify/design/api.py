@@ -6,6 +6,14 @@ then loaded by :func:`mrverify.design.load.load_design_bytes`: there is one copy
 validation, so the same bad input gives the same message, and ``design.to_toml()``
 writes a file that loads back to an equal design (:func:`designs_equal`).
 
+Exact values are recorded where a number enters, by one rule: each number given here
+becomes the decimal text of the design file (an int or a finite-decimal Fraction or
+Decimal as its own digits, a float as its ``repr``, the shortest decimal that reads back
+to it), and the loader records that decimal exactly in ``Design.exact`` (and the
+linearisation point in ``Design.linearize_at``), as it does for a file. So the
+generator's exact accessors (:mod:`mrverify.certify.exact`) never need to guess a
+decimal from a float.
+
 Accepted values, besides what a file may hold:
 
 - expressions as strings or sympy expressions (``sympy.Matrix`` for f and g);

@@ -5,6 +5,9 @@ definite, an S_e_outer that does not contain S_e) exactly, in
 :class:`fractions.Fraction`, on the decimal values the user wrote
 (:attr:`mrverify.design.Design.exact`), with no float tolerance.
 
+This is the design reader's own minimal copy of exact algebra; why it is not
+:mod:`mrverify.exact` (the generator's one home of it) is said there.
+
 Examples
 --------
 >>> from fractions import Fraction as F
@@ -19,9 +22,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from fractions import Fraction
 
-__all__ = ["inverse_pd", "is_psd", "is_symmetric", "dot", "quad"]
+import sympy
+
+__all__ = ["inverse_pd", "is_psd", "is_symmetric", "dot", "quad", "to_sympy"]
 
 Matrix = Sequence[Sequence[Fraction]]
+
+
+def to_sympy(value: object) -> sympy.Rational:
+    """A rational (a Fraction, an int, a decimal string) as a sympy Rational, exactly."""
+    q = Fraction(value) if not isinstance(value, Fraction) else value
+    return sympy.Rational(q.numerator, q.denominator)
 
 
 def dot(a: Sequence[Fraction], b: Sequence[Fraction]) -> Fraction:
@@ -45,11 +56,6 @@ def inverse_pd(M: Matrix) -> tuple[tuple[Fraction, ...], ...] | None:
 
     Gauss-Jordan without pivoting: for a symmetric matrix, every pivot
     positive is equivalent to positive definiteness.
-
-    This is a deliberate second copy of the soundness core's
-    ``mrverify.sets.core.rational.exact_inverse``: the design floor is shared
-    with the independent checker, which must load a design without importing
-    the generator's set library (``tests/check/test_runtime_independence.py``).
     """
     n = len(M)
     W = [[Fraction(x) for x in M[i]] + [Fraction(int(i == j)) for j in range(n)] for i in range(n)]

@@ -24,7 +24,14 @@ from mrverify.design.limits import LIMITS
 from mrverify.design.load_sets import read_error_sets, read_set
 from mrverify.design.load_weights import weight
 from mrverify.design.reader import Table, exact_of, exact_values, parse_toml
-from mrverify.design.schema import Design, GainSpec, LowLevelSpec, ModelParameters, frozen_array
+from mrverify.design.schema import (
+    Design,
+    GainSpec,
+    LinearizationPoint,
+    LowLevelSpec,
+    ModelParameters,
+    frozen_array,
+)
 from mrverify.design.smooth import nonfinite_on_box, singularity_at
 from mrverify.design.symbolic import ExpressionError, affine_form, linearize, make_symbols, parse
 from mrverify.design.toml_text import dumps
@@ -177,17 +184,19 @@ def _planning_model(top: Table, f, g, x_syms, n: int, d: int):
         if not np.all(np.abs(residual) <= 1e-9):
             raise lin.error("x", f"is not an equilibrium: f(x) + g(x) u = {residual.tolist()}")
         source = f"linearised at x = {x0.tolist()}, u = {u0.tolist()}"
+        at = LinearizationPoint(tuple(Fraction(v) for v in x0_exact), tuple(Fraction(v) for v in u0_exact))
     else:
         A = pm.matrix("A", (n, n))
         B = pm.matrix("B", (n, d))
         source = "given"
+        at = None
     pm.finish()
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))
             and np.abs(A).max(initial=0) <= float(LIMITS["magnitude"])
             and np.abs(B).max(initial=0) <= float(LIMITS["magnitude"])):
         raise pm.error("linearize_at", f"the planning model has entries beyond |x| <= "
                                        f"{float(LIMITS['magnitude']):.0e}")
-    return A, B, source
+    return A, B, source, at
 
 
 def _timing(top: Table, A: np.ndarray):
@@ -289,7 +298,7 @@ def _build(top: Table, file: str, sha: str, exact) -> Design:
     description = top.string("description", "")
     states, inputs, x_syms, f, g, params = _system(top)
     n, d = len(states), len(inputs)
-    A, B, source = _planning_model(top, f, g, x_syms, n, d)
+    A, B, source, linearize_at = _planning_model(top, f, g, x_syms, n, d)
     T, dt = _timing(top, A)
 
     reset = top.table("reset", optional=True)
@@ -364,6 +373,6 @@ def _build(top: Table, file: str, sha: str, exact) -> Design:
         horizon=N, Q=Q, R=R, Q_F=Q_F, goal=goal, gain=gain, cost_convention=cost_convention, low_level=low,
         initial_state=x_init, duration=duration,
         domain_lower=frozen_array(lo), domain_upper=frozen_array(hi),
-        h_x_affine=h_x_affine,
+        h_x_affine=h_x_affine, linearize_at=linearize_at,
         exact=exact, parameters=params,
     )

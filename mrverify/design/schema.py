@@ -159,10 +159,18 @@ class ModelParameters:
 
 
 @dataclass(frozen=True)
+class LinearizationPoint:
+    """``planning_model.linearize_at`` as the file wrote it, exactly (``u`` zero when not written)."""
+
+    x: tuple[Fraction, ...]
+    u: tuple[Fraction, ...]
+
+
+@dataclass(frozen=True)
 class Design:
     """A validated design (see ``examples/segway/example1.toml``).
 
-    Numbers are floats for numeric work. Two fields keep exact values:
+    Numbers are floats for numeric work. Three fields keep exact values:
 
     ``exact``
         The design file's numbers as they were written, exactly: a read-only
@@ -173,6 +181,9 @@ class Design:
         ``exact["sets.V.lower"] == (Fraction(-20),)``. Infinite bounds stay
         ``float("inf")``; strings (expressions) are not in it. Empty for a
         design built in code. Excluded from equality, like ``extra``.
+    ``linearize_at``
+        The linearisation point of the planning model (:class:`LinearizationPoint`,
+        exact), or None when the file gives ``planning_model.A`` and ``B``.
     ``h_x_affine``
         ``(c, c0)`` with ``h_x(x) = c'x + c0`` exactly (Fractions), when
         ``h_x`` is affine; None when there is no ``h_x`` or it is nonlinear
@@ -221,6 +232,7 @@ class Design:
     domain_lower: np.ndarray
     domain_upper: np.ndarray
     h_x_affine: tuple[tuple[Fraction, ...], Fraction] | None = field(default=None, compare=False)
+    linearize_at: LinearizationPoint | None = None
     exact: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}), compare=False)
     extra: dict = field(default_factory=dict, compare=False)
     parameters: ModelParameters | None = field(default=None, compare=False)

@@ -15,6 +15,7 @@ from fractions import Fraction
 import numpy as np
 import sympy
 
+from mrverify.design.exact import to_sympy
 from mrverify.design.expr import ExpressionError, parse_expression
 
 
@@ -36,11 +37,6 @@ def parse(text: object, symbols: Sequence[sympy.Symbol]) -> sympy.Expr:
     2*sin(x) + 1/2
     """
     return parse_expression(text, symbols)
-
-
-def _rational(value: object) -> sympy.Rational:
-    q = Fraction(value) if not isinstance(value, Fraction) else value
-    return sympy.Rational(q.numerator, q.denominator)
 
 
 def affine_form(expr: sympy.Expr, symbols: Sequence[sympy.Symbol]
@@ -114,8 +110,8 @@ def linearize_exact(f: sympy.Matrix, g: sympy.Matrix, x_syms: Sequence[sympy.Sym
     decimals) or floats (their exact binary values).
     """
     x_syms = list(x_syms)
-    subs = dict(zip(x_syms, [_rational(v) for v in x0], strict=True))
-    u_col = sympy.Matrix([_rational(v) for v in u0])
+    subs = dict(zip(x_syms, [to_sympy(v) for v in x0], strict=True))
+    u_col = sympy.Matrix([to_sympy(v) for v in u0])
     rhs = f + g * u_col
     return rhs.jacobian(x_syms).subs(subs), g.subs(subs), rhs.subs(subs)
 

@@ -25,8 +25,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mrverify.exact import FracMatrix, dot, solve_exact, to_fractions
+from mrverify.exact import inverse_pd as exact_inverse
+from mrverify.exact import is_pd as is_pd_exact
+
 from ._validate import SetError, as_matrix, as_vector
-from .core.rational import FracMatrix, dot, exact_inverse, is_pd_exact, solve_exact, to_fractions
 
 if TYPE_CHECKING:
     from .polytope import Polytope
@@ -42,7 +45,7 @@ __all__ = [
     "image_in_ellipsoid_exact",
     "point_in_hull_exact",
 ]
-# exact_inverse and is_pd_exact are defined in the soundness core (:mod:`.core.rational`)
+# exact_inverse and is_pd_exact are mrverify.exact's inverse_pd and is_pd (the one home of exact algebra)
 
 _fr = to_fractions
 _dot = dot

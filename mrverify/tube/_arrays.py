@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 
 from mrverify.errors import SetError
+from mrverify.exact import to_fractions
 from mrverify.sets import Polytope, _validate
-from mrverify.sets.core import float_up, gamma, to_fractions
+from mrverify.sets.core import float_up, gamma
 
 logger = logging.getLogger(__name__)
 

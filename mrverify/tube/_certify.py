@@ -22,8 +22,9 @@ import numpy as np
 from scipy.optimize import linprog, nnls
 
 from mrverify.errors import SetError
+from mrverify.exact import solve_exact, to_fractions
 from mrverify.sets import Ellipsoid, Polytope
-from mrverify.sets.core import float_up, gamma, solve_exact, to_fractions
+from mrverify.sets.core import float_up, gamma
 from mrverify.sets.core.outcomes import LINPROG_OPTIMAL
 from mrverify.tube._arrays import inner_hrep
 

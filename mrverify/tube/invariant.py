@@ -47,8 +47,9 @@ import numpy as np
 from scipy.optimize import linprog
 
 from mrverify.errors import SetError, SetResult
+from mrverify.exact import to_fractions
 from mrverify.sets import Polytope
-from mrverify.sets.core import U, sub_down, to_fractions
+from mrverify.sets.core import U, sub_down
 from mrverify.sets.core.outcomes import LINPROG_INFEASIBLE, LINPROG_OPTIMAL, LINPROG_UNBOUNDED
 from mrverify.tube._arrays import as_square, inner_hrep, product_error
 from mrverify.tube._certify import HPolyCert, SupportOracle, nonneg_null

@@ -7,7 +7,7 @@ import pytest
 import sympy
 
 from mrverify.certify.assumption2.condition import derive_condition, rationalize
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
 from mrverify.design import load_design
 
 from .conftest import DESIGNS

@@ -9,8 +9,7 @@ import pytest
 
 from mrverify.certify.duals import QPoly, bound_with, box_radius, support_evidence
 from mrverify.certify.error_set import claim_S_e_outer
-from mrverify.certify.exact import down, dyadic, parse_q, qs, round_bits, up
-from mrverify.certify.rational import Ball
+from mrverify.exact import Ball, down, dyadic, parse_q, qs, round_bits, up
 
 Q = Fraction
 

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 
 from mrverify.certify import certify
-from mrverify.certify.exact import parse_q
 from mrverify.cli import main
 from mrverify.design import load_design
+from mrverify.exact import parse_q
 from mrverify.format import write_certificate
 
 ROOT = Path(__file__).resolve().parents[2]

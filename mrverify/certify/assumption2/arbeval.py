@@ -14,23 +14,15 @@ from collections.abc import Callable, Sequence
 from fractions import Fraction
 
 import sympy
-from flint import arb, fmpq
+from flint import arb
 
-__all__ = ["BoxValues", "Enclosure", "ball", "compile_arb", "point"]
+from mrverify.exact import arb_hull, to_arb
+
+__all__ = ["BoxValues", "Enclosure", "compile_arb"]
 
 _UNARY = {sympy.sin: "sin", sympy.cos: "cos", sympy.tan: "tan", sympy.exp: "exp",
           sympy.log: "log", sympy.atan: "atan", sympy.sinh: "sinh", sympy.cosh: "cosh",
           sympy.tanh: "tanh"}
-
-
-def point(q: Fraction) -> arb:
-    """The ball of one rational (exact when representable, else a tight enclosure)."""
-    return arb(fmpq(q.numerator, q.denominator))
-
-
-def ball(lo: Fraction, hi: Fraction) -> arb:
-    """A ball containing the interval ``[lo, hi]``."""
-    return point(lo).union(point(hi))
 
 
 class _Printer:
@@ -40,7 +32,7 @@ class _Printer:
 
     def const(self, q: sympy.Rational) -> str:
         key = f"_k{len(self.consts)}"
-        self.consts[key] = arb(fmpq(int(q.p), int(q.q)))
+        self.consts[key] = to_arb(q)
         return key
 
     def __call__(self, e: sympy.Expr) -> str:
@@ -79,7 +71,7 @@ def compile_arb(symbols: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr]) ->
     --------
     >>> x = sympy.Symbol("x")
     >>> f = compile_arb([x], [x**2 - sympy.Rational(1, 3)])
-    >>> (f(ball(Fraction(1), Fraction(2)))[0] > 0)
+    >>> (f(arb_hull(Fraction(1), Fraction(2)))[0] > 0)
     True
     """
     names = {s: f"_a{i}" for i, s in enumerate(symbols)}
@@ -129,17 +121,17 @@ class Enclosure:
 
     def at_point(self, z: Sequence[Fraction]) -> list:
         """Enclosures at a rational point."""
-        return self._f(*[point(q) for q in z])
+        return self._f(*[to_arb(q) for q in z])
 
     def gradient_at(self, z: Sequence[Fraction], k: int) -> list:
         """Enclosure of the gradient of expression ``k`` at a rational point."""
-        G = self._g(*[point(q) for q in z])
+        G = self._g(*[to_arb(q) for q in z])
         return G[k * self.n:(k + 1) * self.n]
 
     def over(self, lo: Sequence[Fraction], hi: Sequence[Fraction]) -> BoxValues:
         """Natural, centre and gradient enclosures over the box ``[lo, hi]``."""
-        X = [ball(a, b) for a, b in zip(lo, hi, strict=True)]
-        C = [point((a + b) / 2) for a, b in zip(lo, hi, strict=True)]
+        X = [arb_hull(a, b) for a, b in zip(lo, hi, strict=True)]
+        C = [to_arb((a + b) / 2) for a, b in zip(lo, hi, strict=True)]
         return BoxValues(X, C, self._f(*X), self._f(*C), self._g(*X), self.n)
 
 

@@ -25,10 +25,12 @@ from fractions import Fraction
 
 from flint import arb
 
-from mrverify.certify.assumption2.arbeval import Enclosure, point
+from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.condition import Condition
 from mrverify.certify.assumption2.witness import Witness, find_witness
 from mrverify.errors import UnsupportedDesign
+from mrverify.exact import bounded_denominator, qs, to_arb
+from mrverify.parallel import PerProcess
 
 __all__ = ["Budget", "SearchResult", "branch_and_bound", "layout"]
 
@@ -65,12 +67,9 @@ def layout(cond: Condition) -> list:
     return exprs
 
 
-def _q(x: Fraction) -> str:
-    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
-
 
 def _leaf(reason: str, lo, hi, **extra) -> dict:
-    return {"leaf": reason, "box": [[_q(a), _q(b)] for a, b in zip(lo, hi, strict=True)], **extra}
+    return {"leaf": reason, "box": [[qs(a), qs(b)] for a, b in zip(lo, hi, strict=True)], **extra}
 
 
 def _candidates(cond: Condition, fc: list[float], base: int) -> list[Fraction]:
@@ -94,15 +93,15 @@ def _candidates(cond: Condition, fc: list[float], base: int) -> list[Fraction]:
         elif H < float("inf"):
             out += [H - 1e-3 * (1 + abs(H)), H - 0.1 * (1 + abs(H))]
     zero_ok = (ulo is None or ulo <= 0) and (uhi is None or uhi >= 0)
-    qs = [Fraction(0)] if zero_ok else []
+    cands = [Fraction(0)] if zero_ok else []
     for u in out:
-        q = Fraction(u).limit_denominator(10**6)
+        q = bounded_denominator(u, 10**6)
         if ulo is not None:
             q = max(q, ulo)
         if uhi is not None:
             q = min(q, uhi)
-        qs.append(q)
-    return list(dict.fromkeys(qs))
+        cands.append(q)
+    return list(dict.fromkeys(cands))
 
 
 _COUNT_KEYS = ("outside_S_e", "outside_S_x", "sign", "u", "gain", "open", "split")
@@ -132,13 +131,13 @@ def _gain_leaf(cond: Condition, bv, fc: list[float], base: int) -> tuple[Fractio
     tries += [k for k in _GAINS if not tries or k > tries[0]][:3]
     a_j = bv.value(kj)
     for k in tries:
-        K = point(k)
-        if cond.u_lower[0] is not None and not (K * a_j >= point(cond.u_lower[0])):
+        K = to_arb(k)
+        if cond.u_lower[0] is not None and not (K * a_j >= to_arb(cond.u_lower[0])):
             continue
-        if cond.u_upper[0] is not None and not (K * a_j <= point(cond.u_upper[0])):
+        if cond.u_upper[0] is not None and not (K * a_j <= to_arb(cond.u_upper[0])):
             continue
         for mu in _mus(cond):
-            if all(bv.with_gain(base + 2 * r + 1, base + 2 * r, kj, K, point(mu)) >= 0 for r in range(m)):
+            if all(bv.with_gain(base + 2 * r + 1, base + 2 * r, kj, K, to_arb(mu)) >= 0 for r in range(m)):
                 return k, mu
     return None
 
@@ -194,14 +193,14 @@ def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, fronti
                 continue
         fc = [float(v.mid()) for v in bv.centre]
         u_ok = next(((u, mu) for mu in _mus(cond) for u in _candidates(cond, fc, base)
-                     if all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: point(u), 0: -point(mu)}) >= 0
+                     if all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: to_arb(u), 0: -to_arb(mu)}) >= 0
                             for k in range(m))), None)
         if u_ok is not None:
-            leave("u", lo, hi, u=[_q(u_ok[0])], **({"mu": _q(u_ok[1])} if u_ok[1] else {}))
+            leave("u", lo, hi, u=[qs(u_ok[0])], **({"mu": qs(u_ok[1])} if u_ok[1] else {}))
             continue
         gain = _gain_leaf(cond, bv, fc, base)
         if gain is not None:
-            leave("gain", lo, hi, gain=_q(gain[0]), **({"mu": _q(gain[1])} if gain[1] else {}))
+            leave("gain", lo, hi, gain=qs(gain[0]), **({"mu": qs(gain[1])} if gain[1] else {}))
             continue
         witness = find_witness(cond, enc, lo, hi, bv)
         if witness is not None:
@@ -217,32 +216,35 @@ def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, fronti
             score = [s + t for s, t in zip(score, bv.smear(k), strict=True)]
         i = max(splittable, key=lambda j: (score[j], hi[j] - lo[j]))
         mid = (lo[i] + hi[i]) / 2
-        nodes.append({"split": i, "at": _q(mid)})
+        nodes.append({"split": i, "at": qs(mid)})
         counts["split"] += 1
         stack.append((lo[:i] + (mid,) + lo[i + 1:], hi, depth + 1))
         stack.append((lo, hi[:i] + (mid,) + hi[i + 1:], depth + 1))
     return nodes, counts, witness, open_boxes, tasks
 
 
-_WORKER: dict = {}
+#: In each process that searches subtrees: ``(condition, its compiled enclosure, id of the
+#: condition)``, set by the pool's initializer (:func:`_init_worker`) or, on a Dask worker, by
+#: its first task.
+_SEARCH = PerProcess("the branch and bound's condition")
 
 
 def _init_worker(cond: Condition) -> None:
-    _WORKER["cond"] = cond
-    _WORKER["enc"] = Enclosure(cond.symbols, layout(cond))
+    _SEARCH.set((cond, Enclosure(cond.symbols, layout(cond)), id(cond)))
 
 
 def _run_task(args):
     lo, hi, budget = args
-    nodes, counts, witness, open_boxes, _ = _search(_WORKER["cond"], _WORKER["enc"], lo, hi, budget)
+    cond, enc, _ = _SEARCH.get()
+    nodes, counts, witness, open_boxes, _ = _search(cond, enc, lo, hi, budget)
     return nodes, counts, witness, open_boxes
 
 
 def _dask_task(cond: Condition, job):
     """One subtree on a Dask worker (the enclosure is compiled once per worker process)."""
-    if _WORKER.get("cond") is not cond and _WORKER.get("key") != id(cond):
+    held = _SEARCH.get() if _SEARCH.is_set() else None
+    if held is None or (held[0] is not cond and held[2] != id(cond)):
         _init_worker(cond)
-        _WORKER["key"] = id(cond)
     return _run_task(job)
 
 

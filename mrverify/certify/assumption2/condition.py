@@ -1,6 +1,6 @@
 """Assumption 2 as an exact condition, derived once from the design with sympy.
 
-The low level (:mod:`mrverify.control.lie`) works in ``z = (x, x_bar)``. With
+The low level (:mod:`mrverify.control.low_level.lie`) works in ``z = (x, x_bar)``. With
 ``e = x - x_bar`` (so ``x_bar = x - e``) the flow is
 
     e_dot = f(x) + g(x) (u + v) - A (x - e) - B v
@@ -35,19 +35,15 @@ from mrverify.certify.exact import design_array, design_number
 from mrverify.certify.model import planning_AB
 from mrverify.design.schema import Design
 from mrverify.errors import UnsupportedDesign
+from mrverify.exact import from_sympy, inverse_pd, shortest_decimal, to_sympy
 
-__all__ = ["Condition", "Row", "derive_condition", "exact", "rationalize"]
+__all__ = ["Condition", "Row", "derive_condition", "rationalize"]
 
 #: The side condition every claim restricted to the verification domain D takes on trust.
 STAYS_IN_DOMAIN = ("the closed loop keeps x in the verification domain D (the claim covers I within D "
                    "only; D is not implied by S_x and its rows are not CBF rows of the QP)")
 
 log = logging.getLogger(__name__)
-
-
-def exact(value: float) -> Fraction:
-    """The rational of a float's shortest decimal text (``0.1 -> 1/10``)."""
-    return Fraction(repr(float(value)))
 
 
 def rationalize(expr: sympy.Expr) -> sympy.Expr:
@@ -60,11 +56,7 @@ def rationalize(expr: sympy.Expr) -> sympy.Expr:
     """
     expr = sympy.sympify(expr)
     floats = expr.atoms(sympy.Float)
-    return expr.xreplace({fl: sympy.Rational(str(exact(float(fl)))) for fl in floats})
-
-
-def _q(q: Fraction) -> sympy.Rational:
-    return sympy.Rational(q.numerator, q.denominator)
+    return expr.xreplace({fl: to_sympy(shortest_decimal(fl)) for fl in floats})
 
 
 @dataclass(frozen=True)
@@ -148,20 +140,22 @@ def _planning_model(design: Design) -> tuple[sympy.Matrix, sympy.Matrix]:
     """Exact A and B, as the certificate's ``data`` states them: the numbers the design file
     wrote, or the exact Jacobians at ``planning_model.linearize_at`` (never a float's decimal)."""
     A, B, _ = planning_AB(design)
-    return (sympy.Matrix([[sympy.Rational(c.numerator, c.denominator) for c in r] for r in A]),
-            sympy.Matrix([[sympy.Rational(c.numerator, c.denominator) for c in r] for r in B]))
+    return (sympy.Matrix([[to_sympy(c) for c in r] for r in A]),
+            sympy.Matrix([[to_sympy(c) for c in r] for r in B]))
 
 
 def _error_box(h_e: sympy.Expr, e: tuple[sympy.Symbol, ...]) -> tuple[list[Fraction], list[Fraction]]:
     """Rational bounding box of the ellipsoid ``1 - e' Q_e e >= 0`` (outward rounded)."""
     Q = -sympy.hessian(h_e, e) / 2
     quad = (sympy.Matrix(e).T * Q * sympy.Matrix(e))[0, 0]
-    if sympy.expand(h_e - (1 - quad)) != 0 or not Q.is_positive_definite:
+    Qi = None
+    if sympy.expand(h_e - (1 - quad)) == 0 and all(q.is_Rational for q in Q):
+        Qi = inverse_pd([[from_sympy(Q[i, j]) for j in range(Q.cols)] for i in range(Q.rows)])
+    if Qi is None:
         raise UnsupportedDesign("sets.S_e", "an ellipsoid 1 - e' Q_e e with Q_e positive definite")
-    Qi = Q.inv()
     lo, hi = [], []
     for i in range(len(e)):
-        r2 = Fraction(str(Qi[i, i]))      # half-width^2, exact
+        r2 = Qi[i][i]      # half-width^2, exact
         # r = (isqrt(ceil(r2 * 10^12)) + 1) / 10^6 >= sqrt(r2): outward, six decimals
         r = Fraction(math.isqrt(math.ceil(r2 * 10**12)) + 1, 10**6)
         assert r * r >= r2
@@ -203,9 +197,9 @@ def derive_condition(design: Design) -> Condition:
         h_x = sympy.expand(rationalize(design.h_x).xreplace(state_syms))
         grad_x = sympy.Matrix([[sympy.diff(h_x, s) for s in x]])
         rows.append(Row("h_x", tuple(sympy.expand((grad_x * g)[0, j]) for j in range(d)),
-                        sympy.expand((grad_x * (f + g * Vv))[0, 0] + _q(design_number(design, "low_level.alpha_x", ll.alpha_x)) * h_x)))
+                        sympy.expand((grad_x * (f + g * Vv))[0, 0] + to_sympy(design_number(design, "low_level.alpha_x", ll.alpha_x)) * h_x)))
     rows.append(Row("h_e", tuple(sympy.expand((grad_e * g)[0, j]) for j in range(d)),
-                    sympy.expand((grad_e * drift_e)[0, 0] + _q(alpha_e) * h_e)))
+                    sympy.expand((grad_e * drift_e)[0, 0] + to_sympy(alpha_e) * h_e)))
     used = set().union(*(r.psi.free_symbols | set().union(*(a.free_symbols for a in r.a)) for r in rows),
                        h_e.free_symbols, h_x.free_symbols if h_x is not None else set())
     elo, ehi = _error_box(h_e, e)

@@ -32,6 +32,7 @@ from fractions import Fraction
 import sympy
 
 from mrverify.certify.assumption2.condition import Condition
+from mrverify.exact import from_sympy, inverse_pd, is_pd, qs, to_sympy
 
 __all__ = ["DomainFact", "decide_domain", "flows_use_dropped_x", "NOT_NEEDED", "IMPLIED", "TRUSTED"]
 
@@ -56,39 +57,10 @@ class DomainFact:
     def evidence(self) -> dict:
         out = {"holds": self.holds, "needed": list(self.needed), "reason": self.reason}
         if self.holds == IMPLIED:
-            out.update(r=_q(self.r), center=[_q(c) for c in self.center],
-                       half_width_sq=[_q(w) for w in self.half_width_sq])
+            out.update(r=qs(self.r), center=[qs(c) for c in self.center],
+                       half_width_sq=[qs(w) for w in self.half_width_sq])
         return out
 
-
-def _q(x: Fraction) -> str:
-    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
-
-
-def _fr(value) -> Fraction:
-    value = sympy.Rational(value)
-    return Fraction(int(value.p), int(value.q))
-
-
-def positive_definite(P: list[list[Fraction]]) -> bool:
-    """Exact LDL' (no pivoting): every pivot > 0 iff the symmetric P is positive definite.
-
-    Examples
-    --------
-    >>> F = Fraction
-    >>> positive_definite([[F(2), F(1)], [F(1), F(1)]]), positive_definite([[F(1), F(2)], [F(2), F(1)]])
-    (True, False)
-    """
-    n = len(P)
-    M = [row[:] for row in P]
-    for k in range(n):
-        if M[k][k] <= 0:
-            return False
-        for i in range(k + 1, n):
-            f = M[i][k] / M[k][k]
-            for j in range(k, n):
-                M[i][j] -= f * M[k][j]
-    return True
 
 
 def flows_use_dropped_x(cond: Condition) -> list[str]:
@@ -127,12 +99,13 @@ def decide_domain(cond: Condition) -> DomainFact:
         return DomainFact(TRUSTED, needed, "h_x does not involve " + ", ".join(missing)
                           + ", so S_x does not bound it")
     P = sympy.Matrix(len(syms), len(syms), lambda i, j: -sympy.diff(cond.h_x, syms[i], syms[j]) / 2)
-    if not positive_definite([[_fr(P[i, j]) for j in range(P.cols)] for i in range(P.rows)]):
+    P_exact = [[from_sympy(P[i, j]) for j in range(P.cols)] for i in range(P.rows)]
+    if not is_pd(P_exact):
         return DomainFact(TRUSTED, needed, "h_x is not a concave quadratic (-hessian/2 is not positive "
                                            "definite): the inclusion of S_x in D is not decided")
     at0 = dict.fromkeys(syms, 0)
     b = sympy.Matrix([sympy.diff(cond.h_x, s).xreplace(at0) for s in syms])
-    Pi = P.inv()
+    Pi = sympy.Matrix([[to_sympy(v) for v in row] for row in inverse_pd(P_exact)])
     c = Pi * b / 2
     r = cond.h_x.xreplace(at0) + (b.T * Pi * b)[0, 0] / 4
     y = sympy.Matrix(syms) - c
@@ -144,7 +117,7 @@ def decide_domain(cond: Condition) -> DomainFact:
     centre, wsq, outside = [], [], []
     for n in needed:
         i = names.index(n)
-        ci, w2 = _fr(c[i]), _fr(r * Pi[i, i])
+        ci, w2 = from_sympy(c[i]), from_sympy(r * Pi[i, i])
         lo, hi = box[n]
         if not (ci >= lo and (ci - lo) ** 2 >= w2 and hi >= ci and (hi - ci) ** 2 >= w2):
             outside.append(n)
@@ -154,4 +127,4 @@ def decide_domain(cond: Condition) -> DomainFact:
         return DomainFact(TRUSTED, needed, "S_x reaches beyond D on " + ", ".join(outside))
     return DomainFact(IMPLIED, needed, "h_x = r - (x - c)' P (x - c) with P positive definite; the ellipsoid "
                                        "S_x lies in D on " + ", ".join(needed),
-                      r=_fr(r), center=tuple(centre), half_width_sq=tuple(wsq))
+                      r=from_sympy(r), center=tuple(centre), half_width_sq=tuple(wsq))

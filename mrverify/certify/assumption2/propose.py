@@ -29,6 +29,7 @@ from mrverify.certify.assumption2.witness import (
     certify_segment,
     rational_point,
 )
+from mrverify.exact import to_sympy
 
 __all__ = ["Proposal", "propose_witness"]
 
@@ -101,7 +102,7 @@ def propose_witness(cond: Condition, enc: Enclosure, *, starts: int = 12, seed: 
             cases = []
             for end, sign in ((cond.u_upper[0], 1.0), (cond.u_lower[0], -1.0)):
                 if end is not None:
-                    cases.append((_lamb(cond, row.psi + sympy.Rational(end.numerator, end.denominator) * row.a[0]),
+                    cases.append((_lamb(cond, row.psi + to_sympy(end) * row.a[0]),
                                   [{"type": "ineq", "fun": (lambda z, s=sign, fa=a: s * fa[0](z)),
                                     "jac": (lambda z, s=sign, fa=a: s * fa[1](z))}]))
         best = None

@@ -28,9 +28,10 @@ import numpy as np
 import sympy
 
 from mrverify.certify.assumption2.condition import Condition
-from mrverify.certify.assumption2.sos_poly import polynomial_rows, rational_str
+from mrverify.certify.assumption2.sos_poly import polynomial_rows
+from mrverify.exact import bounded_denominator, from_sympy, is_psd, qs, to_sympy
 
-__all__ = ["sos_certificate", "ldl_psd", "polynomial_rows"]
+__all__ = ["sos_certificate", "polynomial_rows"]
 
 log = logging.getLogger(__name__)
 
@@ -54,27 +55,7 @@ def _add(a: Mono, b: Mono) -> Mono:
 
 def _poly(expr, gens) -> dict[Mono, Fraction]:
     p = sympy.Poly(expr, *gens)
-    return {m: Fraction(int(c.p), int(c.q)) for m, c in zip(p.monoms(), p.coeffs(), strict=True)}
-
-
-def ldl_psd(M: list[list[Fraction]]) -> bool:
-    """Exact PSD test of a symmetric rational matrix by LDL' (a zero pivot needs a zero column)."""
-    n = len(M)
-    A = [row[:] for row in M]
-    for k in range(n):
-        piv = A[k][k]
-        if piv < 0:
-            return False
-        if piv == 0:
-            if any(A[i][k] != 0 for i in range(k + 1, n)):
-                return False
-            continue
-        for i in range(k + 1, n):
-            f = A[i][k] / piv
-            if f:
-                for j in range(k + 1, n):
-                    A[i][j] -= f * A[k][j]
-    return True
+    return {m: from_sympy(c) for m, c in zip(p.monoms(), p.coeffs(), strict=True)}
 
 
 def _gram_terms(basis: list[Mono], g: dict[Mono, Fraction]):
@@ -94,10 +75,10 @@ def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) 
     # U bounded: u(z) inside U is two more identities of the same form, psi + a u with
     # (psi, a) = (hi, -1) and (-lo, 1), sharing u.
     if cond.u_upper[0] is not None:
-        rows = rows + [("u_upper", sympy.Rational(cond.u_upper[0].numerator, cond.u_upper[0].denominator),
+        rows = rows + [("u_upper", to_sympy(cond.u_upper[0]),
                         sympy.Integer(-1))]
     if cond.u_lower[0] is not None:
-        rows = rows + [("u_lower", -sympy.Rational(cond.u_lower[0].numerator, cond.u_lower[0].denominator),
+        rows = rows + [("u_lower", -to_sympy(cond.u_lower[0]),
                         sympy.Integer(1))]
     n = len(gens)
     idx = {s: i for i, s in enumerate(gens)}
@@ -109,7 +90,7 @@ def sos_certificate(cond: Condition, *, u_degree: int = 1, max_degree: int = 4) 
         if s.name.startswith("e_"):
             continue
         lo, hi = box[s] if s in box else got.trig_box[s.name]   # sin/cos: the angle's range
-        cons_g.append((f"box:{s.name}", _poly(sympy.expand((s - _r(lo)) * (_r(hi) - s)), gens)))
+        cons_g.append((f"box:{s.name}", _poly(sympy.expand((s - to_sympy(lo)) * (to_sympy(hi) - s)), gens)))
     target_deg = max(max(sympy.Poly(psi, *gens).total_degree(), sympy.Poly(a, *gens).total_degree() + u_degree)
                      for _, psi, a in rows)
     D = target_deg + (target_deg % 2)
@@ -199,14 +180,15 @@ def _solve(gens, rows, cons_g, trig, idx, u_basis, D, drop):
     return uc.value, grams, drop
 
 
-def _q(x: float) -> Fraction:
-    return Fraction(float(x)).limit_denominator(10**8)
+def _short(x: float) -> Fraction:
+    """A solver's float as a short rational (denominator at most 10^8); exactness comes later."""
+    return bounded_denominator(x, 10**8)
 
 
 def _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol):
     u_val, grams, _ = sol
     n = len(gens)
-    u = {m: _q(c) for m, c in zip(u_basis, u_val, strict=True) if _q(c) != 0}
+    u = {m: _short(c) for m, c in zip(u_basis, u_val, strict=True) if _short(c) != 0}
     out_rows, small = [], set()
     for r, (name, psi, a) in enumerate(rows):
         _, row_grams, lams = grams[r]
@@ -224,14 +206,14 @@ def _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol):
             if gname == "sigma0":
                 sigma0 = (basis, Qv)
                 continue
-            Qr = [[_q(Qv[i, j]) for j in range(len(basis))] for i in range(len(basis))]
+            Qr = [[_short(Qv[i, j]) for j in range(len(basis))] for i in range(len(basis))]
             g = dict(cons_g)[gname]
             for i, j, m, c in _gram_terms(basis, g):
                 resid[m] = resid.get(m, 0) - c * Qr[i][j]
             mults.append({"g": gname, "basis": [list(m) for m in basis], "gram": Qr})
         lam_json = []
         for s, c, lb, lv in lams:
-            coeffs = {m: _q(v) for m, v in zip(lb, lv.value, strict=True) if _q(v) != 0}
+            coeffs = {m: _short(v) for m, v in zip(lb, lv.value, strict=True) if _short(v) != 0}
             for m, q in coeffs.items():
                 for sym in (s, c):
                     m2 = list(m)
@@ -245,13 +227,13 @@ def _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol):
             basis0, Q0 = [], []
         else:
             basis0, Qv = sigma0
-            Q0 = _project(basis0, [[_q(Qv[i, j]) for j in range(len(basis0))] for i in range(len(basis0))], resid)
+            Q0 = _project(basis0, [[_short(Qv[i, j]) for j in range(len(basis0))] for i in range(len(basis0))], resid)
             if Q0 is None:
                 return None, small
         for mlt in mults:
-            if not ldl_psd(mlt["gram"]):
+            if not is_psd(mlt["gram"]):
                 return None, small
-        if not ldl_psd(Q0):
+        if not is_psd(Q0):
             return None, small
         out_rows.append({"row": name,
                          "sigma0": {"basis": [list(m) for m in basis0], "gram": [[_s(x) for x in r_] for r_ in Q0]},
@@ -262,15 +244,11 @@ def _exact(gens, rows, cons_g, trig, idx, u_basis, D, sol):
     return {"u": [[list(m), _s(c)] for m, c in u.items()], "rows": out_rows}, small
 
 
-_s = rational_str
+_s = qs
 
 
 def _terms(p: dict) -> list:
     return [[list(m), _s(c)] for m, c in p.items()]
-
-
-def _r(x: Fraction) -> sympy.Rational:
-    return sympy.Rational(x.numerator, x.denominator)
 
 
 def _project(basis, Q, resid):

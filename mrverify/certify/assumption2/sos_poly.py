@@ -22,10 +22,11 @@ from fractions import Fraction
 import sympy
 from flint import arb
 
-from mrverify.certify.assumption2.arbeval import ball, compile_arb
+from mrverify.certify.assumption2.arbeval import compile_arb
 from mrverify.certify.assumption2.condition import Condition
+from mrverify.exact import arb_hull, arb_to_fraction, from_sympy
 
-__all__ = ["PolyRows", "polynomial_rows", "rational_str"]
+__all__ = ["PolyRows", "polynomial_rows"]
 
 log = logging.getLogger(__name__)
 
@@ -62,15 +63,6 @@ class PolyRows:
     trig_box: dict
 
 
-def rational_str(x: Fraction) -> str:
-    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
-
-
-def _exact(b: arb) -> Fraction:
-    m, e = b.man_exp()
-    return Fraction(int(m)) * (Fraction(2) ** int(e))
-
-
 def _outward(lo: Fraction, hi: Fraction, digits: int = 6) -> tuple[Fraction, Fraction]:
     """``[lo, hi]`` widened to ``digits`` decimals (a shorter certificate, still containing it)."""
     k = 10**digits
@@ -78,21 +70,21 @@ def _outward(lo: Fraction, hi: Fraction, digits: int = 6) -> tuple[Fraction, Fra
 
 
 def _hull(b: arb) -> tuple[Fraction, Fraction]:
-    return _exact(b.lower()), _exact(b.upper())
+    return arb_to_fraction(b.lower()), arb_to_fraction(b.upper())
 
 
 def _trig_box(cond: Condition, x: sympy.Symbol) -> tuple[tuple[Fraction, Fraction], tuple[Fraction, Fraction]]:
     """Rational enclosures of sin and cos over x's range (the full [-1, 1] where no better holds)."""
     lo, hi = cond.lower[cond.symbols.index(x)], cond.upper[cond.symbols.index(x)]
     half_pi, pi = arb.pi() / 2, arb.pi()
-    X = ball(lo, hi)
+    X = arb_hull(lo, hi)
     s_box: tuple[Fraction, Fraction] = (Fraction(-1), Fraction(1))
     c_box: tuple[Fraction, Fraction] = (Fraction(-1), Fraction(1))
     if X < half_pi and X > -half_pi:           # sin increasing: its range is [sin lo, sin hi]
-        a, b = _outward(_hull(ball(lo, lo).sin())[0], _hull(ball(hi, hi).sin())[1])
+        a, b = _outward(_hull(arb_hull(lo, lo).sin())[0], _hull(arb_hull(hi, hi).sin())[1])
         s_box = (max(a, Fraction(-1)), min(b, Fraction(1)))
     if X < pi and X > -pi:                     # cos decreasing in |x|: >= cos(max |x|)
-        a, _ = _outward(_hull(ball(max(-lo, hi), max(-lo, hi)).cos())[0], Fraction(1))
+        a, _ = _outward(_hull(arb_hull(max(-lo, hi), max(-lo, hi)).cos())[0], Fraction(1))
         top = Fraction(1) if lo <= 0 <= hi else _outward(Fraction(0), _hull(X.cos())[1])[1]
         c_box = (max(a, Fraction(-1)), min(top, Fraction(1)))
     return s_box, c_box
@@ -110,7 +102,7 @@ def _sign(cond: Condition, q_trig: sympy.Expr) -> tuple[int, Fraction, Fraction]
     sign = 0
     while boxes:
         box = boxes.pop()
-        val = f(*[ball(a, b) for a, b in box])[0]
+        val = f(*[arb_hull(a, b) for a, b in box])[0]
         if val > 0 or val < 0:
             s = 1 if val > 0 else -1
             if sign not in (0, s):
@@ -135,7 +127,7 @@ def _sign(cond: Condition, q_trig: sympy.Expr) -> tuple[int, Fraction, Fraction]
 
 def _poly(expr, gens) -> dict[tuple[int, ...], Fraction]:
     p = sympy.Poly(expr, *gens)
-    return {m: Fraction(int(c.p), int(c.q)) for m, c in zip(p.monoms(), p.coeffs(), strict=True)}
+    return {m: from_sympy(c) for m, c in zip(p.monoms(), p.coeffs(), strict=True)}
 
 
 def polynomial_rows(cond: Condition) -> tuple[PolyRows | None, str]:

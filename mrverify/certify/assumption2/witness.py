@@ -19,8 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from mrverify.certify.assumption2.arbeval import BoxValues, Enclosure, ball
+from mrverify.certify.assumption2.arbeval import BoxValues, Enclosure
 from mrverify.certify.assumption2.condition import Condition
+from mrverify.exact import arb_hull, bounded_denominator
 
 __all__ = ["Witness", "certify_point", "certify_segment", "find_witness", "rational_point"]
 
@@ -50,8 +51,8 @@ def certify_point(cond: Condition, enc: Enclosure, z: tuple[Fraction, ...]) -> b
     if not _in_i(cond, vals):
         return False
     base = 2 if cond.h_x is not None else 1
-    lows = [ball(cond.u_lower[0], cond.u_lower[0])] if cond.u_lower[0] is not None else []
-    highs = [ball(cond.u_upper[0], cond.u_upper[0])] if cond.u_upper[0] is not None else []
+    lows = [arb_hull(cond.u_lower[0], cond.u_lower[0])] if cond.u_lower[0] is not None else []
+    highs = [arb_hull(cond.u_upper[0], cond.u_upper[0])] if cond.u_upper[0] is not None else []
     for k in range(len(cond.rows)):
         a, psi = vals[base + 2 * k], vals[base + 2 * k + 1]
         if a > 0:
@@ -101,7 +102,7 @@ def rational_point(z, lo, hi) -> tuple[Fraction, ...]:
     """A rational point near the float point ``z``, clipped to the box."""
     out = []
     for x, a, b in zip(z, lo, hi, strict=True):
-        q = Fraction(float(x)).limit_denominator(10**9)
+        q = bounded_denominator(x, 10**9)
         out.append(min(max(q, a), b))
     return tuple(out)
 
