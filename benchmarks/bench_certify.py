@@ -11,6 +11,7 @@ eigenvalues in [-2, -0.5], K = 0, box constraints), n = 2..10, and the horizon N
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import logging
 import tempfile
 import time
@@ -19,13 +20,23 @@ from pathlib import Path
 import numpy as np
 
 from mrverify.certify import certify
-from mrverify.certify.regenerate import DESIGNS
 from mrverify.check.verify import check_certificate
 from mrverify.design import load_design
 from mrverify.errors import BadInput
 from mrverify.format import write_certificate
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _example_designs() -> tuple[str, ...]:
+    """The example designs of ``tools/regenerate.py`` (a maintainers' script, not in the package)."""
+    spec = importlib.util.spec_from_file_location("regenerate", ROOT / "tools" / "regenerate.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.DESIGNS
+
+
+DESIGNS = _example_designs()
 
 
 def _timed(design_path: Path, tmp: Path, *, assumption2: bool) -> tuple[float, float, str]:

@@ -19,6 +19,17 @@ def examples_dir() -> Path:
 
 
 @pytest.fixture(scope="session")
+def regenerate_tool():
+    """``tools/regenerate.py`` (a maintainers' script outside the package), as a module."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("regenerate", ROOT / "tools" / "regenerate.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="session")
 def ex1():
     """The paper's Example 1 design."""
     from mrverify.design import load_design

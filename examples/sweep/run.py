@@ -1,4 +1,4 @@
-"""The rate sweeps of the README's "Rate sweep" section, with their figures.
+"""The rate sweeps of the documentation's "Rate sweep" page, with their figures.
 
     python examples/sweep/run.py [--workers W]
 

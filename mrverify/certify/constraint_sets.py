@@ -32,10 +32,11 @@ from scipy.optimize import linprog
 
 from mrverify.certify.context import bound_json, halfspaces
 from mrverify.certify.duals import QPoly, support_evidence
-from mrverify.certify.exact import design_array, qs
+from mrverify.certify.exact import design_array
 from mrverify.certify.model import exact_expr
-from mrverify.certify.rational import dot
 from mrverify.certify.record import claim
+from mrverify.errors import ClaimStatus
+from mrverify.exact import dot, from_sympy, inverse_pd, qs, shortest_decimal, to_sympy
 
 __all__ = ["claim_constraint_sets", "WORDS", "SYMBOLS"]
 
@@ -45,8 +46,7 @@ SYMBOLS = "X_d ⊆ X_c,  S_x = {x : h_x(x) >= 0} ⊆ X_c,  x(0) ∈ S_x ∩ X_d"
 
 
 def _fr(v: Any) -> Fraction:
-    v = sympy.nsimplify(v) if not isinstance(v, sympy.Basic) else v
-    return Fraction(int(v.p), int(v.q))
+    return from_sympy(sympy.nsimplify(v) if not isinstance(v, sympy.Basic) else v)
 
 
 def _point_json(x: list, row: int) -> dict:
@@ -63,7 +63,7 @@ def _point_beyond(P: QPoly, a: list, b: Fraction, n: int) -> list | None:
     if res.status != 0:
         return None
     xf = np.asarray(res.x, float)
-    cands = [[Fraction(repr(float(v))) for v in xf]]
+    cands = [[shortest_decimal(v) for v in xf]]
     rows = [list(r) for r in P.H] + [list(a)]
     rhs = list(P.b) + [b + 1]
     slack = A_ub @ xf - b_ub
@@ -76,8 +76,8 @@ def _point_beyond(P: QPoly, a: list, b: Fraction, n: int) -> list | None:
         if len(keep) == n:
             break
     if len(keep) == n:
-        M = sympy.Matrix([[sympy.Rational(v.numerator, v.denominator) for v in rows[i]] for i in keep])
-        r = sympy.Matrix([sympy.Rational(rhs[i].numerator, rhs[i].denominator) for i in keep])
+        M = sympy.Matrix([[to_sympy(v) for v in rows[i]] for i in keep])
+        r = sympy.Matrix([to_sympy(rhs[i]) for i in keep])
         sol = M.LUsolve(r)
         cands.append([_fr(v) for v in sol])
     for x in cands:
@@ -96,11 +96,11 @@ def _x_d_in_x_c(Xc: QPoly, Xd: QPoly, n: int) -> tuple[dict, str | None]:
             continue
         x = _point_beyond(Xd, list(a), b, n)
         if x is not None:
-            return ({"status": "failed", "bounds": [], "witness": _point_json(x, i)},
+            return ({"status": ClaimStatus.FAILED, "bounds": [], "witness": _point_json(x, i)},
                     f"the point {[float(v) for v in x]} of X_d violates row {i} of X_c")
-        return ({"status": "inconclusive", "bounds": [], "witness": None},
+        return ({"status": ClaimStatus.INCONCLUSIVE, "bounds": [], "witness": None},
                 f"X_d ⊆ X_c is not decided for row {i} of X_c")
-    return {"status": "proved", "bounds": bounds, "witness": None}, None
+    return {"status": ClaimStatus.PROVED, "bounds": bounds, "witness": None}, None
 
 
 def _ellipsoid(h: sympy.Expr, xs: list) -> tuple[list, list, Fraction] | None:
@@ -113,15 +113,12 @@ def _ellipsoid(h: sympy.Expr, xs: list) -> tuple[list, list, Fraction] | None:
         return None
     n = len(xs)
     P = sympy.Matrix(n, n, lambda i, j: -sympy.diff(h, xs[i], xs[j]) / 2)
-    try:
-        L = P.cholesky(hermitian=False)
-    except (ValueError, sympy.matrices.common.NonSquareMatrixError):
-        return None
-    if any(not (L[i, i].is_positive) for i in range(n)):
+    Pinv_exact = inverse_pd([[from_sympy(P[i, j]) for j in range(n)] for i in range(n)])
+    if Pinv_exact is None:          # P is not positive definite
         return None
     zero = dict.fromkeys(xs, 0)
     g0 = sympy.Matrix([sympy.diff(h, s).xreplace(zero) for s in xs])
-    Pinv = P.inv()
+    Pinv = sympy.Matrix([[to_sympy(v) for v in row] for row in Pinv_exact])
     m = Pinv * g0 / 2
     r = h.xreplace(zero) + (g0.T * Pinv * g0)[0, 0] / 4
     dev = sympy.Matrix(xs) - m
@@ -137,9 +134,8 @@ def _sqrt_below(x: Fraction, bits: int) -> Fraction:
 
 
 def _h_value(h: sympy.Expr, xs: list, x: list) -> Fraction | None:
-    v = sympy.simplify(h.xreplace({s: sympy.Rational(t.numerator, t.denominator)
-                                   for s, t in zip(xs, x, strict=True)}))
-    return Fraction(int(v.p), int(v.q)) if v.is_Rational else None
+    v = sympy.simplify(h.xreplace({s: to_sympy(t) for s, t in zip(xs, x, strict=True)}))
+    return from_sympy(v) if v.is_Rational else None
 
 
 def _s_x_in_x_c(design: Any, Xc: QPoly, xs: list, n: int) -> tuple[dict, str | None]:
@@ -151,14 +147,14 @@ def _s_x_in_x_c(design: Any, Xc: QPoly, xs: list, n: int) -> tuple[dict, str | N
         form = "affine"
     else:
         form = "ellipsoid" if _ellipsoid(h, xs) is not None else "nonlinear"
-    out: dict = {"form": form, "status": "proved", "bounds": [], "witness": None}
+    out: dict = {"form": form, "status": ClaimStatus.PROVED, "bounds": [], "witness": None}
     if not Xc.m:
         return out, None
     if form == "all":
         a, b = list(Xc.H[0]), Xc.b[0]
         aa = dot(a, a)
         x = [v * (b + 1) / aa for v in a]
-        return ({**out, "status": "failed", "witness": _point_json(x, 0)},
+        return ({**out, "status": ClaimStatus.FAILED, "witness": _point_json(x, 0)},
                 "there is no h_x, so S_x = R^n, which is not inside X_c (row 0 of X_c is a bound)")
     if form == "affine":
         c, c0 = [Fraction(v) for v in aff[0]], Fraction(aff[1])
@@ -180,9 +176,9 @@ def _s_x_in_x_c(design: Any, Xc: QPoly, xs: list, n: int) -> tuple[dict, str | N
                 t = max(Fraction(0), (b - dot(a, p0)) / ad) + 1
                 x = [p + t * di for p, di in zip(p0, d, strict=True)]
             if x is None or dot(c, x) + c0 < 0 or dot(a, x) <= b:
-                return ({**out, "status": "inconclusive", "bounds": []},
+                return ({**out, "status": ClaimStatus.INCONCLUSIVE, "bounds": []},
                         f"S_x ⊆ X_c is not decided for row {i} of X_c")
-            return ({**out, "status": "failed", "bounds": [], "witness": _point_json(x, i)},
+            return ({**out, "status": ClaimStatus.FAILED, "bounds": [], "witness": _point_json(x, i)},
                     f"S_x (a half-space) is not inside row {i} of X_c")
         return out, None
     if form == "ellipsoid":
@@ -200,12 +196,12 @@ def _s_x_in_x_c(design: Any, Xc: QPoly, xs: list, n: int) -> tuple[dict, str | N
                     x = [mi + t * p for mi, p in zip(m, Pa, strict=True)]
                     hv = _h_value(h, xs, x)
                     if hv is not None and hv >= 0 and dot(a, x) > b:
-                        return ({**out, "status": "failed", "witness": _point_json(x, i)},
+                        return ({**out, "status": ClaimStatus.FAILED, "witness": _point_json(x, i)},
                                 f"the ellipsoid S_x reaches beyond row {i} of X_c")
-            return ({**out, "status": "inconclusive"},
+            return ({**out, "status": ClaimStatus.INCONCLUSIVE},
                     f"S_x ⊆ X_c is not decided for row {i} of X_c (the ellipsoid touches it)")
         return out, None
-    return ({**out, "status": "inconclusive"},
+    return ({**out, "status": ClaimStatus.INCONCLUSIVE},
             "h_x is neither affine nor a concave quadratic: S_x ⊆ X_c is not decided")
 
 
@@ -223,17 +219,17 @@ def _multiple(a: list, u: list) -> Fraction | None:
 def _initial_state(design: Any, Xd: QPoly, xs: list, x0: list) -> tuple[dict, str | None]:
     for i, (a, b) in enumerate(zip(Xd.H, Xd.b, strict=True)):
         if dot(list(a), x0) > b:
-            return ({"status": "failed", "violates": {"set": "X_d", "row": i}},
+            return ({"status": ClaimStatus.FAILED, "violates": {"set": "X_d", "row": i}},
                     f"the initial state violates row {i} of X_d")
     if design.h_x is not None:
         hv = _h_value(sympy.expand(exact_expr(design.h_x)), xs, x0)
         if hv is None:
-            return ({"status": "inconclusive", "violates": None},
+            return ({"status": ClaimStatus.INCONCLUSIVE, "violates": None},
                     "h_x(x(0)) is not a rational number: its sign is not decided")
         if hv < 0:
-            return ({"status": "failed", "violates": {"set": "S_x", "row": 0}},
+            return ({"status": ClaimStatus.FAILED, "violates": {"set": "S_x", "row": 0}},
                     f"h_x(x(0)) = {float(hv):.6g} < 0: the initial state is outside S_x")
-    return {"status": "proved", "violates": None}, None
+    return {"status": ClaimStatus.PROVED, "violates": None}, None
 
 
 def claim_constraint_sets(ctx: Any) -> dict:
@@ -252,13 +248,14 @@ def claim_constraint_sets(ctx: Any) -> dict:
     parts["S_x_in_X_c"], notes["S_x_in_X_c"] = _s_x_in_x_c(design, Xc, xs, n)
     parts["initial_state"], notes["initial_state"] = _initial_state(design, Xd, xs, x0)
     statuses = [p["status"] for p in parts.values()]
-    status = ("failed" if "failed" in statuses else
-              "proved" if all(s == "proved" for s in statuses) else "inconclusive")
+    status = (ClaimStatus.FAILED if ClaimStatus.FAILED in statuses else
+              ClaimStatus.PROVED if all(s == ClaimStatus.PROVED for s in statuses)
+              else ClaimStatus.INCONCLUSIVE)
     said = "; ".join(f"{k}: {v}" for k, v in notes.items() if v)
     method = ("exact LP-duality bounds of X_c's rows over X_d and S_x (multipliers re-solved "
               "exactly on the active rows), the ellipsoid's support in rationals, exact "
               "evaluation of h_x(x(0))")
-    if status == "failed":
+    if status == ClaimStatus.FAILED:
         method += "; refuted: " + said
     return claim("constraint_sets", words=WORDS, symbols=SYMBOLS, status=status, method=method,
-                 evidence=parts, remaining=said if status == "inconclusive" else None)
+                 evidence=parts, remaining=said if status == ClaimStatus.INCONCLUSIVE else None)

@@ -17,17 +17,13 @@ import sympy
 
 from mrverify.certify.duals import QPoly, box_radius
 from mrverify.certify.error_set import exact_Q_e
-from mrverify.certify.exact import design_array, q, qs
+from mrverify.certify.exact import ExactValueMissing, design_array
 from mrverify.certify.model import ExactModel, exact_expr, exact_model
-from mrverify.certify.rational import mat_mul, row_times
+from mrverify.exact import from_sympy, mat_mul, qs, row_times, to_fraction
 
 __all__ = ["CertContext", "build_context", "box_json", "bound_json"]
 
 logger = logging.getLogger(__name__)
-
-
-def _dec(x: float) -> Fraction:
-    return Fraction(repr(float(x)))
 
 
 @dataclass(frozen=True)
@@ -67,14 +63,20 @@ class CertContext:
 
 def halfspaces(H: Any, design: Any = None, key: str | None = None,
                 names: tuple = ()) -> QPoly:
-    """A set of the design as exact rows: from ``design.exact`` at ``key`` when it is there
-    (``lower``/``upper``, ``bounds.<name>`` or ``A``/``b``, rows in the loader's order), else
-    the decimals of the loaded floats. The result is checked against the loaded rows."""
+    """A set of the design as exact rows, from ``design.exact`` at ``key`` (``lower``/``upper``,
+    ``bounds.<name>`` or ``A``/``b``, rows in the loader's order), checked against the loaded
+    rows.
+
+    Raises
+    ------
+    ExactValueMissing
+        No exact rows at ``key``, or rows that are not the loaded ones (never the decimals
+        of the loaded floats instead).
+    """
     A, b = np.asarray(H.A, dtype=float), np.asarray(H.b, float)
-    fallback = QPoly([[_dec(v) for v in row] for row in A], [_dec(v) for v in b])
     exact = getattr(design, "exact", None)
     if exact is None or key is None:
-        return fallback
+        raise ExactValueMissing(str(key), design)
     n = A.shape[1]
     if f"{key}.A" in exact and f"{key}.b" in exact:
         P = QPoly([[Fraction(v) for v in row] for row in exact[f"{key}.A"]],
@@ -97,7 +99,7 @@ def halfspaces(H: Any, design: Any = None, key: str | None = None,
         P = QPoly(rows, rhs)
     if P.m != A.shape[0] or (P.m and not np.allclose(P.floats()[0], A, rtol=1e-12, atol=0)
                              or P.m and not np.allclose(P.floats()[1], b, rtol=1e-12, atol=0)):
-        return fallback
+        raise ExactValueMissing(key, design)
     return P
 
 
@@ -115,9 +117,9 @@ def _state_set(design: Any) -> QPoly:
         if not c.is_Rational:
             raise ValueError("sets.h_x: the certificate needs an affine h_x with rational "
                              f"coefficients, got d h_x / d {s} = {c}")
-        row.append(-Fraction(int(c.p), int(c.q)))
+        row.append(-from_sympy(c))
     r0 = h.subs(zero)
-    return QPoly(X.H + [row], X.b + [Fraction(int(r0.p), int(r0.q))])
+    return QPoly(X.H + [row], X.b + [from_sympy(r0)])
 
 
 def _outer_polytope(design: Any, sets: Any) -> QPoly:
@@ -130,8 +132,8 @@ def _outer_polytope(design: Any, sets: Any) -> QPoly:
         P = error_set_outer(design)
     else:
         P = sets.S_e_outer
-    return QPoly([[q(v) for v in row] for row in np.asarray(P.A, float)],
-                 [q(v) for v in np.asarray(P.b, float)])
+    return QPoly([[to_fraction(v) for v in row] for row in np.asarray(P.A, float)],
+                 [to_fraction(v) for v in np.asarray(P.b, float)])
 
 
 def _terminal(sets: Any, C: QPoly, AKc: list) -> QPoly | None:
@@ -158,8 +160,8 @@ def _terminal(sets: Any, C: QPoly, AKc: list) -> QPoly | None:
                 hit = (int(i[0]), j)
                 break
         if hit is None:
-            H.append([q(v) for v in r])
-            h.append(q(rhs))
+            H.append([to_fraction(v) for v in r])
+            h.append(to_fraction(rhs))
             continue
         i, j = hit
         for t in range(1, j + 1):
@@ -168,7 +170,7 @@ def _terminal(sets: Any, C: QPoly, AKc: list) -> QPoly | None:
             if exact[t][i] is None:
                 exact[t][i] = row_times(exact[t - 1][i], AKc)
         H.append(list(exact[j][i]))
-        h.append(C.b[i] if j == 0 else q(rhs))
+        h.append(C.b[i] if j == 0 else to_fraction(rhs))
     return QPoly(H, h)
 
 

@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
-from mrverify.certify.exact import dyadic, qs
-from mrverify.certify.rational import ZERO, dot, mat_abs
 from mrverify.certify.record import claim
+from mrverify.errors import ClaimStatus
+from mrverify.exact import ZERO, dot, dyadic, mat_abs, qs
 
 __all__ = ["claim_mpc_initial_feasibility"]
 
@@ -108,16 +108,16 @@ def claim_mpc_initial_feasibility(ctx: Any, tube: dict, supports: dict) -> dict:
                       "the tube claim with the terminal set X_F of the certificate"]}
     for i, (a, b) in enumerate(zip(ctx.X.H, ctx.X.b, strict=True)):
         if dot(a, ctx.x0) > b:
-            return claim("mpc_initial_feasibility", status="failed", **kw,
+            return claim("mpc_initial_feasibility", status=ClaimStatus.FAILED, **kw,
                          evidence={"refutation": {"kind": "initial_state",
                                                   "violates": {"set": "X", "row": i}}},
                          method=f"the initial state violates row {i} of X_d ∩ S_x (E_0 = {{0}})")
     if ctx.X_F is None:
-        return claim("mpc_initial_feasibility", status="inconclusive", method="none", **kw,
+        return claim("mpc_initial_feasibility", status=ClaimStatus.INCONCLUSIVE, method="none", **kw,
                      remaining="there is no terminal set X_F, so the terminal constraint "
                                "x_N ∈ X_F ⊖ E_N is undefined")
-    if tube["status"] != "proved" or not supports:
-        return claim("mpc_initial_feasibility", status="inconclusive", method="none", **kw,
+    if tube["status"] != ClaimStatus.PROVED or not supports:
+        return claim("mpc_initial_feasibility", status=ClaimStatus.INCONCLUSIVE, method="none", **kw,
                      remaining="the tube supports are not proved, so the tightened constraints "
                                "are not defined")
     rows = _rows(ctx, supports)
@@ -128,13 +128,13 @@ def claim_mpc_initial_feasibility(ctx: Any, tube: dict, supports: dict) -> dict:
         v = [[dyadic(float(x), 52) for x in row] for row in plan]
         bad = check_plan(ctx, rows, v)
         if bad is None:
-            return claim("mpc_initial_feasibility", status="proved", **kw,
+            return claim("mpc_initial_feasibility", status=ClaimStatus.PROVED, **kw,
                          evidence={"inputs": [[qs(x) for x in row] for row in v]},
                          method=f"LP (HiGHS) with constraints tightened by {margin:g} relative, "
                                 "inputs rounded to dyadic rationals, predicted states checked "
                                 "exactly as balls over the enclosure of A_K, B_K")
         logger.info("plan with margin %g violates %s after rounding", margin, bad)
-    return claim("mpc_initial_feasibility", status="inconclusive", method="LP (HiGHS)", **kw,
+    return claim("mpc_initial_feasibility", status=ClaimStatus.INCONCLUSIVE, method="LP (HiGHS)", **kw,
                  remaining="no plan was found whose exact check passes: the FTOCP looks "
                            "infeasible (or only marginally feasible) at the initial state in "
                            "floating point; no exact refutation of that kind is available")

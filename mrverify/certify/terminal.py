@@ -23,10 +23,10 @@ import numpy as np
 from mrverify.certify.context import bound_json, box_json
 from mrverify.certify.duals import QPoly, box_radius, support_evidence
 from mrverify.certify.ellipsoid_support import EllipsoidSupport
-from mrverify.certify.exact import dyadic, qs
-from mrverify.certify.rational import ZERO, dot, row_times
 from mrverify.certify.record import claim
 from mrverify.certify.tube import _round_ball, uses_ellipsoid
+from mrverify.errors import ClaimStatus
+from mrverify.exact import ZERO, dot, dyadic, qs, row_times
 
 __all__ = ["claim_assumption_3", "claim_terminal_set_rpi", "mode_refutation",
            "width_refutation"]
@@ -268,24 +268,24 @@ def claim_terminal_set_rpi(ctx: Any) -> dict:
     kw = {"words": RPI_WORDS, "symbols": RPI_SYMBOLS, "depends_on": []}
     XF = ctx.X_F
     if XF is None and _gain_is_stated(ctx):
-        return claim("terminal_set_rpi", status="inconclusive", method="none", **kw,
+        return claim("terminal_set_rpi", status=ClaimStatus.INCONCLUSIVE, method="none", **kw,
                      remaining=_no_set_reason(ctx) + "; no refutation is attempted: K is the "
                                "LQR gain computed in floating point (data.K is stated), and "
                                "a refutation for the stated K refutes nothing of the design")
     if XF is None:
         ref = width_refutation(ctx) if ctx.sets is not None else None
         if ref is not None:
-            return claim("terminal_set_rpi", status="failed", evidence={"refutation": ref},
+            return claim("terminal_set_rpi", status=ClaimStatus.FAILED, evidence={"refutation": ref},
                          method=f"width refutation along c after k = {ref['k']} steps: the tube "
                                 "E_k is wider than C = X ∩ {x : K x ∈ V}, so no nonempty RPI "
                                 "set lies in C", **kw)
         ref = mode_refutation(ctx)
         if ref is not None:
-            return claim("terminal_set_rpi", status="failed", evidence={"refutation": ref},
+            return claim("terminal_set_rpi", status=ClaimStatus.FAILED, evidence={"refutation": ref},
                          method=f"mode refutation: A_K has the eigenvalue {ref['lambda']} >= 1 "
                                 "whose left eigenvector C bounds and W excites, so no nonempty "
                                 "RPI set lies in C", **kw)
-        return claim("terminal_set_rpi", status="inconclusive", method="none", **kw,
+        return claim("terminal_set_rpi", status=ClaimStatus.INCONCLUSIVE, method="none", **kw,
                      remaining=_no_set_reason(ctx) + "; neither an invariant set nor a "
                                "refutation (with its points in S_e = {e : e' Q_e e <= 1}) was "
                                "found" + ("" if ctx.Q_e is not None else
@@ -293,13 +293,13 @@ def claim_terminal_set_rpi(ctx: Any) -> dict:
     box, box_ev = box_radius(XF)
     facets, bad = _facet_evidence(ctx, XF, box)
     if bad:
-        return claim("terminal_set_rpi", status="inconclusive", method="exact LP duality", **kw,
+        return claim("terminal_set_rpi", status=ClaimStatus.INCONCLUSIVE, method="exact LP duality", **kw,
                      remaining=f"the invariance inequality of facets {bad[:10]} of X_F could "
                                "not be shown with exact multipliers on the stated enclosure")
     ev = {"X_F_box": box_json(box_ev, XF.m), "facets": facets}
     if uses_ellipsoid(ctx):
         ev["Q_e_inverse"] = [[qs(v) for v in r] for r in EllipsoidSupport(ctx.Q_e).Qinv]
-    return claim("terminal_set_rpi", status="proved", evidence=ev, **kw,
+    return claim("terminal_set_rpi", status=ClaimStatus.PROVED, evidence=ev, **kw,
                  method="exact LP-duality multipliers per facet (HiGHS duals re-solved exactly "
                         "on their active rows); the enclosure radius charged to the box of X_F")
 
@@ -310,10 +310,10 @@ def claim_assumption_3(ctx: Any, rpi: dict) -> dict:
     XF = ctx.X_F
     if XF is None:
         ref = rpi["evidence"].get("refutation")
-        if rpi["status"] == "failed" and ref is not None:
-            return claim("assumption_3", status="failed", evidence={"refutation": ref}, **kw,
+        if rpi["status"] == ClaimStatus.FAILED and ref is not None:
+            return claim("assumption_3", status=ClaimStatus.FAILED, evidence={"refutation": ref}, **kw,
                          method="the refutation of terminal_set_rpi: no RPI set lies in C")
-        return claim("assumption_3", status="inconclusive", method="none", **kw,
+        return claim("assumption_3", status=ClaimStatus.INCONCLUSIVE, method="none", **kw,
                      remaining=_no_set_reason(ctx))
     fl = XF.floats()
     xs, vs = [], []
@@ -324,10 +324,11 @@ def claim_assumption_3(ctx: Any, rpi: dict) -> dict:
             s = support_evidence(XF, c, floats=fl)
             if s is None or s.value > b:
                 which = "V" if dirs else "X"
-                return claim("assumption_3", status="inconclusive", method="exact LP duality",
+                return claim("assumption_3", status=ClaimStatus.INCONCLUSIVE, method="exact LP duality",
                              **kw, remaining=f"X_F ⊆ C could not be shown for row {i} of {which}")
             out.append(bound_json(s, XF.m))
-    status = "proved" if rpi["status"] == "proved" else "inconclusive"
+    status = (ClaimStatus.PROVED if rpi["status"] == ClaimStatus.PROVED
+              else ClaimStatus.INCONCLUSIVE)
     return claim("assumption_3", status=status, evidence={"X": xs, "V": vs}, **kw,
                  method="exact LP-duality bounds of the rows of X and of V K over X_F",
-                 remaining=None if status == "proved" else "terminal_set_rpi is not proved")
+                 remaining=None if status == ClaimStatus.PROVED else "terminal_set_rpi is not proved")

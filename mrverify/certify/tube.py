@@ -22,9 +22,9 @@ import numpy as np
 from mrverify.certify.context import box_json
 from mrverify.certify.duals import bound_with
 from mrverify.certify.ellipsoid_support import EllipsoidSupport
-from mrverify.certify.exact import dyadic, qs, up
-from mrverify.certify.rational import ZERO, dot, row_times
 from mrverify.certify.record import claim
+from mrverify.errors import ClaimStatus
+from mrverify.exact import ZERO, dot, dyadic, qs, row_times, up
 
 __all__ = ["claim_tube", "tube_rows", "uses_ellipsoid"]
 
@@ -94,12 +94,12 @@ def claim_tube(ctx: Any) -> tuple[dict, dict]:
     """The claim and the stated supports ``{(set, row): [s_0..s_N]}`` the MPC claim uses."""
     base = {"words": WORDS, "symbols": SYMBOLS, "depends_on": []}   # E_k uses the stated S_e_bar
     if ctx.sets is None:
-        return claim("tube", status="inconclusive", method="none", trusted=[], **base,
+        return claim("tube", status=ClaimStatus.INCONCLUSIVE, method="none", trusted=[], **base,
                      remaining=f"the tube floor cannot tighten this design: {ctx.sets_error}"), {}
     if uses_ellipsoid(ctx):
         return _claim_tube_ellipsoid(ctx, base)
     if any(b is None for b in ctx.S_box):
-        return claim("tube", status="inconclusive", method="none", trusted=[], **base,
+        return claim("tube", status=ClaimStatus.INCONCLUSIVE, method="none", trusted=[], **base,
                      remaining="S_e_bar is unbounded, so the tube is unbounded"), {}
     directions, supports = [], {}
     for source, c in tube_rows(ctx):
@@ -114,7 +114,7 @@ def claim_tube(ctx: Any) -> tuple[dict, dict]:
                            "support": [qs(v) for v in s],
                            "multipliers": [[qs(v) for v in lam] for lam in lams]})
     ev = {"S_e_outer_box": box_json(ctx.S_box_ev, ctx.S_bar.m), "directions": directions}
-    return claim("tube", status="proved", evidence=ev, trusted=_trusted(ctx, supports), **base,
+    return claim("tube", status=ClaimStatus.PROVED, evidence=ev, trusted=_trusted(ctx, supports), **base,
                  method="exact ball arithmetic on the stated enclosure of A_K; LP duals "
                         "(HiGHS) rounded to dyadic rationals, residuals charged to the box of "
                         "S_e_bar; sums rounded up" + _gap_note(ctx, supports)), supports
@@ -147,7 +147,7 @@ def _claim_tube_ellipsoid(ctx: Any, base: dict) -> tuple[dict, dict]:
                            "ellipsoid_support": [qs(v) for v in us]})
     ev = {"Q_e_inverse": [[qs(v) for v in r] for r in es.Qinv], "directions": directions}
     base = {**base, "symbols": SYMBOLS.replace("Δ(S_e_bar)", "Δ(S_e)")}   # W = T_r S_e + p
-    return claim("tube", status="proved", evidence=ev, trusted=_trusted(ctx, supports), **base,
+    return claim("tube", status=ClaimStatus.PROVED, evidence=ev, trusted=_trusted(ctx, supports), **base,
                  method="S_e_outer.kind = \"exact\": the ellipsoid's support, exact rational "
                         "square-root bounds on the stated enclosure of A_K (triangle "
                         "inequality for its radius); sums rounded up" + _gap_note(ctx, supports)), supports

@@ -15,6 +15,8 @@ import logging
 import sys
 from pathlib import Path
 
+from mrverify.errors import ClaimStatus
+
 logger = logging.getLogger(__name__)
 
 __all__ = ["add_parser", "claims_table", "default_output", "run_certify"]
@@ -57,7 +59,7 @@ def claims_table(cert: dict) -> str:
     rows = [("claim", "status", "seconds", "note")]
     for c in cert["claims"]:
         note = c.get("remaining") or ""
-        if c["status"] == "failed":
+        if c["status"] == ClaimStatus.FAILED:
             note = c["method"]
         rows.append((c["id"], c["status"], f"{c['seconds']:.2f}", note))
     w0 = max(len(r[0]) for r in rows)
@@ -135,4 +137,4 @@ def run_certify(args: argparse.Namespace) -> int:
         sys.stdout.write(f"envelope: {env['status']}: {env['statement']['words']}\n")
     t1 = next(c for c in cert["claims"] if c["id"] == "theorem_1")
     sys.stdout.write(f"certificate written to {out}; theorem_1: {t1['status']}\n")
-    return 0 if t1["status"] == "proved" else 1
+    return 0 if t1["status"] == ClaimStatus.PROVED else 1

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from mrverify.commands._outputs import check_output_dir
 from mrverify.design import load_embedded
+from mrverify.errors import ClaimStatus
 from mrverify.io import atomic_write_text, json_text
 
 logger = logging.getLogger(__name__)
@@ -64,12 +65,12 @@ def _certify_and_check(design, out: Path) -> tuple[list, str]:
     cert = certify(design, design_path=str(design_file))
     write_certificate(cert_file, cert)
     report = check_certificate(cert_file, design_file)
-    proved = [c["id"] for c in cert["claims"] if c["status"] == "proved"]
+    proved = [c["id"] for c in cert["claims"] if c["status"] == ClaimStatus.PROVED]
     lines = [f"\ncertificate {cert_file}: mrverify check exit {report.exit_code}"
              + (f" (REJECTED: {report.rejected})" if report.rejected else " (every claim verified)"),
              "proved: " + ", ".join(proved)]
     for c in cert["claims"]:
-        if c["status"] != "proved":
-            why = c["remaining"] if c["status"] == "inconclusive" else c["method"]
+        if c["status"] != ClaimStatus.PROVED:
+            why = c["remaining"] if c["status"] == ClaimStatus.INCONCLUSIVE else c["method"]
             lines.append(f"not proved: {c['id']} ({c['status']}): {why}")
     return [design_file, cert_file], "\n".join(lines) + "\n"

@@ -15,6 +15,8 @@ import logging
 import sys
 from pathlib import Path
 
+from mrverify.errors import ClaimStatus
+
 logger = logging.getLogger(__name__)
 
 __all__ = ["add_parser", "run_repair"]
@@ -57,4 +59,4 @@ def run_repair(args: argparse.Namespace) -> int:
         f"max e'(Q_e A + A'Q_e) e / e'Q_e e on B'Q_e e = 0: {linear_margin(design):.4g} -> "
         f"{linear_margin(repaired):.4g}\n"
         f"repaired design written to {out}; certificate to {cert_path}; assumption_2: {a2['status']}\n")
-    return 0 if a2["status"] == "proved" else 1
+    return 0 if a2["status"] == ClaimStatus.PROVED else 1

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from decimal import Decimal
 
 from mrverify.design import Design, design_from_tables
+from mrverify.errors import ClaimStatus
 
 __all__ = ["SweepResult", "SweepRow", "design_at", "sweep", "sweep_point"]
 
@@ -58,7 +59,7 @@ class SweepResult:
 
     def slowest_proved(self) -> Decimal | None:
         """The largest planner period at which theorem_1 is proved (any dt), or None."""
-        proved = [r.planner_period for r in self.rows if r.theorem_1 == "proved"]
+        proved = [r.planner_period for r in self.rows if r.theorem_1 == ClaimStatus.PROVED]
         return max(proved) if proved else None
 
     def slowest_safe_in_simulation(self) -> Decimal | None:
@@ -134,9 +135,11 @@ def sweep(design: Design, planner_periods: Sequence[str], low_level_periods: Seq
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             rows = list(pool.map(sweep_point, *zip(*jobs, strict=True)))
-    ids: list[str] = []
-    for row in rows:
-        ids += [cid for cid, _ in row.claims if cid not in ids]
+    from mrverify.certify.claims import CLAIMS
+
+    made = list(dict.fromkeys(cid for row in rows for cid, _ in row.claims))
+    ids = [s.id for s in CLAIMS if s.id in made]            # the claim table's order
+    ids += [cid for cid in made if cid not in ids]          # (none: certify makes table claims)
     return SweepResult(design.name, tuple(rows), simulate, tuple(ids))
 
 

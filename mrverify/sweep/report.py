@@ -4,14 +4,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from mrverify.certify import claims as claim_table
+from mrverify.errors import ClaimStatus
 from mrverify.sweep import SweepResult
 
-__all__ = ["sweep_json", "sweep_plot", "sweep_table"]
+__all__ = ["labels", "sweep_json", "sweep_plot", "sweep_table"]
 
-#: Short column names of some claims (the columns are the certificate's claims, in its order).
-_SHORT = {"constraint_sets": "sets", "terminal_set_rpi": "X_F RPI", "assumption_1": "A1", "assumption_2": "A2", "assumption_3": "A3",
-          "mpc_initial_feasibility": "MPC x(0)", "property_3": "P3", "property_4": "P4",
-          "sampled_data": "sampled", "theorem_1_sampled_data": "thm1 sampled", "theorem_1": "theorem_1"}
+def labels() -> dict[str, str]:
+    """The column of each claim: its label in the generator's claim table (the columns are
+    the certificate's claims, in its order).
+
+    Examples
+    --------
+    >>> labels()["terminal_set_rpi"], labels()["theorem_1_sampled_data"]
+    ('X_F RPI', 'thm1 sampled')
+    """
+    return {s.id: s.label or s.id for s in claim_table.CLAIMS}
 
 
 def _rate(T) -> str:
@@ -20,8 +28,8 @@ def _rate(T) -> str:
 
 def sweep_table(result: SweepResult) -> str:
     """A Markdown table, one row per (T, dt), then the two answers."""
-    ids = list(result.claim_ids)
-    head = ["T [s]", "planner", "dt [s]"] + [_SHORT.get(c, c) for c in ids]
+    ids, names = list(result.claim_ids), labels()
+    head = ["T [s]", "planner", "dt [s]"] + [names.get(c, c) for c in ids]
     if result.simulated:
         head.append("simulated")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -72,18 +80,18 @@ def sweep_plot(result: SweepResult, path: str | Path) -> Path:
 
     from mrverify.io import atomic_open
 
-    code = {"proved": 2, "failed": 0, "inconclusive": 1}
-    ids = list(result.claim_ids)
-    labels = [_SHORT.get(c, c) for c in ids] + (["simulated safe"] if result.simulated else [])
-    grid = np.full((len(labels), len(result.rows)), np.nan)
+    code = {ClaimStatus.PROVED: 2, ClaimStatus.FAILED: 0, ClaimStatus.INCONCLUSIVE: 1}
+    ids, names = list(result.claim_ids), labels()
+    ylabels = [names.get(c, c) for c in ids] + (["simulated safe"] if result.simulated else [])
+    grid = np.full((len(ylabels), len(result.rows)), np.nan)
     for j, r in enumerate(result.rows):
         for i, c in enumerate(ids):
             grid[i, j] = code.get(r.status.get(c, ""), np.nan)
         if result.simulated and r.simulated_safe is not None:
             grid[-1, j] = 2 if r.simulated_safe else 0
-    fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(result.rows), 0.45 * len(labels) + 1.5))
+    fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(result.rows), 0.45 * len(ylabels) + 1.5))
     ax.imshow(grid, cmap=ListedColormap(["#d62728", "#bbbbbb", "#2ca02c"]), vmin=0, vmax=2, aspect="auto")
-    ax.set_yticks(range(len(labels)), labels)
+    ax.set_yticks(range(len(ylabels)), ylabels)
     ax.set_xticks(range(len(result.rows)),
                   [f"T={r.planner_period}\ndt={r.low_level_period}" for r in result.rows], fontsize=8)
     ax.set_title(f"{result.design}: green proved / safe, red failed / violated, grey inconclusive")

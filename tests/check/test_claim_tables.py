@@ -12,7 +12,7 @@ from mrverify.certify.claims import CLAIM_IDS, CLAIMS, DERIVED
 from mrverify.check import claims as checker
 from mrverify.check.claims import KINDS, REQUIRED_DEPS, REQUIRED_IDS, TABLE
 from mrverify.sweep import SweepResult, SweepRow
-from mrverify.sweep.report import _SHORT, sweep_table
+from mrverify.sweep.report import labels, sweep_table
 
 SCHEMA = Path(mrverify.__file__).parent / "format" / "schema"
 
@@ -62,11 +62,11 @@ def test_checker_dispatch_is_static_and_complete():
 
 def test_certificate_order_is_the_generator_table_and_the_sweep_shows_every_claim():
     assert list(CLAIM_IDS) == [s.id for s in CLAIMS if not s.optional]
-    assert set(_SHORT) <= set(KINDS)
+    assert set(labels()) == set(KINDS)
     row = SweepRow(planner_period=__import__("decimal").Decimal("0.5"),
                    low_level_period=__import__("decimal").Decimal("0.001"),
                    claims=tuple((cid, "proved") for cid in CLAIM_IDS))
     table = sweep_table(SweepResult("x", (row,), False, CLAIM_IDS))
     head = table.splitlines()[0]
     for cid in CLAIM_IDS:
-        assert f" {_SHORT.get(cid, cid)} |" in head, cid
+        assert f" {labels()[cid]} |" in head, cid

@@ -10,7 +10,7 @@ listed here and a fix turns its row into a failure until the mark is removed.
 
 Rows whose shipped certificate is itself no longer accepted by the live checker (a format
 change not yet regenerated) are skipped: nothing can be learned from them until
-``python -m mrverify.certify.regenerate`` has run.
+``python tools/regenerate.py`` has run.
 """
 
 from __future__ import annotations

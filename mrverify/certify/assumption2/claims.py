@@ -24,7 +24,8 @@ from mrverify.certify.assumption2.propose import propose_witness
 from mrverify.certify.assumption2.sampled import sampled_data_claim
 from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.witness import Witness
-from mrverify.errors import UnsupportedDesign
+from mrverify.errors import ClaimStatus, UnsupportedDesign
+from mrverify.exact import qs
 
 __all__ = ["claims", "assumption_2_claim", "trusted_items"]
 
@@ -49,7 +50,7 @@ _STATEMENT = {
 
 def _trusted(fact: DomainFact | None, status: str) -> list[str]:
     """The trusted list: STAYS_IN_DOMAIN only where the status rests on I ∩ D and D is not proved."""
-    if status == "failed" or (fact is not None and fact.proved):
+    if status == ClaimStatus.FAILED or (fact is not None and fact.proved):
         return [t for t in _TRUSTED if t != STAYS_IN_DOMAIN]
     return list(_TRUSTED)
 
@@ -67,19 +68,16 @@ def _statement(fact: DomainFact | None) -> dict:
             "symbols": _STATEMENT["symbols"] + "; I within D x R^n x V is I (evidence.domain)"}
 
 
-def _q(x) -> str:
-    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
-
 
 def _side(x) -> str | None:
-    return None if x is None else _q(x)
+    return None if x is None else qs(x)
 
 
 def _condition_json(cond: Condition) -> dict:
     return {
         "variables": list(cond.names),
         "dropped": list(cond.dropped),
-        "box": [[_q(a), _q(b)] for a, b in zip(cond.lower, cond.upper, strict=True)],
+        "box": [[qs(a), qs(b)] for a, b in zip(cond.lower, cond.upper, strict=True)],
         "U": [[_side(a), _side(b)] for a, b in zip(cond.u_lower, cond.u_upper, strict=True)],
         "rows": [{"name": r.name, "a": [str(a) for a in r.a], "psi": str(r.psi)} for r in cond.rows],
         "h_e": str(cond.h_e),
@@ -91,8 +89,8 @@ def _witness_json(w: Witness | None) -> dict | None:
     if w is None:
         return None
     if w.kind == "point":
-        return {"kind": "point", "z": [_q(q) for q in w.z]}
-    return {"kind": "segment", "z0": [_q(q) for q in w.z], "z1": [_q(q) for q in w.z1],
+        return {"kind": "point", "z": [qs(q) for q in w.z]}
+    return {"kind": "segment", "z0": [qs(q) for q in w.z], "z1": [qs(q) for q in w.z1],
             "row": w.row, "pieces": w.pieces}
 
 
@@ -116,7 +114,8 @@ def _at_rest(cond: Condition) -> dict | None:
 
 
 def _inconclusive(what: str, seconds: float, method: str) -> dict:
-    return {"id": "assumption_2", "statement": _STATEMENT, "status": "inconclusive", "method": method,
+    return {"id": "assumption_2", "statement": _STATEMENT, "status": ClaimStatus.INCONCLUSIVE,
+            "method": method,
             "depends_on": [], "trusted": list(_TRUSTED), "seconds": seconds, "evidence": {},
             "remaining": what}
 
@@ -147,8 +146,9 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
             evidence["at_rest_witness"] = at_rest
             method += ("; also refuted at rest (x = 0, v = 0), so no envelope |v| <= s v_max, "
                        "|x_i| <= s_i D_i exists")
-        return {"id": "assumption_2", "statement": _statement(fact), "status": "failed", "method": method,
-                "depends_on": [], "trusted": _trusted(fact, "failed"), "seconds": time.perf_counter() - start,
+        return {"id": "assumption_2", "statement": _statement(fact), "status": ClaimStatus.FAILED,
+                "method": method,
+                "depends_on": [], "trusted": _trusted(fact, ClaimStatus.FAILED), "seconds": time.perf_counter() - start,
                 "evidence": evidence, "remaining": None}
     sos, sos_msg = sos_certificate(cond)
     log.info("assumption_2: %s", sos_msg)
@@ -159,20 +159,20 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
     evidence = {"condition": _condition_json(cond), "domain": fact.evidence(), "tree": list(res.nodes),
                 "counts": dict(res.counts),
                 "witness": _witness_json(res.witness), "float_minimum": search,
-                "open_region": [[[_q(a), _q(b)] for a, b in box] for box in res.open_boxes[:200]]}
+                "open_region": [[[qs(a), qs(b)] for a, b in box] for box in res.open_boxes[:200]]}
     if sos is not None:
         evidence["sos"] = sos
     bnb_done = res.counts["open"] == 0 and res.witness is None
     if res.witness is not None:
-        status, remaining = "failed", None
+        status, remaining = ClaimStatus.FAILED, None
         method += f"; refuted by a {res.witness.kind} witness"
     elif sos is not None or bnb_done:
-        status, remaining = "proved", None
+        status, remaining = ClaimStatus.PROVED, None
         parts = (["sum of squares (cvxpy + Clarabel, rounded and verified exactly)"] if sos is not None else [])
         parts += (["interval branch and bound (every leaf closed)"] if bnb_done else [])
         method = " and ".join(parts)
     else:
-        status = "inconclusive"
+        status = ClaimStatus.INCONCLUSIVE
         remaining = (f"{res.counts['open']} boxes of the bisection tree are open (budget or the width "
                      f"limit reached; the first {min(200, len(res.open_boxes))} are listed in "
                      f"evidence.open_region) and SOS gave no certificate ({sos_msg}): on them "

@@ -35,6 +35,8 @@ from mrverify.certify.assumption2.condition import Condition, Row
 from mrverify.certify.assumption2.propose import propose_witness
 from mrverify.certify.assumption2.sos import sos_certificate
 from mrverify.certify.assumption2.witness import Witness
+from mrverify.errors import ClaimStatus
+from mrverify.exact import to_sympy
 
 __all__ = ["Bisection", "Step", "centre", "decide", "decide_step", "envelope", "equilibrium_witness",
            "linear_margin", "restrict", "scaled", "scaled_box"]
@@ -52,7 +54,7 @@ def restrict(cond: Condition, bounds: dict[str, tuple[Fraction, Fraction]]) -> C
     for name, (a, b) in bounds.items():
         i = cond.names.index(name)
         lo[i], hi[i] = Fraction(a), Fraction(b)
-    fixed = {s: sympy.Rational(a.numerator, a.denominator)
+    fixed = {s: to_sympy(a)
              for s, a, b in zip(cond.symbols, lo, hi, strict=True) if a == b}
     keep = [i for i, s in enumerate(cond.symbols) if s not in fixed]
     rows = tuple(Row(r.name, tuple(sympy.expand(x.xreplace(fixed)) for x in r.a), sympy.expand(r.psi.xreplace(fixed)))
@@ -127,7 +129,7 @@ class Step:
     """
 
     s: Fraction
-    status: str
+    status: ClaimStatus
     method: str
     seconds: float
     sos: dict | None = None
@@ -147,24 +149,24 @@ def decide_step(cond: Condition, budget: Budget, *, s: Fraction = Fraction(1), w
     enc = Enclosure(cond.symbols, layout(cond))
     found = next((p.witness for p in propose_witness(cond, enc) if p.witness is not None), None)
     if found is not None:
-        return Step(s, "failed", f"{found.kind} witness", time.perf_counter() - start, witness=found)
+        return Step(s, ClaimStatus.FAILED, f"{found.kind} witness", time.perf_counter() - start, witness=found)
     sos, _ = sos_certificate(cond)
     if sos is not None:
-        return Step(s, "proved", "sum of squares", time.perf_counter() - start, sos=sos)
+        return Step(s, ClaimStatus.PROVED, "sum of squares", time.perf_counter() - start, sos=sos)
     rounds = -(-(2 ** FRONTIER) // max(1, workers)) if dask is None else 1
     share = dataclasses.replace(budget, seconds=max(0.5, (budget.seconds - (time.perf_counter() - start)) / rounds))
     res = branch_and_bound(cond, share, workers=workers, dask=dask)
     secs = time.perf_counter() - start
     if res.witness is not None:
-        return Step(s, "failed", f"{res.witness.kind} witness (branch and bound)", secs, witness=res.witness)
+        return Step(s, ClaimStatus.FAILED, f"{res.witness.kind} witness (branch and bound)", secs, witness=res.witness)
     leaves = sum(v for k, v in res.counts.items() if k != "split")
     if res.counts["open"] == 0:
-        return Step(s, "proved", f"branch and bound ({leaves} leaves closed)", secs, search=res)
-    return Step(s, "inconclusive", f"branch and bound: {res.counts['open']} of {leaves} leaves open", secs,
+        return Step(s, ClaimStatus.PROVED, f"branch and bound ({leaves} leaves closed)", secs, search=res)
+    return Step(s, ClaimStatus.INCONCLUSIVE, f"branch and bound: {res.counts['open']} of {leaves} leaves open", secs,
                 search=res)
 
 
-def decide(cond: Condition, budget: Budget) -> str:
+def decide(cond: Condition, budget: Budget) -> ClaimStatus:
     """``"proved"``, ``"failed"`` or ``"inconclusive"`` for one condition (each status proved)."""
     return decide_step(cond, budget).status
 
@@ -221,10 +223,10 @@ def envelope(cond: Condition, *, prefix: str | Iterable[str] = (), names: Iterab
         return Bisection(chosen, proved, above, tuple(done))
 
     rest = run(Fraction(0))
-    if rest.status != "proved":
+    if rest.status != ClaimStatus.PROVED:
         return result(None, rest)
     full = run(Fraction(1))
-    if full.status == "proved":
+    if full.status == ClaimStatus.PROVED:
         return result(full, None)
     lo, hi = None, full
     lo_s, hi_s = Fraction(0), Fraction(1)
@@ -234,7 +236,7 @@ def envelope(cond: Condition, *, prefix: str | Iterable[str] = (), names: Iterab
             break
         mid = (lo_s + hi_s) / 2
         step = run(mid)
-        if step.status == "proved":
+        if step.status == ClaimStatus.PROVED:
             lo, lo_s = step, mid
         else:
             hi, hi_s = step, mid

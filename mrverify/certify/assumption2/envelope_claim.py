@@ -26,7 +26,8 @@ from mrverify.certify.assumption2.claims import _condition_json, _witness_json
 from mrverify.certify.assumption2.condition import Condition, derive_condition
 from mrverify.certify.assumption2.envelope import Bisection, Step, envelope, scaled_box
 from mrverify.certify.assumption2.witness import Witness
-from mrverify.errors import UnsupportedDesign, UsageError
+from mrverify.errors import ClaimStatus, UnsupportedDesign, UsageError
+from mrverify.exact import qs
 
 __all__ = ["CLAIM_ID", "envelope_claim", "resolve_scaled", "step_budget"]
 
@@ -43,9 +44,6 @@ _TRUSTED = [
     "invariance argument needs",
 ]
 
-
-def _q(x: Fraction) -> str:
-    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
 
 
 def step_budget(seconds: float = 20.0) -> dict:
@@ -85,7 +83,7 @@ def resolve_scaled(cond: Condition, what: str = "all") -> tuple[str, ...]:
 
 
 def _ranges(cond: Condition, names, s: Fraction) -> dict:
-    return {n: [_q(a) for a in scaled_box(lo, hi, s)]
+    return {n: [qs(a) for a in scaled_box(lo, hi, s)]
             for n, lo, hi in zip(cond.names, cond.lower, cond.upper, strict=True) if n in names}
 
 
@@ -106,7 +104,7 @@ def _full(cond: Condition, names, w: Witness, s: Fraction) -> Witness:
 
 def _proof(cond: Condition, names, step: Step) -> dict:
     sc = _ranges(cond, names, step.s)
-    box = [sc.get(n, [_q(lo), _q(hi)]) for n, lo, hi in zip(cond.names, cond.lower, cond.upper, strict=True)]
+    box = [sc.get(n, [qs(lo), qs(hi)]) for n, lo, hi in zip(cond.names, cond.lower, cond.upper, strict=True)]
     if step.sos is not None:
         return {"box": box, "sos": step.sos}
     res = step.search
@@ -131,7 +129,7 @@ def _claim(status: str, words: str, method: str, evidence: dict, remaining: str 
 
 
 def _inconclusive(why: str, start: float) -> dict:
-    return _claim("inconclusive", "the envelope of Assumption 2 (not computed)", "none", {},
+    return _claim(ClaimStatus.INCONCLUSIVE, "the envelope of Assumption 2 (not computed)", "none", {},
                   f"the envelope was not computed: {why}", start, list(_TRUSTED))
 
 
@@ -141,17 +139,17 @@ def _from_assumption_2(cond: Condition, a2: dict | None) -> Step | None:
     Its branch and bound has a larger budget than a bisection step, so reusing its proof
     keeps the two claims consistent (the envelope is then all of D x V).
     """
-    if a2 is None or a2.get("status") != "proved":
+    if a2 is None or a2.get("status") != ClaimStatus.PROVED:
         return None
     ev = a2.get("evidence", {})
     if ev.get("condition", {}).get("variables") != list(cond.names) or ev["condition"].get("box") != [
-            [_q(lo), _q(hi)] for lo, hi in zip(cond.lower, cond.upper, strict=True)]:
+            [qs(lo), qs(hi)] for lo, hi in zip(cond.lower, cond.upper, strict=True)]:
         return None
     if "sos" in ev:
-        return Step(Fraction(1), "proved", "the assumption_2 claim's sum of squares", 0.0, sos=ev["sos"])
+        return Step(Fraction(1), ClaimStatus.PROVED, "the assumption_2 claim's sum of squares", 0.0, sos=ev["sos"])
     if "tree" in ev and ev.get("counts", {}).get("open", 1) == 0:
         res = SearchResult(nodes=tuple(ev["tree"]), counts=dict(ev["counts"]), witness=None, seconds=0.0)
-        return Step(Fraction(1), "proved", "the assumption_2 claim's branch and bound", 0.0, search=res)
+        return Step(Fraction(1), ClaimStatus.PROVED, "the assumption_2 claim's branch and bound", 0.0, search=res)
     return None
 
 
@@ -183,42 +181,42 @@ def envelope_claim(design, *, scale: str = "all", steps: int = 6, budget: Budget
 
 def _from_bisection(cond: Condition, bis: Bisection, steps: int, start: float) -> dict:
     names = bis.names
-    centre = [_q(scaled_box(lo, hi, Fraction(0))[0])
+    centre = [qs(scaled_box(lo, hi, Fraction(0))[0])
               for n, lo, hi in zip(cond.names, cond.lower, cond.upper, strict=True) if n in names]
     ev = {"condition": _condition_json(cond), "scaled": list(names), "centre": centre,
-          "resolution": _q(Fraction(1, 2**steps)),
-          "steps": [{"s": _q(st.s), "status": st.status, "method": st.method, "seconds": round(st.seconds, 3)}
+          "resolution": qs(Fraction(1, 2**steps)),
+          "steps": [{"s": qs(st.s), "status": st.status, "method": st.method, "seconds": round(st.seconds, 3)}
                     for st in bis.steps]}
     what = ", ".join(names)
     base = (f"bisection of the scaling s of {what} towards their centres, each step decided by a proved "
             "witness (SLSQP proposes, arb proves), else sum of squares, else interval branch and bound")
     above, proved = bis.above, bis.proved
-    ev["s_proved"] = None if proved is None else _q(proved.s)
-    ev["s_failed"] = None if above is None else _q(above.s)
+    ev["s_proved"] = None if proved is None else qs(proved.s)
+    ev["s_failed"] = None if above is None else qs(above.s)
     ev["witness"] = (None if above is None or above.witness is None
                      else _witness_json(_full(cond, names, above.witness, above.s)))
     refuted = bis.refuted
     if refuted is not None and refuted is not above:
-        ev["refuted"] = {"s": _q(refuted.s), "witness": _witness_json(_full(cond, names, refuted.witness, refuted.s))}
+        ev["refuted"] = {"s": qs(refuted.s), "witness": _witness_json(_full(cond, names, refuted.witness, refuted.s))}
     if proved is not None and proved.s > 0:
         ev["ranges"] = _ranges(cond, names, proved.s)
         ev["proof"] = _proof(cond, names, proved)
         words = (f"Assumption 2 holds on D_s x S_e x V_s with this S_e for {_says(cond, names, proved.s)} "
-                 f"(s = {_q(proved.s)} of their ranges) and every other variable over D and V")
-        method = base + f"; at s = {_q(proved.s)}: {proved.method}"
+                 f"(s = {qs(proved.s)} of their ranges) and every other variable over D and V")
+        method = base + f"; at s = {qs(proved.s)}: {proved.method}"
         if above is not None:
             tail = ("fails (" + above.method + "): the envelope is tight to the bisection's resolution"
                     if above.witness is not None else f"not decided ({above.method})")
-            method += f"; at s = {_q(above.s)} ({_says(cond, names, above.s)}) it {tail}"
-            words += f"; at s = {_q(above.s)} it {'fails' if above.witness is not None else 'is not proved'}"
+            method += f"; at s = {qs(above.s)} ({_says(cond, names, above.s)}) it {tail}"
+            words += f"; at s = {qs(above.s)} it {'fails' if above.witness is not None else 'is not proved'}"
         if "refuted" in ev:
             method += f"; refuted at s = {ev['refuted']['s']} ({refuted.method})"
             words += f"; it fails at s = {ev['refuted']['s']}"
-        return _claim("proved", words, method, ev, None, start, list(_TRUSTED))
-    if above is not None and above.s == 0 and above.status == "failed":
+        return _claim(ClaimStatus.PROVED, words, method, ev, None, start, list(_TRUSTED))
+    if above is not None and above.s == 0 and above.status == ClaimStatus.FAILED:
         words = (f"no envelope of the form D_s x S_e x V_s scaling {what} exists: Assumption 2 fails with "
                  f"{what} at their centres ({', '.join(centre)})")
-        return _claim("failed", words, base + f"; refuted at s = 0 ({above.method})", ev, None, start,
+        return _claim(ClaimStatus.FAILED, words, base + f"; refuted at s = 0 ({above.method})", ev, None, start,
                       [t for t in _TRUSTED if not t.startswith("the closed loop keeps")])
     if above is not None and above.s == 0:
         why = f"Assumption 2 is not decided even with {what} at their centres (s = 0: {above.method})"
@@ -228,5 +226,5 @@ def _from_bisection(cond: Condition, bis: Bisection, steps: int, start: float) -
                "bisection stopped there")
         if "refuted" in ev:
             why += f"; it is refuted at s = {ev['refuted']['s']} ({refuted.method})"
-    return _claim("inconclusive", f"the envelope of Assumption 2 scaling {what}", base, ev, why, start,
+    return _claim(ClaimStatus.INCONCLUSIVE, f"the envelope of Assumption 2 scaling {what}", base, ev, why, start,
                   list(_TRUSTED))

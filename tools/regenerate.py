@@ -1,9 +1,14 @@
-"""Regenerate the emitted certificates: ``python -m mrverify.certify.regenerate``.
+"""Regenerate the emitted certificates: ``python tools/regenerate.py``.
 
-Run from the repository root. Certifies every example design listed in
-:data:`DESIGNS` and writes ``certificates/<design name>.json`` (validated, atomic), with
-the design path recorded relative to the repository root so that ``mrverify check``
-finds it from anywhere in the tree. Prints one line per design.
+A maintainers' script, not part of the installed package. Run from the repository root
+(or pass ``--root``). Certifies every example design listed in :data:`DESIGNS` and writes
+``certificates/<design name>.json`` (validated, atomic), with the design path recorded
+relative to the repository root so that ``mrverify check`` finds it from anywhere in the
+tree, and ``certificates/schema.json``; with no design named, also
+``certificates/README.md``. Prints one line per design.
+
+``python tools/regenerate.py examples/scalar/scalar-floor.toml`` regenerates one
+certificate; ``--root DIR`` reads the designs from, and writes into, another tree.
 """
 
 from __future__ import annotations
@@ -129,7 +134,7 @@ Certificates (`mrverify-certificate/1`, `mrverify/format/SPEC.md`) of every exam
 and `schema.json`, a copy of the certificate schema. Regenerate them all, from the repository
 root, with
 
-    python -m mrverify.certify.regenerate
+    python tools/regenerate.py
 
 (it also rewrites this file). `tests/certify/test_emitted.py` fails when a design file changed
 after its certificate was written (the SHA-256 no longer matches), and runs `mrverify check`
@@ -160,10 +165,11 @@ def main(argv: list[str] | None = None) -> int:
     from mrverify.design import load_design
     from mrverify.format import write_certificate
 
-    p = argparse.ArgumentParser(prog="python -m mrverify.certify.regenerate",
+    p = argparse.ArgumentParser(prog="python tools/regenerate.py",
                                 description="Regenerate certificates/*.json of the example designs.")
     p.add_argument("--root", default=".", help="repository root (default: the working directory)")
-    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--workers", type=int, default=1,
+                   help="processes per certificate (default 1; the certificates are the same)")
     p.add_argument("designs", nargs="*", help="a subset of the example designs (paths)")
     args = p.parse_args(argv)
     root = Path(args.root)
