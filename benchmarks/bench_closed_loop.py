@@ -24,9 +24,9 @@ import cvxpy as cp
 import numpy as np
 import sympy
 
-from mrverify.control.cbf_qp import CbfQp
-from mrverify.control.lie import derive_rows
-from mrverify.control.tube_mpc import TubeMpc
+from mrverify.control.low_level.cbf_qp import CbfQp
+from mrverify.control.low_level.lie import derive_rows
+from mrverify.control.planner.tube_mpc import TubeMpc
 from mrverify.design import load_design
 from mrverify.design.symbolic import make_symbols
 from mrverify.loop.hybrid import simulate

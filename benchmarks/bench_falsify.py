@@ -60,7 +60,7 @@ def _wall(fn) -> float:
 
 _STARTUP = """
 import sys, time
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
 from mrverify.design import load_design
 design = load_design(sys.argv[1])
 low = CbfQp.from_design(design)

@@ -30,11 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mrverify.control._qp_mpc import build_cvxpy_problem, solve_cvxpy
-from mrverify.control.baselines import LinearMpc, NonlinearMpc, casadi_installed
-from mrverify.control.mpc_sets import MpcSets, resample_tightening
-from mrverify.control.qp_dense import DenseMpcQp
-from mrverify.control.tube_mpc import TubeMpc
+from mrverify.control.planner._qp_mpc import build_cvxpy_problem, solve_cvxpy
+from mrverify.control.planner.baselines import LinearMpc, NonlinearMpc, casadi_installed
+from mrverify.control.planner.mpc_sets import MpcSets, resample_tightening
+from mrverify.control.planner.qp_dense import DenseMpcQp
+from mrverify.control.planner.tube_mpc import TubeMpc
 from mrverify.design import load_design
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "segway"

@@ -2,7 +2,7 @@
 
 A :class:`RunSpec` names a controller, its rate and horizon; :func:`compare`
 runs several on one design; :func:`metrics` gives the overshoot, settling
-time and constraint figures the README reports.
+time and constraint figures the docs report.
 """
 
 from __future__ import annotations

@@ -63,16 +63,12 @@ if TYPE_CHECKING:   # imported where used: reading and refusing a file needs nei
     from mrverify.falsify.attack import TrialInput
     from mrverify.falsify.evaluate import Setup, TrialResult
 
-__all__ = ["APPLICABLE", "COUNTEREXAMPLE_BYTES", "SCHEMA", "Counterexample", "check_against",
+__all__ = ["COUNTEREXAMPLE_BYTES", "SCHEMA", "Counterexample", "check_against",
            "read_counterexample", "write_counterexample", "write_counterexamples"]
 
 SCHEMA = "mrverify-counterexample/1"
 #: Largest counterexample file read (bytes); one holds a few vectors of at most 12 entries.
 COUNTEREXAMPLE_BYTES = 1_000_000
-#: The properties a controller has, hence may be attacked and replayed
-#: (:func:`mrverify.falsify.evaluate.default_attacked`; a test keeps them equal).
-APPLICABLE = {"proposed": ("property_1", "property_2", "property_3", "property_4"),
-              "linear-mpc": ("property_1", "property_3")}
 #: The monitors' tolerance a file may state: a larger one would hide violations.
 MAX_TOLERANCE = 1e-3
 _KEYS = ("schema", "design", "controller", "seed", "trial", "source", "theta", "duration",
@@ -314,8 +310,11 @@ def read_counterexample(path: str | Path) -> Counterexample:
     if not str(design_path):
         raise d.error("path", "a design file path, got an empty string")
     sha = d.text("sha256", pattern=_SHA)
-    controller = top.text("controller", choices=tuple(APPLICABLE))
-    applicable = APPLICABLE[controller]
+    # the strategies a campaign runs, and the properties each one's low level declares
+    from mrverify.falsify.evaluate import campaign_strategies, default_attacked
+
+    controller = top.text("controller", choices=campaign_strategies())
+    applicable = default_attacked(controller)
     attacked = data["attacked"]
     if (not isinstance(attacked, list) or not attacked or len(set(map(str, attacked))) != len(attacked)
             or not all(isinstance(p, str) and p in applicable for p in attacked)):

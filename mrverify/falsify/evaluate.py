@@ -28,7 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrverify.certify.assumption2.sampled import controller_margin
-from mrverify.control.registry import build_controller
+from mrverify.control.registry import (
+    build_controller,
+    build_low_level,
+    low_level_traits,
+    strategy,
+    strategy_names,
+)
 from mrverify.design import load_design
 from mrverify.falsify.attack import AttackSpace, TrialInput
 from mrverify.falsify.robustness import PROPERTIES, Robustness, robustness
@@ -36,7 +42,7 @@ from mrverify.loop.batch import simulate_batch
 from mrverify.loop.trajectory import Trajectory
 
 __all__ = ["ENGINES", "Evaluator", "Setup", "TrialResult", "blas_on_one_thread", "campaign_engine",
-           "default_attacked", "evaluate", "limit_blas_for_process", "trajectory_digest"]
+           "campaign_strategies", "default_attacked", "evaluate", "limit_blas_for_process", "trajectory_digest"]
 
 logger = logging.getLogger(__name__)
 
@@ -49,8 +55,8 @@ def campaign_engine(design, controller: str, requested: str = "auto") -> str:
     """The low-level engine a campaign on ``design`` runs, ``"python"`` or ``"numba"``.
 
     ``"auto"`` is ``"numba"`` when the compiled flow applies
-    (:func:`mrverify.loop.compiled.available`: numba importable, the low level a closed-form
-    CBF QP or none) and the design declares no parameters, sensor noise or jitter (which
+    (:func:`mrverify.loop.compiled.available`: numba importable, the strategy's low level one
+    that offers a kernel form -- the closed-form CBF QP -- or none) and the design declares no parameters, sensor noise or jitter (which
     the kernel does not model), else ``"python"``: the choice depends on the installation
     and the design only, never on the kernel cache. For ``"numba"`` the kernel is compiled
     (or loaded from the cache) here, once, so that workers started afterwards load it.
@@ -61,7 +67,6 @@ def campaign_engine(design, controller: str, requested: str = "auto") -> str:
         ``requested`` is not one of :data:`ENGINES`, or is ``"numba"`` where the compiled
         flow does not apply or does not build.
     """
-    from mrverify.control.cbf_qp import CbfQp
     from mrverify.design.uncertainty import uncertainty_of
     from mrverify.errors import UsageError, excerpt
     from mrverify.loop import compiled
@@ -71,9 +76,9 @@ def campaign_engine(design, controller: str, requested: str = "auto") -> str:
     if requested == "python":
         return "python"
     unc = uncertainty_of(design)
-    # the low level build_controller gives (the proposed strategy's CBF QP; baselines: none)
-    low = (CbfQp.from_design(design, margin=controller_margin(design, controller))
-           if controller == "proposed" else None)
+    # the low level build_controller gives (the registry's, built the same way)
+    low = build_low_level(design, controller,
+                          sampled_data_margin=controller_margin(design, controller))
     ok, reason = compiled.available(design, low)
     if ok and (unc.parameters or unc.random):
         ok, reason = False, "the design declares parameters, sensor noise or jitter"
@@ -90,10 +95,40 @@ def campaign_engine(design, controller: str, requested: str = "auto") -> str:
     return "python"
 
 
+#: Planner kinds a campaign does not run (the nonlinear MPC: seconds per plan).
+UNATTACKED_PLANNERS = ("nonlinear-mpc",)
+
+
+def campaign_strategies() -> tuple[str, ...]:
+    """The registered strategies a campaign attacks and a counterexample file may name.
+
+    Examples
+    --------
+    >>> campaign_strategies()
+    ('proposed', 'linear-mpc')
+    """
+    return tuple(n for n in strategy_names() if strategy(n).planner not in UNATTACKED_PLANNERS)
+
+
 def default_attacked(controller: str) -> tuple[str, ...]:
-    """Properties 1-4 for the proposed strategy; 1 and 3 (safety) for a baseline without a
-    low level, where the error e = x - x_bar has no controller keeping it in S_e."""
-    return PROPERTIES if controller == "proposed" else ("property_1", "property_3")
+    """The Properties the strategy's low level declares it keeps
+    (:func:`mrverify.control.registry.low_level_traits`): 1-4 for the CLF-CBF QP of the
+    proposed strategy; 1 and 3 (safety) without a low level, where the error e = x - x_bar
+    has no controller keeping it in S_e.
+
+    Raises
+    ------
+    BadInput
+        On an unknown strategy, or a declared property that is not one of :data:`PROPERTIES`.
+    """
+    props = low_level_traits(controller).properties
+    unknown = [p for p in props if p not in PROPERTIES]
+    if unknown:
+        from mrverify.errors import BadInput
+
+        raise BadInput(f"controller {controller!r}: its low level declares properties {unknown}; "
+                       f"expected some of {', '.join(PROPERTIES)}")
+    return props
 
 
 @dataclass(frozen=True)
@@ -106,7 +141,7 @@ class Setup:
     lanes: int
     tol: float
     attacked: tuple[str, ...]
-    #: attack e0 and a reset as well (default: for the proposed strategy only)
+    #: attack e0 and a reset as well (default: where the low level has an error state)
     errors: bool | None = None
     #: ``(lower, upper)``: a box initial states are further restricted to
     box: tuple[tuple[float, ...], tuple[float, ...]] | None = None
@@ -117,7 +152,9 @@ class Setup:
 
     @property
     def attacks_errors(self) -> bool:
-        return self.controller == "proposed" if self.errors is None else bool(self.errors)
+        if self.errors is None:
+            return low_level_traits(self.controller).error_state
+        return bool(self.errors)
 
 
 @dataclass(frozen=True)
@@ -254,7 +291,7 @@ def _daqp_tests(planner) -> dict:
     """The decode's cheaper tests for the tube MPC on DAQP (none for other planners): DAQP's
     verified optimum without Clarabel (``quick``), the certificate of infeasibility without a
     solve (``refutes``) and the largest feasible step along a segment (``boundary``, an LP)."""
-    from mrverify.control.tube_mpc import TubeMpc
+    from mrverify.control.planner.tube_mpc import TubeMpc
 
     if type(planner) is not TubeMpc or planner.solver != "daqp":
         return {}
@@ -265,8 +302,8 @@ def _daqp_tests(planner) -> dict:
 def _clone(planner, design, controller: str):
     """Another planner like ``planner`` without recomputing its sets (the tube MPC and the
     linear MPC baseline are rebuilt from their sets and weights; others through the registry)."""
-    from mrverify.control.baselines import LinearMpc
-    from mrverify.control.tube_mpc import TubeMpc
+    from mrverify.control.planner.baselines import LinearMpc
+    from mrverify.control.planner.tube_mpc import TubeMpc
 
     def tube(p: TubeMpc) -> TubeMpc:
         w = p.weights

@@ -102,7 +102,7 @@ def robustness(traj: Trajectory, design: Design, *, tol: float = DEFAULT_TOL,
     Examples
     --------
     >>> from mrverify.design import load_embedded
-    >>> from mrverify.control.base import PlanResult
+    >>> from mrverify.control.planner.protocol import PlanResult
     >>> from mrverify.loop.hybrid import simulate
     >>> class Hold:
     ...     period = 0.5

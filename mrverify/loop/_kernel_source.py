@@ -4,8 +4,8 @@ The generated module (written to the kernel cache by :mod:`mrverify.loop.compile
 holds, for one design and one low level:
 
 * ``_rows``: the CLF-CBF rows, the very text of the controller's evaluator
-  (:func:`mrverify.control.lie.compile_rows` of its
-  :class:`~mrverify.control.lie.QpRows`, margin included), with the arguments
+  (:func:`mrverify.control.low_level.lie.compile_rows` of its
+  :class:`~mrverify.control.low_level.lie.QpRows`, margin included), with the arguments
   renamed ``_a0, _a1, ..`` by position so that the text, and its SHA-256, do
   not depend on sympy's dummy numbering;
 * ``step``: the integrator, the very text :func:`mrverify.loop.integrate._source`
@@ -16,9 +16,10 @@ holds, for one design and one low level:
   which returns the product ``a * a`` where an exact remainder (fma) proves it
   equal to glibc's pow (within 0.54 ULP of the exact square) and calls pow in
   the other ~10 % of cases;
-* ``_qp``: the one-input closed form of
-  :meth:`mrverify.control.cbf_qp.CbfQp._solve_closed_form` (interval, clip,
-  least-violation fallback of :mod:`mrverify.control.cbf_closed_form`), written
+* ``_qp``: the one-input closed form (status codes: positions in
+  :class:`~mrverify.errors.LowLevelStatus`) of
+  :meth:`mrverify.control.low_level.cbf_qp.CbfQp._solve_closed_form` (interval, clip,
+  least-violation fallback of :mod:`mrverify.control.low_level.cbf_closed_form`), written
   statement for statement with the same comparisons, so ties and signed zeros
   resolve as in Python;
 * ``flow``: per trial and sample, the QP, the log, the step with ``u + (v + d)``
@@ -36,8 +37,10 @@ import inspect
 import re
 from collections.abc import Callable
 
-from mrverify.control.lie import QpRows
+from mrverify.control.low_level.lie import QpRows
+from mrverify.control.low_level.protocol import status_code
 from mrverify.design.schema import Design
+from mrverify.errors import LowLevelStatus
 from mrverify.loop.integrate import _source as step_source
 
 __all__ = ["kernel_source", "libm_pow"]
@@ -140,7 +143,7 @@ def _sq(x):
 
 _JIT = '@njit(cache=True, nogil=True, error_model="numpy")'
 
-# The closed form, statement for statement as control/cbf_closed_form.py (interval, solve_1d,
+# The closed form, statement for statement as control/low_level/cbf_closed_form.py (interval, solve_1d,
 # least_violation) and CbfQp._solve_closed_form; Python's min(a, b) is "b if b < a else a" and
 # max(a, b) is "b if b > a else a", written out so that ties resolve the same way.
 _QP_HELPERS = '''
@@ -243,12 +246,12 @@ def _qp(a_V, b_V, ra, rb):
     lo, hi, ok = _interval(ra, rb, ULO, UHI, 0.0)
     if ok:
         u, g = _solve_1d(a_V, b_V, lo, hi)
-        return u, g, 0
+        return u, g, {optimal}
     t, u_lv = _least_violation(ra, rb, ULO, UHI)
     lo, hi, ok = _interval(ra, rb, ULO, UHI, t + 1e-12 * (1.0 + abs(t)))
     u = _solve_1d(a_V, b_V, lo, hi)[0] if ok else u_lv
     g = a_V * u - b_V
-    return u, (g if g > 0.0 else 0.0), 1
+    return u, (g if g > 0.0 else 0.0), {infeasible}
 '''
 
 _FLOW = '''
@@ -283,7 +286,7 @@ _QP_CALL = '''\
             s = 0.0
 {sum_vals}
             if not math.isfinite(s):
-                u0, gamma, code = 0.0, NAN, 2
+                u0, gamma, code = 0.0, NAN, {nonfinite}
             else:
 {unpack}
                 u0, gamma, code = _qp(vals[0], vals[1], ra, rb)'''
@@ -295,7 +298,7 @@ _NO_QP = '''\
 def _rows_source(evaluator: Callable) -> tuple[str, int]:
     """``_rows(_a0, ..)``: the controller's own evaluator text, arguments renamed; its length.
 
-    ``evaluator`` is the function :func:`mrverify.control.lie.compile_rows` made
+    ``evaluator`` is the function :func:`mrverify.control.low_level.lie.compile_rows` made
     for the controller (``CbfQp._eval``), so the kernel does the same floating-point
     operations in the same order. Its arguments (sympy dummies, whose numbers
     depend on the process) are renamed by position, which makes the text, and its
@@ -349,13 +352,15 @@ def kernel_source(design: Design, rows: QpRows | None, *, c1: float, ulo: float,
             raise ValueError("kernel_source: the rows need their compiled evaluator")
         body, count = _rows_source(evaluator)
         parts.append(f"\n{_JIT}\n" + _libm_powers(body))
-        parts.append(_QP_HELPERS.format(jit=_JIT))
+        parts.append(_QP_HELPERS.format(jit=_JIT, optimal=status_code(LowLevelStatus.OPTIMAL),
+                                        infeasible=status_code(LowLevelStatus.INFEASIBLE)))
         args = ", ".join([f"x[{i}]" for i in range(n)] + [f"XBAR[b, j, {i}]" for i in range(n)]
                          + ["V[b, 0]"])
         unpack = "\n".join(f"                ra[{i}] = vals[{2 + 2 * i}]\n"
                            f"                rb[{i}] = vals[{3 + 2 * i}]" for i in range(m))
         sums = "\n".join(f"            s += vals[{i}]" for i in range(count))
-        qp_call = _QP_CALL.format(args=args, sum_vals=sums, unpack=unpack)
+        qp_call = _QP_CALL.format(args=args, sum_vals=sums, unpack=unpack,
+                                  nonfinite=status_code(LowLevelStatus.NONFINITE))
         log_u = "            U[b, j, 0] = u0"
         w = "u0 + VD[b, 0]"
     else:

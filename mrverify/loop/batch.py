@@ -7,16 +7,15 @@ and :meth:`reset` between trials, so only its data change: the reset state
 enters Clarabel's ``b``). Between planner times every 1 ms sample is one pass
 over arrays of shape (B,):
 
-* the CLF-CBF rows are the very code object that
-  :func:`~mrverify.control.lie.compile_rows` generates for the scalar
-  simulator, re-bound to numpy functions instead of :mod:`math`;
-* the one-input QP is the closed form of
-  :mod:`mrverify.control.cbf_closed_form` written over arrays (interval,
-  clip); a trial whose QP is not feasible there (infeasible, non-finite) is
-  solved by the controller's own scalar ``solve_flat``, so its fallback is the
-  single-trial one exactly;
+* the low level is its own form over arrays when it offers one (``batch_solver()``
+  of the :class:`~mrverify.control.low_level.protocol.LowLevel` protocol: for the
+  one-input CLF-CBF QP, :mod:`mrverify.control.low_level.cbf_vector`, the scalar
+  controller's generated rows re-bound to numpy and the closed form over arrays,
+  with the scalar ``solve_flat`` where that is not feasible), else it is called
+  trial by trial;
 * the integrator is the code object of :func:`~mrverify.loop.integrate.make_step`,
-  re-bound to numpy in the same way (RK4 or Euler, the same sub-steps).
+  re-bound to numpy (:func:`~mrverify.control.low_level.lie.vectorise_scalar_code`;
+  RK4 or Euler, the same sub-steps).
 
 IEEE arithmetic is the same elementwise in numpy and in Python floats; only
 ``sin``/``cos`` may differ in the last bit between numpy and the C library,
@@ -48,104 +47,40 @@ trajectory's ``t`` holds them.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import logging
 import math
 import time
-import types
-import weakref
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from mrverify.control.base import LowLevel, Planner
-from mrverify.control.cbf_closed_form import interval
-from mrverify.control.cbf_qp import STATUSES
-from mrverify.control.lie import compile_rows
+from mrverify.control.low_level.lie import vectorise_scalar_code
+from mrverify.control.low_level.protocol import LowLevel
+from mrverify.control.planner.protocol import Planner
 from mrverify.design.schema import Design
 from mrverify.loop import hybrid
 from mrverify.loop.integrate import PlanningFlow, make_step
 from mrverify.loop.trajectory import Event, Trajectory
 from mrverify.loop.uncertain import BatchUncertainty
 
-__all__ = ["simulate_batch", "vectorise_scalar_code"]
+__all__ = ["simulate_batch"]
 
 logger = logging.getLogger(__name__)
 
-_OPTIMAL, _NONFINITE = STATUSES.index("optimal"), STATUSES.index("nonfinite")
 
+def _batch_solver(low_level) -> Callable | None:
+    """The low level's own form over arrays (``batch_solver()``), or None when it has none.
 
-@functools.lru_cache(maxsize=1)
-def _numpy_namespace() -> dict:
-    ns: dict = {}
-    for name in dir(math):
-        if not name.startswith("_"):
-            ns[name] = getattr(np, name, getattr(math, name))
-    ns.update(abs=np.abs, range=range,
-              min=lambda *a: functools.reduce(np.minimum, a),
-              max=lambda *a: functools.reduce(np.maximum, a))
-    return ns
-
-
-def vectorise_scalar_code(fn: Callable) -> Callable:
-    """The same generated code as ``fn`` (a ``math``-module function), with numpy globals.
-
-    Examples
-    --------
-    >>> import math
-    >>> def f(x):
-    ...     return sin(x) + 1.0
-    >>> g = vectorise_scalar_code(types.FunctionType(f.__code__, vars(math)))
-    >>> g(np.zeros(2)).tolist()
-    [1.0, 1.0]
+    Its codes are those of ``solve_flat`` (positions in LowLevelStatus), so a low level
+    that offers the one offers the other (a TypeError otherwise).
     """
-    return types.FunctionType(fn.__code__, _numpy_namespace(), fn.__name__, fn.__defaults__)
-
-
-class _VectorQp:
-    """The closed-form one-input CLF-CBF QP over arrays (see the module docstring)."""
-
-    def __init__(self, low_level) -> None:
-        self.scalar = low_level.solve_flat
-        self.m, self.c1 = low_level.m, low_level.c1
-        self.ev = vectorise_scalar_code(compile_rows(low_level.rows))
-        lo, hi, _ = interval(list(zip(low_level.A_U[:, 0].tolist(), low_level.b_U.tolist(),
-                                      strict=True)))
-        self.ulo, self.uhi = lo, hi
-
-    def __call__(self, cols: tuple, lanes: np.ndarray):
-        B = lanes.size
-        with np.errstate(all="ignore"):
-            vals = np.array(np.broadcast_arrays(*self.ev(*cols)), dtype=float).reshape(-1, B)
-            a_V, b_V = vals[0], vals[1]
-            lo, hi = np.full(B, self.ulo), np.full(B, self.uhi)
-            ok = np.isfinite(vals.sum(axis=0))
-            for i in range(self.m):
-                a, b = vals[2 + 2 * i], vals[3 + 2 * i]
-                r = b / a
-                hi = np.where(a > 0.0, np.minimum(hi, r), hi)
-                lo = np.where(a < 0.0, np.maximum(lo, r), lo)
-                ok &= ~((a == 0.0) & (b < 0.0))
-            ok &= lo <= hi
-            u0 = self.c1 * a_V * np.minimum(b_V, 0.0) / (1.0 + self.c1 * a_V * a_V)
-            u = np.minimum(np.maximum(u0, lo), hi)
-            gamma = np.maximum(0.0, a_V * u - b_V)
-        code = np.zeros(B, dtype=int)
-        for j in np.flatnonzero(~ok):
-            uj, gj, cj = self.scalar(tuple(float(c[j]) for c in cols))
-            u[j], gamma[j], code[j] = uj[0], gj, cj
-        return u[:, None], gamma, code
-
-
-_VECTOR_QPS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def _vector_qp(low_level) -> _VectorQp:
-    """The vectorised QP of ``low_level``, compiled once per controller object."""
-    vqp = _VECTOR_QPS.get(low_level)
-    if vqp is None:
-        vqp = _VECTOR_QPS[low_level] = _VectorQp(low_level)
-    return vqp
+    form = getattr(low_level, "batch_solver", None)
+    if form is None:
+        return None
+    if getattr(low_level, "solve_flat", None) is None:
+        raise TypeError(f"low level {type(low_level).__name__}: batch_solver() needs solve_flat "
+                        "(their status codes are the same table)")
+    return form()
 
 
 class _PerLaneQp:
@@ -208,9 +143,9 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         At least one per trial, all with the same period; trial b uses
         ``planners[b]``, which is ``reset()`` first when it has that method.
     low_level : LowLevel or None
-        As for :func:`~mrverify.loop.hybrid.simulate`; the one-input
-        :class:`~mrverify.control.cbf_qp.CbfQp` in closed form is vectorised,
-        any other is called trial by trial.
+        As for :func:`~mrverify.loop.hybrid.simulate`; one that offers ``batch_solver()``
+        (the one-input :class:`~mrverify.control.low_level.cbf_qp.CbfQp` in closed form)
+        runs over arrays, any other is called trial by trial.
     x0 : array_like, shape (B, n)
     duration : float, optional
     initial_error : array_like, shape (B, n), optional
@@ -250,7 +185,7 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     Examples
     --------
     >>> from mrverify.design import load_embedded
-    >>> from mrverify.control.base import PlanResult
+    >>> from mrverify.control.planner.protocol import PlanResult
     >>> class Hold:
     ...     period = 0.5
     ...     def plan(self, x, t):
@@ -298,12 +233,10 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
     if kern is not None and unc.active:
         raise ValueError("engine 'numba': the compiled flow has no parameters, sensor noise or jitter")
     solve, table = hybrid._low_level_fn(low_level, n, d)
-    if low_level is not None and getattr(low_level, "solver", None) == "closed_form":
-        vqp: Callable = _vector_qp(low_level)
-    elif low_level is None:
-        vqp = _PerLaneQp(lambda args: ((0.0,) * d, math.nan, 0), d)
-    else:
-        vqp = _PerLaneQp(solve, d)
+    vqp: Callable | None = _batch_solver(low_level)
+    if vqp is None:
+        vqp = _PerLaneQp(solve if low_level is not None
+                         else (lambda args: ((0.0,) * d, math.nan, 0)), d)
     T_r, p_r = design.reset_T, design.reset_p
     logs = _Logs(B, n, d, total)
     lanes = [_Lane(logs, b, total) for b in range(B)]

@@ -6,16 +6,19 @@ plant. In CPython that is most of a trial's time (Example 1: about 85x real
 time unloaded; compiled, over 300x on a loaded machine, see
 ``benchmarks/bench_falsify.py``). Here the same arithmetic is generated as
 source from the design's sympy expressions (:mod:`mrverify.loop._kernel_source`: the controller's own
-:class:`~mrverify.control.lie.QpRows`, the scalar simulator's integrator
+:class:`~mrverify.control.low_level.lie.QpRows` from its
+:class:`~mrverify.control.low_level.protocol.KernelForm`, the scalar simulator's integrator
 text, the closed form statement for statement), written to a cache directory
 under its SHA-256 and imported, so that numba's ``cache=True`` compiles it once
 per design and machine, not once per process or worker.
 
 Scope (:func:`available` says why when it does not apply):
 
-* the low level is a :class:`~mrverify.control.cbf_qp.CbfQp` with
-  ``solver == "closed_form"`` (one input, d = 1), or None (u = 0, the
-  baselines); the OSQP path (d > 1) and other low levels are not compiled;
+* the low level offers a ``kernel_form()`` (the
+  :class:`~mrverify.control.low_level.protocol.LowLevel` protocol) that gives a
+  one-input closed-form QP -- :class:`~mrverify.control.low_level.cbf_qp.CbfQp` with
+  ``solver == "closed_form"`` (d = 1) -- or is None (u = 0, the baselines); the OSQP
+  path (d > 1) and low levels without a kernel form are not compiled;
 * integrators ``"rk4"`` (any sub-steps) and ``"euler10"``;
 * numba must be importable (the ``fast`` extra).
 
@@ -57,7 +60,7 @@ from types import ModuleType
 import numpy as np
 import sympy
 
-from mrverify.control.cbf_qp import STATUSES, CbfQp
+from mrverify.control.low_level.protocol import STATUS_TABLE, KernelForm
 from mrverify.design.schema import Design
 from mrverify.io import atomic_write_text
 from mrverify.loop._kernel_source import kernel_source
@@ -106,12 +109,9 @@ def available(design: Design, low_level, integrator: str = "rk4") -> tuple[bool,
     >>> available(load_embedded(), object())
     (False, 'low level object is not a closed-form CbfQp (the kernel compiles only that and None)')
     """
-    if not (low_level is None or isinstance(low_level, CbfQp)):
-        return False, (f"low level {type(low_level).__name__} is not a closed-form CbfQp "
-                       "(the kernel compiles only that and None)")
-    if isinstance(low_level, CbfQp) and low_level.solver != "closed_form":
-        return False, (f"low level solver {low_level.solver!r} (d = {low_level.d}): only the "
-                       "one-input closed form is compiled")
+    _, reason = _form(low_level)
+    if reason:
+        return False, reason
     if integrator not in INTEGRATORS:
         return False, f"integrator {integrator!r} is not one of {', '.join(INTEGRATORS)}"
     reason = _numba_reason()
@@ -131,7 +131,8 @@ class FlowLog:
     gamma : ndarray, shape (B, steps)
         The CLF slack (NaN without a low level or on a non-finite QP).
     code : ndarray of int, shape (B, steps)
-        Index into :attr:`Kernel.table` (for a CbfQp: :data:`~mrverify.control.cbf_qp.STATUSES`).
+        Index into :attr:`Kernel.table` (with a low level: the positions in
+        :class:`~mrverify.errors.LowLevelStatus`).
     stop : ndarray of int, shape (B,)
         Samples logged per trial: ``steps``, or ``j + 1`` when the step from
         sample j gave a non-finite state (entries beyond are NaN / 0).
@@ -154,13 +155,13 @@ class FlowLog:
 class Kernel:
     """The compiled flow of one design, low level and integrator (build with :func:`kernel`)."""
 
-    def __init__(self, module: ModuleType, design: Design, low_level: CbfQp | None,
+    def __init__(self, module: ModuleType, design: Design, low_level: object | None,
                  integrator: str, substeps: int, path: Path) -> None:
         self.module, self.path = module, path
         self.n, self.d = design.n, design.d
         #: (status, ok) per code, as :func:`mrverify.loop.hybrid` tables them.
         self.table = ([("none", True)] if low_level is None
-                      else [(s, s == "optimal") for s in STATUSES])
+                      else list(STATUS_TABLE))
         self._step = make_step(design, integrator=integrator, substeps=substeps)
         self._qp = low_level is not None
 
@@ -227,13 +228,31 @@ def _design_key(design: Design, integrator: str, substeps: int) -> tuple:
             design.B.tobytes(), integrator, substeps)
 
 
-def _source_for(design: Design, low_level: CbfQp | None, integrator: str, substeps: int) -> str:
+def _form(low_level) -> tuple[KernelForm | None, str]:
+    """The low level's kernel form and ``""``, ``(None, "")`` without a low level, or
+    ``(None, reason)`` when it offers none the kernel generates."""
     if low_level is None:
+        return None, ""
+    offer = getattr(low_level, "kernel_form", None)
+    if offer is None:
+        return None, (f"low level {type(low_level).__name__} is not a closed-form CbfQp "
+                      "(the kernel compiles only that and None)")
+    form, reason = offer()
+    if form is None or reason:
+        return None, reason or f"low level {type(low_level).__name__} gave no kernel form"
+    if not isinstance(form, KernelForm):
+        return None, (f"low level {type(low_level).__name__}: kernel_form() gave a "
+                      f"{type(form).__name__}, not a KernelForm")
+    return form, ""
+
+
+def _source_for(design: Design, low_level, integrator: str, substeps: int) -> str:
+    form, _ = _form(low_level)
+    if form is None:
         return kernel_source(design, None, c1=0.0, ulo=-math.inf, uhi=math.inf,
                              integrator=integrator, substeps=substeps)
-    return kernel_source(design, low_level.rows, c1=low_level.c1, ulo=low_level._ulo,
-                         uhi=low_level._uhi, integrator=integrator, substeps=substeps,
-                         evaluator=low_level._eval)
+    return kernel_source(design, form.rows, c1=form.c1, ulo=form.ulo, uhi=form.uhi,
+                         integrator=integrator, substeps=substeps, evaluator=form.evaluator)
 
 
 def _path(source: str) -> Path:
@@ -264,7 +283,7 @@ def _import(source: str) -> tuple[ModuleType, Path]:
     return module, path
 
 
-def kernel(design: Design, low_level: CbfQp | None, integrator: str = "rk4",
+def kernel(design: Design, low_level, integrator: str = "rk4",
            substeps: int = 2, *, build: bool = True) -> Kernel | None:
     """The compiled flow for ``design`` and ``low_level`` (generated, cached, compiled once).
 
@@ -309,7 +328,7 @@ def kernel(design: Design, low_level: CbfQp | None, integrator: str = "rk4",
     return k
 
 
-def batch_flow(design: Design, low_level: CbfQp | None, X0: np.ndarray, XBAR: np.ndarray,
+def batch_flow(design: Design, low_level, X0: np.ndarray, XBAR: np.ndarray,
                V: np.ndarray, D: np.ndarray | None = None, *, steps: int | None = None,
                integrator: str = "rk4", substeps: int = 2) -> FlowLog:
     """One planner period of B trials, compiled: ``kernel(...).batch_flow(X0, XBAR, V, D)``.
@@ -321,6 +340,7 @@ def batch_flow(design: Design, low_level: CbfQp | None, X0: np.ndarray, XBAR: np
     Examples
     --------
     >>> from mrverify.design import load_embedded
+    >>> from mrverify.control.low_level.cbf_qp import CbfQp
     >>> from mrverify.loop.integrate import PlanningFlow
     >>> design = load_embedded()
     >>> low = CbfQp.from_design(design)

@@ -6,7 +6,7 @@ with u held over each low-level period (zero-order hold, see
 planner state flows by ``x_bar_dot = A x_bar + B v`` (exact discretisation).
 At each planner time ``t_k = k T`` (k >= 1) the reset ``x^+ = T_reset x^- +
 p`` is applied, the planner is called with ``x^+`` and ``x_bar^+`` is taken
-from its :class:`~mrverify.control.base.PlanResult` (the paper's
+from its :class:`~mrverify.control.planner.protocol.PlanResult` (the paper's
 eq. errorDynForCLF-CBF gives ``x_bar^+ = x^+``, so ``e^+ = 0``). At t = 0 the
 planner is called with x0 and no reset.
 """
@@ -22,9 +22,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mrverify.control.base import LowLevel, Planner
-from mrverify.control.cbf_qp import STATUSES
+from mrverify.control.low_level.protocol import STATUS_TABLE, LowLevel
+from mrverify.control.planner.protocol import Planner
 from mrverify.design.schema import Design
+from mrverify.errors import LowLevelStatus
 from mrverify.loop._kernel_engine import AUTO_COMPILE_SAMPLES, flow_compiled, joined, planning_flow
 from mrverify.loop._kernel_engine import select_kernel as _kernel
 from mrverify.loop.barriers import (
@@ -40,7 +41,9 @@ __all__ = ["AUTO_COMPILE_SAMPLES", "simulate"]
 
 logger = logging.getLogger(__name__)
 
-_EVENT_KIND = {"infeasible": "qp_infeasible", "nonfinite": "qp_nonfinite"}
+#: The event of a non-optimal low-level solve by its status (StrEnum keys: a plain status
+#: string from a low level's ``solve`` finds them too); any other status is "qp_error".
+_EVENT_KIND = {LowLevelStatus.INFEASIBLE: "qp_infeasible", LowLevelStatus.NONFINITE: "qp_nonfinite"}
 
 
 def _steps_per_period(planner: Planner, dt: float) -> tuple[float, int]:
@@ -49,13 +52,18 @@ def _steps_per_period(planner: Planner, dt: float) -> tuple[float, int]:
 
 
 def _low_level_fn(low_level: LowLevel | None, n: int, d: int):
-    """``solve(args) -> (u, gamma, code)`` and the (status, ok) table the codes index."""
+    """``solve(args) -> (u, gamma, code)`` and the (status, ok) table the codes index.
+
+    A low level with ``solve_flat`` (the protocol's allocation-free form) is called as it
+    is, its codes indexing :data:`~mrverify.control.low_level.protocol.STATUS_TABLE`; any
+    other through ``solve``, its (status, ok) pairs tabled as they come.
+    """
     if low_level is None:
         zero = (0.0,) * d
         return (lambda args: (zero, math.nan, 0)), [("none", True)]
     fast = getattr(low_level, "solve_flat", None)
     if fast is not None:
-        return fast, [(s, s == "optimal") for s in STATUSES]
+        return fast, list(STATUS_TABLE)
     table: list[tuple[str, bool]] = []
     index: dict[tuple[str, bool], int] = {}
 
@@ -84,8 +92,9 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         Called every ``planner.period`` seconds (a whole multiple of the
         design's low-level period; baselines may use another rate than the design).
     low_level : LowLevel, optional
-        E.g. :class:`~mrverify.control.cbf_qp.CbfQp`; None applies u = 0 (baselines).
-        A controller with ``solve_flat`` (as CbfQp) is called without array allocation.
+        E.g. :class:`~mrverify.control.low_level.cbf_qp.CbfQp`; None applies u = 0 (baselines).
+        A controller with ``solve_flat`` (as CbfQp) is called without array allocation
+        (:mod:`mrverify.control.low_level.protocol`).
     duration : float, optional
         Seconds (default ``design.duration``), rounded to whole low-level periods.
     x0 : array_like, optional
@@ -97,8 +106,9 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         RK4 steps per low-level period.
     engine : {"auto", "python", "numba"}
         Who runs the low-level flow between planner times. ``"numba"`` is the
-        compiled kernel of :mod:`mrverify.loop.compiled` (a closed-form,
-        one-input CbfQp or no low level; the same Trajectory to about 1e-12,
+        compiled kernel of :mod:`mrverify.loop.compiled` (a low level whose
+        ``kernel_form`` it generates, the one-input closed-form CbfQp, or no low level;
+        the same Trajectory to about 1e-12,
         timing fields apart; UsageError when it does not apply; compiled on
         first use, about 2 s, then cached on disk). ``"python"`` is the scalar
         loop. ``"auto"`` (default) takes the kernel when numba is importable, the
@@ -125,7 +135,7 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
     Examples
     --------
     >>> from mrverify.design import load_embedded
-    >>> from mrverify.control.base import PlanResult
+    >>> from mrverify.control.planner.protocol import PlanResult
     >>> class Hold:
     ...     period = 0.5
     ...     def plan(self, x, t):

@@ -37,7 +37,7 @@ import numpy as np
 import scipy.linalg as sla
 import sympy
 
-from mrverify.control.lie import ScalarPrinter, compile_scalars
+from mrverify.control.low_level.lie import ScalarPrinter, compile_scalars
 from mrverify.design.schema import Design
 from mrverify.design.symbolic import make_symbols
 

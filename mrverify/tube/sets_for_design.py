@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -29,6 +29,9 @@ from mrverify.tube.tube import tube_interface
 
 logger = logging.getLogger(__name__)
 
+#: The names :class:`DesignSets` reads through from its :attr:`DesignSets.model`.
+_MODEL_FIELDS = frozenset(f.name for f in fields(DiscreteModel))
+
 __all__ = ["DesignSets", "UnsupportedDesign", "compute_sets", "disturbance_source", "error_set_outer",
            "resolve_gain"]
 
@@ -38,29 +41,24 @@ class DesignSets:
     """The one record of everything the planner and the certificate need from the tube floor.
 
     Every array is read-only; each quantity is stored once (the planners read
-    this record as it is, see :meth:`mrverify.control.mpc_sets.MpcSets.from_design_sets`).
+    this record as it is, see :meth:`mrverify.control.planner.mpc_sets.MpcSets.from_design_sets`).
+    The discrete model is held as its own record, :attr:`model`, and stored there only;
+    its fields read through (``ds.A_K is ds.model.A_K``).
 
     Attributes
     ----------
     design : Design
-    period : float
-        Planner period T.
     horizon : int
         N.
     S_e_outer : Polytope
         S_e_bar, the polytope containing the error set S_e (for ``kind = "exact"`` its
         bounding box, reported only: W is then the image of the ellipsoid S_e itself).
-    A_bar, B_bar : ndarray, shapes (n, n), (n, d)
-        Zero-order hold of the planning model at ``period``.
-    K : ndarray, shape (d, n)
-        Tube gain in the paper's convention (given or by LQR, :func:`resolve_gain`).
-    A_K, B_K : ndarray
-        ``T_reset (A_bar + B_bar K)`` and ``T_reset B_bar``.
-    W : Polytope or Ellipsoid
-        ``T_reset S_e_bar + p``, the disturbance of the discrete model (``T_reset S_e + p``,
-        an ellipsoid, for ``kind = "exact"``).
-    reset_T, reset_p : ndarray
-        The reset map ``Delta(x) = T x + p``.
+    model : DiscreteModel
+        The discrete uncertain model at the planner period: ``A_bar``, ``B_bar`` (zero-order
+        hold), the tube gain ``K`` in the paper's convention (given or by LQR,
+        :func:`resolve_gain`), ``A_K``, ``B_K``, the disturbance ``W = T_reset S_e_bar + p``
+        (``T_reset S_e + p``, an ellipsoid, for ``kind = "exact"``), the reset map
+        ``reset_T``, ``reset_p`` and the period T.
     state_rows, state_rhs : ndarray, shapes (m_x, n), (N + 1, m_x)
         ``(X_d ∩ S_x) ⊖ E_k`` as ``state_rows @ x <= state_rhs[k]`` (inner, rounded down).
     input_rows, input_rhs : ndarray, shapes (m_v, d), (N + 1, m_v)
@@ -79,17 +77,9 @@ class DesignSets:
     """
 
     design: Design
-    period: float
     horizon: int
     S_e_outer: Polytope
-    A_bar: np.ndarray
-    B_bar: np.ndarray
-    K: np.ndarray
-    A_K: np.ndarray
-    B_K: np.ndarray
-    W: Any
-    reset_T: np.ndarray
-    reset_p: np.ndarray
+    model: DiscreteModel
     state_rows: np.ndarray
     state_rhs: np.ndarray
     input_rows: np.ndarray
@@ -101,6 +91,12 @@ class DesignSets:
     empty: tuple
     terminal: RPIResult
     constraint_set: Polytope
+
+    def __getattr__(self, name: str) -> Any:
+        """A field of :attr:`model` (read through; called only for names not found here)."""
+        if name in _MODEL_FIELDS and "model" in self.__dict__:
+            return getattr(self.__dict__["model"], name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def terminal_status(self) -> str:
@@ -120,11 +116,12 @@ class DesignSets:
     @property
     def spectral_radius(self) -> float:
         """Spectral radius of ``A_K``."""
-        return spectral_radius(self.A_K)
+        return self.model.spectral_radius
 
     def tube_table(self) -> dict:
-        """The INTERFACE.md ``tube`` object: supports of E_k along ±e_i and of K E_k along +e_j."""
-        return tube_interface(self.A_K, self.W, self.K, self.horizon)
+        """The ``tube`` object of ``mrverify sets --format json`` (docs/cli.md): supports of E_k along ±e_i and of K E_k along +e_j."""
+        m = self.model
+        return tube_interface(m.A_K, m.W, m.K, self.horizon)
 
 
 def error_set_outer(design: Design) -> Polytope:
@@ -235,9 +232,7 @@ def _compute(design: Design, period: float, N: int, max_iter: int) -> DesignSets
     terminal = rpi.set if converged else None
     tc = tightened_constraints(X, V, model.K, model.A_K, model.W, N, terminal=terminal)
     return DesignSets(
-        design=design, period=period, horizon=N, S_e_outer=S_bar,
-        A_bar=model.A_bar, B_bar=model.B_bar, K=model.K, A_K=model.A_K, B_K=model.B_K, W=model.W,
-        reset_T=model.reset_T, reset_p=model.reset_p,
+        design=design, horizon=N, S_e_outer=S_bar, model=model,
         state_rows=tc.state_A, state_rhs=tc.state_b, input_rows=tc.input_A, input_rhs=tc.input_b,
         state_support=tc.state_support, input_support=tc.input_support,
         terminal_rows=tc.terminal_A, terminal_rhs=tc.terminal_b, empty=tc.empty,

@@ -185,7 +185,7 @@ def test_auto_margin_is_the_certified_nu_rounded_up(bounded):
     assert "low_level_margin" not in claim["evidence"] and check(claim, auto)[0]   # a float: still trusted
     traj, _ = run_one(auto, "proposed", duration=0.05)   # "auto" resolved by the caller
     assert len(traj.t) == 50 and float(traj.h_e.min()) > 0
-    from mrverify.control.cbf_qp import CbfQp
+    from mrverify.control.low_level.cbf_qp import CbfQp
 
     qp = CbfQp.from_design(auto, margin=up)
     plain = CbfQp.from_design(bounded[0])

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from mrverify.control.baselines import LinearMpc, NonlinearMpc, rate_period
-from mrverify.control.mpc_sets import MpcSets, resample_tightening
+from mrverify.control.planner.baselines import LinearMpc, NonlinearMpc, rate_period
+from mrverify.control.planner.mpc_sets import MpcSets, resample_tightening
 from mrverify.design.symbolic import compile_vector, make_symbols
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "segway"
@@ -190,7 +190,7 @@ def test_nonlinear_mpc_at_100hz_n500_solves(ex1):
 
 @pytest.mark.parametrize(("scaling", "factor"), [("per-step", 1.0), ("per-time", 0.1)])
 def test_stage_weights_scaling(scaling, factor):
-    from mrverify.control.mpc_sets import stage_weights
+    from mrverify.control.planner.mpc_sets import stage_weights
     from mrverify.design import load_embedded
 
     design = load_embedded()
@@ -200,7 +200,7 @@ def test_stage_weights_scaling(scaling, factor):
 
 
 def test_stage_weights_rejects_unknown_scaling():
-    from mrverify.control.mpc_sets import stage_weights
+    from mrverify.control.planner.mpc_sets import stage_weights
     from mrverify.design import load_embedded
 
     with pytest.raises(ValueError, match="per-time, per-step"):

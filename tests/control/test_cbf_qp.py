@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mrverify.control.cbf_closed_form import interval, least_violation, solve_1d
-from mrverify.control.cbf_qp import CbfQp, QpData
+from mrverify.control.low_level.cbf_closed_form import interval, least_violation, solve_1d
+from mrverify.control.low_level.cbf_qp import CbfQp, QpData
 from mrverify.design import load_design, load_design_bytes
 
 REPO = Path(__file__).resolve().parents[2]

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import sympy
 
-from mrverify.control.cbf_qp import CbfQp
-from mrverify.control.lie import derive_rows, lie_derivative
+from mrverify.control.low_level.cbf_qp import CbfQp
+from mrverify.control.low_level.lie import derive_rows, lie_derivative
 from mrverify.design import load_design, load_design_bytes
 from mrverify.loop.barriers import h_e_function, h_x_function
 from mrverify.loop.integrate import compile_rhs

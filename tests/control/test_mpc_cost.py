@@ -2,7 +2,7 @@
 
 "paper": sum_{k=0}^{N} (|x_k - x_g|_Q + |v_k|_R) + |x_N - x_g|_{Q_F};
 "published": sum_{k=0}^{N-1} (|x_k - x_g|_Q + |v_k + K x_k|_R) + |x_N - x_g|_{Q_F}
-(+ |v_N + K x_N|_R, zero at the optimum). See ``mrverify.control._qp_mpc``.
+(+ |v_N + K x_N|_R, zero at the optimum). See ``mrverify.control.planner._qp_mpc``.
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrverify.control._qp_mpc import CONVENTIONS, ClarabelMpcQp, CvxpyMpcQp, MpcWeights
-from mrverify.control.baselines import LinearMpc, NonlinearMpc
-from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.tube_mpc import TubeMpc
+from mrverify.control.planner._qp_mpc import CONVENTIONS, ClarabelMpcQp, CvxpyMpcQp, MpcWeights
+from mrverify.control.planner.baselines import LinearMpc, NonlinearMpc
+from mrverify.control.planner.mpc_sets import MpcSets
+from mrverify.control.planner.tube_mpc import TubeMpc
 from mrverify.design import load_design
 from tests.data import published
 

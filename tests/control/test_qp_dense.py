@@ -17,15 +17,15 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from mrverify.control import qp_dense, qp_dense_choice
-from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights
-from mrverify.control.baselines import LinearMpc
-from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.qp_dense import DaqpUnsuitable, DenseMpcQp, dense_fit, plan_violation
-from mrverify.control.qp_dense_choice import make_planner_qp
-from mrverify.control.qp_infeasible import input_bounds
+from mrverify.control.planner import qp_dense, qp_dense_choice
+from mrverify.control.planner._qp_mpc import ClarabelMpcQp, MpcWeights
+from mrverify.control.planner.baselines import LinearMpc
+from mrverify.control.planner.mpc_sets import MpcSets
+from mrverify.control.planner.qp_dense import DaqpUnsuitable, DenseMpcQp, dense_fit, plan_violation
+from mrverify.control.planner.qp_dense_choice import make_planner_qp
+from mrverify.control.planner.qp_infeasible import input_bounds
+from mrverify.control.planner.tube_mpc import TubeMpc
 from mrverify.control.registry import build_controller
-from mrverify.control.tube_mpc import TubeMpc
 from mrverify.design import load_design
 from mrverify.errors import BadInput, SolverStatus, UnsupportedDesign
 from mrverify.tube.sets_for_design import compute_sets
@@ -422,7 +422,7 @@ def test_a_recheck_numba_cannot_compile_or_cache_runs_in_numpy(monkeypatch):
     """No locator for numba's cache (a read-only install) must not fail a planner: the
     recheck falls back to the numpy functions, which compute the same."""
     numba = pytest.importorskip("numba")
-    from mrverify.control import _qp_dense_kernel as k
+    from mrverify.control.planner import _qp_dense_kernel as k
 
     def refuse(**opts):
         raise RuntimeError("cannot cache function: no locator available")

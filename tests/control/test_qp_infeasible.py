@@ -12,15 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrverify.control import qp_infeasible
-from mrverify.control._qp_mpc import ClarabelMpcQp, MpcWeights
-from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.qp_infeasible import FarkasTest, input_bounds
+from mrverify.control.planner import qp_infeasible
+from mrverify.control.planner._qp_mpc import ClarabelMpcQp, MpcWeights
+from mrverify.control.planner.mpc_sets import MpcSets
+from mrverify.control.planner.qp_infeasible import FarkasTest, input_bounds
 from mrverify.design import load_design
 from mrverify.tube.sets_for_design import compute_sets
 
 pytest.importorskip("daqp")
-from mrverify.control.qp_dense import DenseMpcQp  # noqa: E402
+from mrverify.control.planner.qp_dense import DenseMpcQp  # noqa: E402
 
 EX2 = Path(__file__).resolve().parents[2] / "examples" / "segway" / "published-code" / "example2.toml"
 

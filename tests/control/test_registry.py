@@ -6,10 +6,10 @@ import sys
 
 import pytest
 
-from mrverify.control.baselines import LinearMpc
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
+from mrverify.control.planner.baselines import LinearMpc
+from mrverify.control.planner.tube_mpc import TubeMpc
 from mrverify.control.registry import CONTROLLERS, build_controller, planner_period
-from mrverify.control.tube_mpc import TubeMpc
 from mrverify.errors import BadInput, UnsupportedDesign, UsageError
 
 

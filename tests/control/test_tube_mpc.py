@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.tube_mpc import TubeMpc
+from mrverify.control.planner.mpc_sets import MpcSets
+from mrverify.control.planner.tube_mpc import TubeMpc
 from mrverify.design import load_design
 from tests.data import published
 
@@ -160,7 +160,7 @@ def test_cvxpy_and_direct_clarabel_agree(name):
 def test_infeasible_without_previous_plan(ex2, backend, status, caplog):
     mpc = TubeMpc.from_design(ex2, box_tube_sets(ex2), backend=backend)
     x = np.array([0.0, 0.0, 1.5, 0.0])
-    with caplog.at_level("WARNING", logger="mrverify.control.tube_mpc"):
+    with caplog.at_level("WARNING", logger="mrverify.control.planner.tube_mpc"):
         r = mpc.plan(x, 0.0)
     assert not r.ok
     assert r.status == status

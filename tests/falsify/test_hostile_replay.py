@@ -28,13 +28,12 @@ from pathlib import Path
 import pytest
 
 from mrverify.falsify.counterexample import (
-    APPLICABLE,
     Counterexample,
     file_sha256,
     read_counterexample,
     write_counterexample,
 )
-from mrverify.falsify.evaluate import Evaluator, Setup, default_attacked
+from mrverify.falsify.evaluate import Evaluator, Setup, campaign_strategies, default_attacked
 from tests.hostile import REFUSAL_SECONDS, run_cli, run_main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -284,9 +283,28 @@ def test_property_the_controller_never_had_is_bad_input(base):
     assert "key 'property'" in proc.stderr and "linear-mpc" in proc.stderr
 
 
-def test_applicable_properties_are_the_campaigns():
-    for controller, props in APPLICABLE.items():
-        assert default_attacked(controller) == props
+def test_applicable_properties_are_the_low_levels_declarations():
+    assert campaign_strategies() == ("proposed", "linear-mpc")
+    assert default_attacked("proposed") == ("property_1", "property_2", "property_3", "property_4")
+    assert default_attacked("linear-mpc") == ("property_1", "property_3")
+
+
+def test_a_registered_strategy_is_readable_in_a_counterexample(base):
+    """The reader takes the strategies and properties from the registry: a strategy added
+    there (here the tube MPC without a low level) needs no edit of the falsifier."""
+    from mrverify.control.registry import register_strategy, unregister_strategy
+
+    data = dict(base["linear-mpc"], controller="tube-alone")
+    cex = base["tmp"] / "registered.json"
+    cex.write_text(_text(data))
+    with pytest.raises(Exception, match="key 'controller'"):
+        read_counterexample(cex)
+    register_strategy("tube-alone", planner="tube-mpc", low_level=None)
+    try:
+        assert read_counterexample(cex).controller == "tube-alone"
+        assert "tube-alone" in campaign_strategies()
+    finally:
+        unregister_strategy("tube-alone")
 
 
 def test_reader_keeps_what_the_writer_wrote(base):

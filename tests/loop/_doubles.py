@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mrverify.control.base import PlanResult
+from mrverify.control.planner.protocol import PlanResult
 from mrverify.design import load_design, load_design_bytes
 
 SEGWAY = Path(__file__).resolve().parents[2] / "examples" / "segway"

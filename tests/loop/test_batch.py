@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
 from mrverify.control.registry import build_controller
 from mrverify.design import load_design
 from mrverify.loop.batch import simulate_batch

@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
 from mrverify.control.registry import build_controller
 from mrverify.design import load_design
 from mrverify.errors import UsageError
@@ -266,7 +266,7 @@ def _same_float(a: float, b: float) -> bool:
 _CACHE_PROBE = """
 import json, sys
 from mrverify.design import load_design
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
 from mrverify.loop import compiled
 design = load_design(sys.argv[1])
 k = compiled.kernel(design, CbfQp.from_design(design))

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
 from mrverify.loop import trajectory as trajectory_module
 from mrverify.loop.hybrid import simulate
 from mrverify.loop.integrate import compile_rhs

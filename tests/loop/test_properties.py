@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mrverify.control.cbf_qp import CbfQp
-from mrverify.control.tube_mpc import TubeMpc
+from mrverify.control.low_level.cbf_qp import CbfQp
+from mrverify.control.planner.tube_mpc import TubeMpc
 from mrverify.design.schema import HalfSpaces
 from mrverify.loop.barriers import constraint_labels
 from mrverify.loop.hybrid import simulate

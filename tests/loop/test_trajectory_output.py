@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mrverify.control.cbf_qp import CbfQp
+from mrverify.control.low_level.cbf_qp import CbfQp
 from mrverify.errors import BadInput
 from mrverify.loop import trajectory as trajectory_module
 from mrverify.loop.hybrid import simulate

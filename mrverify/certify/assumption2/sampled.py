@@ -32,10 +32,13 @@ from fractions import Fraction
 import sympy
 from flint import arb
 
-from mrverify.certify.assumption2.arbeval import Enclosure, ball, point
+from mrverify.certify.assumption2.arbeval import Enclosure
 from mrverify.certify.assumption2.bnb import Budget, branch_and_bound
-from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, Row, exact
+from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN, Condition, Row
 from mrverify.certify.assumption2.domain import decide_domain, flows_use_dropped_x
+from mrverify.certify.exact import design_number
+from mrverify.errors import ClaimStatus
+from mrverify.exact import arb_hull, arb_to_fraction, qs, to_arb, to_sympy
 
 __all__ = ["Margin", "auto_margin", "controller_margin", "design_margin", "sampled_margin", "sampled_data_claim"]
 
@@ -44,8 +47,7 @@ def _up(x: arb) -> Fraction:
     """A rational upper bound (6 significant digits, rounded up) of a finite ball."""
     if not x.is_finite():
         raise ArithmeticError("an enclosure is not finite")
-    man, exp = x.upper().man_exp()
-    q = Fraction(int(man)) * (Fraction(2) ** int(exp))
+    q = arb_to_fraction(x.upper())
     if q <= 0:
         return Fraction(0)
     k = 6 - 1 - math.floor(math.log10(q))
@@ -53,8 +55,9 @@ def _up(x: arb) -> Fraction:
     return Fraction(math.ceil(q * scale)) / scale
 
 
-def _q(x: Fraction) -> str:
-    return f"{x.numerator}/{x.denominator}" if x.denominator != 1 else str(x.numerator)
+def _low_level_period(design) -> Fraction:
+    """The low-level period as the design file wrote it."""
+    return design_number(design, "timing.low_level_period", design.low_level_period)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,17 +89,17 @@ def _bounds(cond: Condition, lo, hi, cells: int, u_max: Fraction):
     flow_enc = Enclosure(kept + dropped + u_syms, flows)
     exprs = [r.psi for r in cond.rows] + [r.a[0] for r in cond.rows]
     grad_enc = Enclosure(kept, exprs)
-    fixed = [ball(*cond.domain[s.name]) for s in dropped]
-    fixed += [ball(cond.u_lower[0], cond.u_upper[0])] * len(u_syms)
+    fixed = [arb_hull(*cond.domain[s.name]) for s in dropped]
+    fixed += [arb_hull(cond.u_lower[0], cond.u_upper[0])] * len(u_syms)
     n, m = len(kept), len(cond.rows)
     M = [Fraction(0)] * n
     L = [[Fraction(0)] * n for _ in range(m)]
-    U = point(u_max)
+    U = to_arb(u_max)
     edges = [[lo[i] + (hi[i] - lo[i]) * Fraction(k, cells) for k in range(cells + 1)] for i in range(n)]
     for idx in itertools.product(range(cells), repeat=n):
         clo = [edges[i][k] for i, k in enumerate(idx)]
         chi = [edges[i][k + 1] for i, k in enumerate(idx)]
-        X = [ball(a, b) for a, b in zip(clo, chi, strict=True)]
+        X = [arb_hull(a, b) for a, b in zip(clo, chi, strict=True)]
         fv = flow_enc._f(*(X + fixed))
         for i in range(n):
             M[i] = max(M[i], _up(abs(fv[i])))
@@ -152,21 +155,24 @@ def auto_margin(design) -> float:
     if len(cond.u_lower) != 1 or cond.u_lower[0] is None or cond.u_upper[0] is None:
         raise UnsupportedDesign("low_level.sampled_data_margin",
                                 'a number: "auto" needs U bounded (one input) for a finite margin')
-    nu = max(sampled_margin(cond, exact(design.low_level_period)).nu.values())
+    nu = max(sampled_margin(cond, _low_level_period(design)).nu.values())
     up = float(nu)
     return up if Fraction(up) >= nu else math.nextafter(up, math.inf)
 
 
 def controller_margin(design, controller: str) -> float | None:
-    """The ``sampled_data_margin`` to pass to ``build_controller``: nu for ``"auto"``, else None."""
-    if controller != "proposed" or design.low_level.sampled_data_margin != "auto":
+    """The ``sampled_data_margin`` to pass to ``build_controller``: nu for ``"auto"`` when the
+    strategy ``controller`` runs a low level (whichever is registered), else None."""
+    from mrverify.control.registry import strategy
+
+    if strategy(controller).low_level is None or design.low_level.sampled_data_margin != "auto":
         return None
     return auto_margin(design)
 
 
 def with_margin(cond: Condition, nu: dict) -> Condition:
     """``cond`` with every row's psi lowered by its margin."""
-    rows = tuple(Row(r.name, r.a, r.psi - sympy.Rational(nu[r.name].numerator, nu[r.name].denominator))
+    rows = tuple(Row(r.name, r.a, r.psi - to_sympy(nu[r.name]))
                  for r in cond.rows)
     return dataclasses.replace(cond, rows=rows)
 
@@ -202,28 +208,28 @@ def sampled_data_claim(design, cond: Condition | None, *, budget: Budget | None 
             "trusted": trusted_items(domain_proved=proved, margin_used=False)}
     if cond is None or len(cond.u_lower) != 1 or cond.u_lower[0] is None or cond.u_upper[0] is None:
         base["trusted"] = trusted_items(domain_proved=False, margin_used=False)   # no evidence: kept
-        return {**base, "status": "inconclusive", "method": "none", "seconds": time.perf_counter() - start,
+        return {**base, "status": ClaimStatus.INCONCLUSIVE, "method": "none", "seconds": time.perf_counter() - start,
                 "evidence": {}, "remaining": ("the margin needs a bound on u: U is unbounded and no bound on the "
                                               "QP's solution is proved, so the zero-order hold is not covered")}
-    mg = sampled_margin(cond, exact(design.low_level_period))
+    mg = sampled_margin(cond, _low_level_period(design))
     m = design_margin(design)
     used = m is not None and all(m >= v for v in mg.nu.values())
     shift = {r: m for r in mg.nu} if used else mg.nu
     res = branch_and_bound(with_margin(cond, shift), budget or Budget(boxes=50_000, seconds=30))
-    ev = {"box": [[_q(a), _q(b)] for a, b in zip(cond.lower, cond.upper, strict=True)],
-          "dt": _q(mg.dt), "u_max": _q(mg.u_max), "cells": mg.cells, "delta": [_q(d) for d in mg.delta],
-          "M": [_q(x) for x in mg.M], "L": {k: [_q(x) for x in v] for k, v in mg.L.items()},
-          "nu": {k: _q(v) for k, v in mg.nu.items()}, "tree": list(res.nodes), "counts": dict(res.counts)}
+    ev = {"box": [[qs(a), qs(b)] for a, b in zip(cond.lower, cond.upper, strict=True)],
+          "dt": qs(mg.dt), "u_max": qs(mg.u_max), "cells": mg.cells, "delta": [qs(d) for d in mg.delta],
+          "M": [qs(x) for x in mg.M], "L": {k: [qs(x) for x in v] for k, v in mg.L.items()},
+          "nu": {k: qs(v) for k, v in mg.nu.items()}, "tree": list(res.nodes), "counts": dict(res.counts)}
     if used:
-        # the low level enforces psi + a u >= m >= nu at the samples (mrverify.control.lie)
-        ev["low_level_margin"] = _q(m)
+        # the low level enforces psi + a u >= m >= nu at the samples (mrverify.control.low_level.lie)
+        ev["low_level_margin"] = qs(m)
         base["trusted"] = trusted_items(domain_proved=proved, margin_used=True)
     method = ("Lipschitz margin of the zero-order hold (arb bounds over a grid), then interval branch and "
               "bound on the tightened rows")
     if res.witness is None and res.counts["open"] == 0:
-        status, remaining = "proved", None
+        status, remaining = ClaimStatus.PROVED, None
     else:
-        status = "inconclusive"
+        status = ClaimStatus.INCONCLUSIVE
         remaining = (f"with nu = {ev['nu']}" + (f" and the low level's margin {ev['low_level_margin']}" if used else "")
                      + f", {res.counts['open']} boxes are open"
                      + (" (a counterexample with the margin exists; the margin may be conservative)"

@@ -1,8 +1,8 @@
-"""What the closed loop needs of a planner and of a low-level controller.
+"""What the closed loop needs of a planner: :class:`Planner` and its :class:`PlanResult`.
 
-Planners (tube MPC, the linear and nonlinear MPC baselines) and low-level
-controllers (the CLF-CBF QP) return these immutable results; the simulator
-logs every one of them, so no solve goes unaccounted for.
+Planners (tube MPC, the linear and nonlinear MPC baselines) return these
+immutable results; the simulator logs every one of them, so no solve goes
+unaccounted for.
 """
 
 from __future__ import annotations
@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+
+__all__ = ["PlanResult", "Planner"]
 
 
 @dataclass(frozen=True)
@@ -55,28 +57,4 @@ class Planner(Protocol):
 
     def plan(self, x: np.ndarray, t: float) -> PlanResult:
         """Plan from the (reset) state ``x`` at time ``t``."""
-        ...
-
-
-@dataclass(frozen=True)
-class LowLevelResult:
-    """One low-level solve.
-
-    ``ok`` is False when the QP is infeasible or the solver failed; ``u`` is
-    then what the controller applies instead (documented by the controller)
-    and ``status`` says what happened.
-    """
-
-    u: np.ndarray
-    gamma: float
-    status: str
-    ok: bool
-    solve_time: float
-
-
-class LowLevel(Protocol):
-    """A low-level controller u = pi^u(x, x_bar, v)."""
-
-    def solve(self, x: np.ndarray, xbar: np.ndarray, v: np.ndarray) -> LowLevelResult:
-        """The input u for the current state, planner state and high-level input."""
         ...

@@ -8,7 +8,7 @@ when it meets every hard row it is the exact optimum (dropping constraints can
 only lower the cost), so OSQP is skipped.
 
 Infeasible data get the least-violation fallback of
-:mod:`mrverify.control.cbf_closed_form`, generalised: ``t*`` from the LP
+:mod:`mrverify.control.low_level.cbf_closed_form`, generalised: ``t*`` from the LP
 ``min t s.t. A_h u - t <= b_h, A_U u <= b_U`` (HiGHS), then the QP with the
 CBF rows relaxed by ``t*``.
 """

@@ -20,7 +20,7 @@ Readings of the paper
   literally. ``"published"``: the authors' code, stage terms for
   ``k = 0..N-1`` only and ``R`` on the applied input ``v_k + K x_k``; ``v_N``
   is then charged by ``||v_N + K x_N||_R``, which is zero at the optimum
-  (details in :mod:`mrverify.control._qp_mpc`). ``||y||_M = y' M y``.
+  (details in :mod:`mrverify.control.planner._qp_mpc`). ``||y||_M = y' M y``.
 * **Constraints at k = 0.** ``x_0 = x`` must satisfy the state rows
   (``E_0 = {0}``): a reset state outside ``X_d ∩ S_x`` makes the problem infeasible.
 
@@ -63,10 +63,10 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.control._qp_mpc import MpcWeights, QpSolution, prediction_matrices, projector
-from mrverify.control.base import PlanResult
-from mrverify.control.mpc_sets import MpcSets, compute_mpc_sets
-from mrverify.control.qp_dense_choice import make_planner_qp
+from mrverify.control.planner._qp_mpc import MpcWeights, QpSolution, prediction_matrices, projector
+from mrverify.control.planner.mpc_sets import MpcSets, compute_mpc_sets
+from mrverify.control.planner.protocol import PlanResult
+from mrverify.control.planner.qp_dense_choice import make_planner_qp
 
 #: Largest entries of the rollout's prediction matrices (else it runs step by step)
 _ROLLOUT_MAP_MAX = 200_000
@@ -83,7 +83,7 @@ class _Plan:
 
 
 class TubeMpc:
-    """Tube MPC planner (implements :class:`mrverify.control.base.Planner`).
+    """Tube MPC planner (implements :class:`mrverify.control.planner.protocol.Planner`).
 
     Parameters
     ----------
@@ -100,7 +100,7 @@ class TubeMpc:
     solver : {"auto", "clarabel", "daqp"}
         With the direct backend: the sparse QP on Clarabel, or the condensed QP
         on DAQP with Clarabel whenever DAQP's answer is not used
-        (:mod:`mrverify.control.qp_dense_choice`); ``"auto"`` (default) is DAQP when it
+        (:mod:`mrverify.control.planner.qp_dense_choice`); ``"auto"`` (default) is DAQP when it
         is installed and the QP fits. :attr:`solver` names the one chosen; a
         plan's ``status`` is ``"optimal"`` with ``note`` ``"solver: daqp"`` when
         DAQP produced it, Clarabel's own status otherwise.
@@ -176,7 +176,7 @@ class TubeMpc:
         With DAQP the solve is cold and the next ``plan`` starts cold too, so that a
         probe (e.g. a feasibility test of a candidate start) never seeds a plan's warm start;
         ``fallback=False``: DAQP's verified optimum or ``ok=False`` without asking Clarabel
-        (:meth:`~mrverify.control.qp_dense.DenseMpcQp.solve`; other backends ignore it).
+        (:meth:`~mrverify.control.planner.qp_dense.DenseMpcQp.solve`; other backends ignore it).
         """
         if self.solver == "daqp":
             return self._qp.solve(self._state(x), warm=False, fallback=fallback)
@@ -185,7 +185,7 @@ class TubeMpc:
     def max_step(self, c: Any, d: Any, A: Any = None, b: Any = None) -> float | None:
         """The largest ``t`` in [0, 1] with the FTOCP feasible from ``c + t d`` (and
         ``A (c + t d) <= b``), by a linear program (DAQP planners:
-        :meth:`~mrverify.control.qp_dense.DenseMpcQp.max_step`); None for other planners or
+        :meth:`~mrverify.control.planner.qp_dense.DenseMpcQp.max_step`); None for other planners or
         where DAQP does not solve it. A float optimum, not a proof."""
         if self.solver != "daqp":
             return None
@@ -193,7 +193,7 @@ class TubeMpc:
 
     def refutes(self, x: Any) -> bool:
         """Whether the FTOCP from ``x`` is proved infeasible by a certificate checked here
-        (DAQP planners: :meth:`~mrverify.control.qp_dense.DenseMpcQp.refutes`; others never
+        (DAQP planners: :meth:`~mrverify.control.planner.qp_dense.DenseMpcQp.refutes`; others never
         prove it this way). False proves nothing."""
         return self.solver == "daqp" and self._qp.refutes(self._state(x))
 
@@ -215,7 +215,7 @@ class TubeMpc:
         """Nominal states ``x_{k+1} = A_K x_k + B_K v_bar_k`` from ``x``, shape (N + 1, n).
 
         For horizons where they are small, by the prediction matrices
-        (:func:`~mrverify.control._qp_mpc.prediction_matrices`, built once) in one product;
+        (:func:`~mrverify.control.planner._qp_mpc.prediction_matrices`, built once) in one product;
         otherwise step by step.
         """
         x = self._state(x)

@@ -9,11 +9,11 @@ With ``z = (x, x_bar)``, ``e = x - x_bar`` and ``V(z) = e' Q_v e``:
 
 (the class-K functions are linear, ``alpha(h) = alpha h``). With the design's
 ``low_level.sampled_data_margin`` nu every CBF row's right-hand side is
-``-alpha h + nu`` (the zero-order hold; :func:`mrverify.control.lie.derive_rows`). The Lie
-derivatives are derived once (:mod:`mrverify.control.lie`) and compiled into
+``-alpha h + nu`` (the zero-order hold; :func:`mrverify.control.low_level.lie.derive_rows`). The Lie
+derivatives are derived once (:mod:`mrverify.control.low_level.lie`) and compiled into
 one scalar evaluator. With one input the QP is solved exactly in closed form
-(:mod:`mrverify.control.cbf_closed_form`); with several, by OSQP set up once
-(:mod:`mrverify.control.cbf_osqp`).
+(:mod:`mrverify.control.low_level.cbf_closed_form`); with several, by OSQP set up once
+(:mod:`mrverify.control.low_level.cbf_osqp`).
 
 Infeasibility is never hidden: the result has ``ok=False``,
 ``status="infeasible"`` and ``u`` is the least-violation input (the smallest
@@ -31,18 +31,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrverify.control.base import LowLevelResult
-from mrverify.control.cbf_closed_form import interval, least_violation, solve_1d
-from mrverify.control.cbf_osqp import OsqpCbf
-from mrverify.control.lie import QpRows, compile_rows, derive_rows
+from mrverify.control.low_level.cbf_closed_form import interval, least_violation, solve_1d
+from mrverify.control.low_level.cbf_osqp import OsqpCbf
+from mrverify.control.low_level.lie import QpRows, compile_rows, derive_rows
+from mrverify.control.low_level.protocol import KernelForm, LowLevelResult, status_code
 from mrverify.design.schema import Design
-from mrverify.errors import UnsupportedDesign
+from mrverify.errors import LowLevelStatus, UnsupportedDesign
 
-__all__ = ["CbfQp", "QpData", "STATUSES"]
+__all__ = ["CbfQp", "QpData"]
 
-#: Status strings, indexed by the code :meth:`CbfQp.solve_flat` returns.
-STATUSES = ("optimal", "infeasible", "nonfinite", "solver_error")
-OPTIMAL, INFEASIBLE, NONFINITE, SOLVER_ERROR = range(4)
+#: The codes :meth:`CbfQp.solve_flat` returns: positions in :class:`~mrverify.errors.LowLevelStatus`.
+OPTIMAL, INFEASIBLE, NONFINITE, SOLVER_ERROR = (status_code(s) for s in (
+    LowLevelStatus.OPTIMAL, LowLevelStatus.INFEASIBLE, LowLevelStatus.NONFINITE,
+    LowLevelStatus.SOLVER_ERROR))
+_STATUS = tuple(LowLevelStatus)
 
 
 @dataclass(frozen=True)
@@ -71,19 +73,26 @@ class CbfQp:
     """CLF-CBF QP low-level controller ``u = pi^u(x, x_bar, v)``.
 
     Build it with :meth:`from_design`. :meth:`solve` follows the
-    :class:`~mrverify.control.base.LowLevel` protocol; :meth:`solve_flat` is the
-    allocation-free path the simulator uses (same numbers).
+    :class:`~mrverify.control.low_level.protocol.LowLevel` protocol; :meth:`solve_flat` is the
+    allocation-free path the simulator uses (same numbers), :meth:`batch_solver` its form
+    over arrays of trials (one input) and :meth:`kernel_form` what the compiled flow
+    generates (one input).
 
     Examples
     --------
     >>> from mrverify.design import load_embedded
     >>> qp = CbfQp.from_design(load_embedded())
     >>> r = qp.solve(np.array([0.0, 0.05, 0.0, 0.0]), np.zeros(4), np.array([1.0]))
-    >>> r.ok, r.status, r.u.shape
+    >>> r.ok, str(r.status), r.u.shape
     (True, 'optimal', (1,))
     """
 
-    #: ``solve_flat((*x, *x_bar, *v)) -> (u, gamma, status code)``; codes index :data:`STATUSES`.
+    #: Properties 1-4: the planner's tube rests on this QP keeping e = x - x_bar in S_e.
+    properties = ("property_1", "property_2", "property_3", "property_4")
+    #: It has an error state e = x - x_bar (a campaign attacks e(0) and resets).
+    error_state = True
+    #: ``solve_flat((*x, *x_bar, *v)) -> (u, gamma, status code)``; codes are positions in
+    #: :class:`~mrverify.errors.LowLevelStatus`.
     solve_flat: Callable[[Sequence[float]], tuple[tuple[float, ...], float, int]]
 
     def __init__(self, rows: QpRows, evaluator: Callable[..., Sequence[float]], *,
@@ -136,6 +145,26 @@ class CbfQp:
         return (f"CbfQp(n={self.n}, d={self.d}, hard rows={list(self.rows.names)}, "
                 f"U rows={self.A_U.shape[0]}, solver={self.solver!r}, margin={self.margin:g})")
 
+    # -- faster forms (the LowLevel protocol's optional capabilities) -------------------------
+    def batch_solver(self):
+        """The closed form over arrays of trials (:mod:`~mrverify.control.low_level.cbf_vector`),
+        built once per controller; None for OSQP (the batched loop then solves trial by trial)."""
+        if self.solver != "closed_form":
+            return None
+        vqp = self.__dict__.get("_batch")
+        if vqp is None:
+            from mrverify.control.low_level.cbf_vector import VectorClosedForm
+
+            vqp = self._batch = VectorClosedForm(self)
+        return vqp
+
+    def kernel_form(self) -> tuple[KernelForm | None, str]:
+        """``(KernelForm, "")`` for the one-input closed form, else ``(None, reason)``."""
+        if self.solver != "closed_form":
+            return None, (f"low level solver {self.solver!r} (d = {self.d}): only the "
+                          "one-input closed form is compiled")
+        return KernelForm(self.rows, self._eval, self.c1, self._ulo, self._uhi), ""
+
     # -- numeric data -------------------------------------------------------------------------
     def data(self, x: np.ndarray, xbar: np.ndarray, v: np.ndarray) -> QpData:
         """The QP's numeric data at ``(x, x_bar, v)`` (for checks and reference solvers)."""
@@ -163,7 +192,7 @@ class CbfQp:
         u, gamma, code = self.solve_flat(args)
         elapsed = time.perf_counter() - start
         return LowLevelResult(u=np.array(u, dtype=float), gamma=float(gamma),
-                              status=STATUSES[code], ok=code == OPTIMAL, solve_time=elapsed)
+                              status=_STATUS[code], ok=code == OPTIMAL, solve_time=elapsed)
 
     def _solve_closed_form(self, args: Sequence[float]) -> tuple[tuple[float, ...], float, int]:
         """``(u, gamma, status code)`` from the flat arguments ``(*x, *x_bar, *v)``."""
@@ -194,5 +223,6 @@ class CbfQp:
             return (0.0,) * d, math.nan, NONFINITE
         hard = vals[d + 1:d + 1 + m * (d + 1)].reshape(m, d + 1)
         u, gamma, status = self._osqp.solve(vals[:d], float(vals[d]), hard[:, :d], hard[:, d])
-        code = {"optimal": OPTIMAL, "infeasible": INFEASIBLE}.get(status, SOLVER_ERROR)
+        code = {LowLevelStatus.OPTIMAL: OPTIMAL,
+                LowLevelStatus.INFEASIBLE: INFEASIBLE}.get(status, SOLVER_ERROR)
         return tuple(u.tolist()), gamma, code

@@ -1,6 +1,6 @@
 """The FTOCP condensed to a small dense QP in the inputs, solved by DAQP.
 
-The equality constraints of :func:`~mrverify.control._qp_mpc.assemble_qp`
+The equality constraints of :func:`~mrverify.control.planner._qp_mpc.assemble_qp`
 (``x_0 = x``, ``x_{k+1} = A_K x_k + B_K v_k``) are eliminated with the
 prediction matrices, built once::
 
@@ -48,10 +48,10 @@ answer was not used. Two exceptions, both proofs of infeasibility checked
 here (status ``PrimalInfeasible``, ``solver`` ``"certificate"``):
 
 * a row on ``x_0`` alone violated by more than
-  :data:`~mrverify.control.qp_infeasible.MARGIN` (scaled): no solve at all;
+  :data:`~mrverify.control.planner.qp_infeasible.MARGIN` (scaled): no solve at all;
 * DAQP's exit flag is infeasible and a Farkas certificate, the multipliers of
   the least-violation problem solved by DAQP, proves the start infeasible by
-  that margin on the unscaled rows (:mod:`mrverify.control.qp_infeasible`,
+  that margin on the unscaled rows (:mod:`mrverify.control.planner.qp_infeasible`,
   :meth:`DenseMpcQp.infeasibility_margin`). The least-violation problem starts
   from an empty working set, so the answer depends on the start alone. With
   ``fallback=False`` no proof is sought (the start is only "not solved").
@@ -73,8 +73,8 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.control._qp_dense_kernel import kernels
-from mrverify.control._qp_mpc import (
+from mrverify.control.planner._qp_dense_kernel import kernels
+from mrverify.control.planner._qp_mpc import (
     ClarabelMpcQp,
     MpcWeights,
     QpData,
@@ -82,8 +82,8 @@ from mrverify.control._qp_mpc import (
     assemble_qp,
     prediction_matrices,
 )
-from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.qp_infeasible import MARGIN, FarkasTest, input_bounds
+from mrverify.control.planner.mpc_sets import MpcSets
+from mrverify.control.planner.qp_infeasible import MARGIN, FarkasTest, input_bounds
 
 __all__ = ["AUTO_MAX_WORK", "FEASIBILITY_TOL", "MAX_CONSTRAINTS", "MAX_VARIABLES", "OPTIMALITY_TOL",
            "DaqpUnsuitable", "DenseMpcQp", "dense_fit", "plan_violation"]
@@ -203,7 +203,7 @@ class DenseMpcQp:
         The sparse QP's Clarabel solve (built here when not given).
     compiled : bool
         The recheck's arithmetic compiled by numba where it is installed
-        (:mod:`mrverify.control._qp_dense_kernel`; the same code either way).
+        (:mod:`mrverify.control.planner._qp_dense_kernel`; the same code either way).
 
     Raises
     ------
@@ -352,7 +352,7 @@ class DenseMpcQp:
         The certificate is the multiplier vector of the least-violation problem
         ``min 0.5 s^2 + 0.5 eps |V|^2`` s.t. ``G V - s <= bu`` (DAQP, from an empty working
         set, so the answer depends on ``x0`` alone); it is checked by
-        :class:`~mrverify.control.qp_infeasible.FarkasTest` on the unscaled rows.
+        :class:`~mrverify.control.planner.qp_infeasible.FarkasTest` on the unscaled rows.
         """
         if self._farkas is None:
             import daqp
@@ -466,7 +466,7 @@ def _kkt_residual(stat: float, dual: float, comp: float, HV: np.ndarray, slack: 
     ``H V + f + G' lam = 0``, ``lam >= 0`` and ``lam_i (bu_i - G_i V) = 0`` for the
     condensed rows (unit norm) given to DAQP, from the unscaled residuals ``stat``,
     ``dual`` and ``comp`` and the terms ``HV = H V``, ``slack = bu - G V`` and
-    ``GtL = G' lam`` (:func:`~mrverify.control._qp_dense_kernel.recheck`); NaN gives NaN.
+    ``GtL = G' lam`` (:func:`~mrverify.control.planner._qp_dense_kernel.recheck`); NaN gives NaN.
     Every scale is >= 1, so residuals within :data:`OPTIMALITY_TOL` unscaled are
     returned as they are (the fast path); only otherwise are the scales computed.
     """

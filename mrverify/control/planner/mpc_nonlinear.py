@@ -42,15 +42,15 @@ from typing import Any
 import numpy as np
 import sympy
 
-from mrverify.control._qp_mpc import MpcWeights
-from mrverify.control.base import PlanResult
-from mrverify.control.mpc_sets import (
+from mrverify.control.planner._qp_mpc import MpcWeights
+from mrverify.control.planner.mpc_sets import (
     MpcSets,
     baseline_sets,
     check_horizon,
     rate_period,
     stage_weights,
 )
+from mrverify.control.planner.protocol import PlanResult
 from mrverify.errors import SolverStatus
 
 __all__ = ["NonlinearMpc", "casadi_installed"]

@@ -41,8 +41,8 @@ Backends
     is changed with Clarabel's data update (presolve is disabled so that the
     update is allowed; otherwise the solver is rebuilt from the cached matrices).
     The same matrices condensed to the inputs are solved by DAQP in
-    :mod:`mrverify.control.qp_dense` (chosen by ``solver=``, see
-    :mod:`mrverify.control.qp_dense_choice`).
+    :mod:`mrverify.control.planner.qp_dense` (chosen by ``solver=``, see
+    :mod:`mrverify.control.planner.qp_dense_choice`).
 ``"cvxpy"``
     The same problem written independently with cvxpy expressions, ``x`` a
     ``cp.Parameter`` (DPP), solved by Clarabel through cvxpy. Kept as the
@@ -64,7 +64,7 @@ import cvxpy as cp
 import numpy as np
 from scipy import sparse
 
-from mrverify.control.mpc_sets import MpcSets
+from mrverify.control.planner.mpc_sets import MpcSets
 from mrverify.errors import SolverError, SolverStatus
 
 __all__ = ["CONVENTIONS", "ClarabelMpcQp", "CvxpyMpcQp", "MpcWeights", "QpData", "QpSolution",

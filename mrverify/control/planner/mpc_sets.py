@@ -1,10 +1,15 @@
 """The constraint data an MPC planner reads, validated once: :class:`MpcSets`.
 
 The tube floor's one record, :class:`mrverify.tube.sets_for_design.DesignSets`,
-carries these fields under the same names; :meth:`MpcSets.from_design_sets`
-takes them as they are (the arrays are already read-only, nothing is copied) and
-checks every shape, so that a mismatch is reported by field name when the
-planner is built and not as a solver error later.
+carries the tightened constraints under the same names and the discrete model
+(:class:`~mrverify.tube.discretise.DiscreteModel`) whose ``A_K``, ``B_K`` and ``K``
+are the FTOCP's prediction model; :meth:`MpcSets.from_design_sets` takes them as
+they are (the arrays are already read-only, nothing is copied) and checks every
+shape, so that a mismatch is reported by field name when the planner is built and
+not as a solver error later. ``A_K``, ``B_K`` and ``K`` are fields here, not a
+model record: they are the data of one QP, which for a baseline without the
+prestabilising gain is ``(A_K - B_K K, B_K, 0)`` and in a test any small problem
+written by hand, not a discretised design.
 
 :meth:`MpcSets.untightened` builds the same data without a tube (``E_k = {0}``
 for every k, no terminal set), for the baselines run without tightening, and
@@ -127,7 +132,8 @@ class MpcSets:
         if not isinstance(ds, DesignSets):
             raise TypeError(f"expected a DesignSets (mrverify.tube.sets_for_design.compute_sets); "
                             f"got {type(ds).__name__}")
-        return cls(ds.A_K, ds.B_K, ds.K, ds.state_rows, ds.state_rhs, ds.input_rows,
+        m = ds.model
+        return cls(m.A_K, m.B_K, m.K, ds.state_rows, ds.state_rhs, ds.input_rows,
                    ds.input_rhs, ds.terminal_rows, ds.terminal_rhs, ds.terminal_reason)
 
     @classmethod

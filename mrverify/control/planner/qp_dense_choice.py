@@ -1,9 +1,9 @@
 """Which solver takes a planner's QP: ``solver="auto" | "clarabel" | "daqp"``.
 
-``"clarabel"`` is the sparse QP of :mod:`mrverify.control._qp_mpc` on Clarabel;
-``"daqp"`` the condensed QP of :mod:`mrverify.control.qp_dense` on DAQP, with
+``"clarabel"`` is the sparse QP of :mod:`mrverify.control.planner._qp_mpc` on Clarabel;
+``"daqp"`` the condensed QP of :mod:`mrverify.control.planner.qp_dense` on DAQP, with
 Clarabel whenever DAQP's answer is not used; ``"auto"`` is ``"daqp"`` when the
-``daqp`` package is importable (extra ``fast``) and :func:`~mrverify.control.qp_dense.dense_fit`
+``daqp`` package is importable (extra ``fast``) and :func:`~mrverify.control.planner.qp_dense.dense_fit`
 accepts the QP for it, else ``"clarabel"``, the reason logged at info.
 """
 
@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import logging
 
-from mrverify.control._qp_mpc import ClarabelMpcQp, CvxpyMpcQp, MpcWeights, make_qp
-from mrverify.control.mpc_sets import MpcSets
-from mrverify.control.qp_dense import DenseMpcQp, dense_fit
+from mrverify.control.planner._qp_mpc import ClarabelMpcQp, CvxpyMpcQp, MpcWeights, make_qp
+from mrverify.control.planner.mpc_sets import MpcSets
+from mrverify.control.planner.qp_dense import DenseMpcQp, dense_fit
 
 __all__ = ["SOLVERS", "daqp_installed", "make_planner_qp"]
 

@@ -1,4 +1,4 @@
-"""The arithmetic around one DAQP solve of :mod:`mrverify.control.qp_dense`, one copy.
+"""The arithmetic around one DAQP solve of :mod:`mrverify.control.planner.qp_dense`, one copy.
 
 :func:`data` (the linear term, the bounds and the rows on ``x_0`` alone from the
 start) and :func:`recheck` (the products the plan's recheck and result are made

@@ -25,12 +25,12 @@
       period, this tube is much larger and can empty the constraints (Segway
       Example 2 at 20 Hz, N = 20: the theta bound goes negative).
       ``"design-time"`` keeps the design-rate tube and applies ``E_j`` of the
-      design step at or after each time (:func:`~mrverify.control.mpc_sets.resample_tightening`).
+      design step at or after each time (:func:`~mrverify.control.planner.mpc_sets.resample_tightening`).
       ``tightening=False`` (or ``"none"``) uses :meth:`MpcSets.untightened`:
       ``X_d`` and ``V`` at every step, no terminal set.
 
 :class:`NonlinearMpc`
-    See :mod:`mrverify.control.mpc_nonlinear` (needs the ``nmpc`` extra).
+    See :mod:`mrverify.control.planner.mpc_nonlinear` (needs the ``nmpc`` extra).
 
 The rate must divide into whole low-level periods: ``(1 / rate_hz) / dt`` an
 integer, so that the simulator can hold the input on its 1 ms grid.
@@ -43,17 +43,17 @@ from typing import Any
 
 import numpy as np
 
-from mrverify.control._qp_mpc import QpSolution
-from mrverify.control.base import PlanResult
-from mrverify.control.mpc_nonlinear import NonlinearMpc, casadi_installed
-from mrverify.control.mpc_sets import (
+from mrverify.control.planner._qp_mpc import QpSolution
+from mrverify.control.planner.mpc_nonlinear import NonlinearMpc, casadi_installed
+from mrverify.control.planner.mpc_sets import (
     MpcSets,
     baseline_sets,
     check_horizon,
     rate_period,
     stage_weights,
 )
-from mrverify.control.tube_mpc import TubeMpc
+from mrverify.control.planner.protocol import PlanResult
+from mrverify.control.planner.tube_mpc import TubeMpc
 
 __all__ = ["LinearMpc", "NonlinearMpc", "casadi_installed", "rate_period"]
 
@@ -62,7 +62,7 @@ class LinearMpc:
     """Single-rate linear MPC baseline (implements ``Planner``); see the module docstring.
 
     Build it with :meth:`from_design`. ``plan`` and its fallback are those of
-    :class:`~mrverify.control.tube_mpc.TubeMpc`.
+    :class:`~mrverify.control.planner.tube_mpc.TubeMpc`.
 
     Examples
     --------
@@ -107,7 +107,7 @@ class LinearMpc:
             The QP solver with the direct backend (see :class:`TubeMpc`).
         weights : {"per-time", "per-step"}
             Stage weights scaled by the period ratio (default, as the CLI's), or as
-            given at every step (see :func:`~mrverify.control.mpc_sets.stage_weights`).
+            given at every step (see :func:`~mrverify.control.planner.mpc_sets.stage_weights`).
         """
         period = rate_period(design, rate_hz)
         Q, R = stage_weights(design, period, weights)

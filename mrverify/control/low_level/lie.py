@@ -26,21 +26,27 @@ as ``a(z, v) . u <= b(z, v)``:
 :func:`compile_rows` turns the rows into one plain-Python function of scalars
 (``math`` module, common subexpressions eliminated) returning a flat tuple.
 For n = 4 such code runs in about a microsecond, several times faster than the
-same expressions evaluated with numpy arrays.
+same expressions evaluated with numpy arrays. :func:`vectorise_scalar_code` re-binds
+such code to numpy, so that the batched simulator runs the same text over arrays.
 """
 
 from __future__ import annotations
 
+import functools
+import math
+import types
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import sympy
 from sympy.printing.pycode import PythonCodePrinter
 
 from mrverify.design.schema import Design
 from mrverify.design.symbolic import make_symbols
 
-__all__ = ["QpRows", "ScalarPrinter", "compile_rows", "compile_scalars", "derive_rows", "lie_derivative"]
+__all__ = ["QpRows", "ScalarPrinter", "compile_rows", "compile_scalars", "derive_rows", "lie_derivative",
+           "vectorise_scalar_code"]
 
 
 def lie_derivative(h: sympy.Expr, syms: Sequence[sympy.Symbol], field: sympy.Matrix) -> sympy.Expr:
@@ -185,6 +191,33 @@ def compile_scalars(args: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr]) -
     """
     return sympy.lambdify(list(args), tuple(exprs), modules="math", printer=ScalarPrinter,
                           cse=_cse, docstring_limit=0)
+
+
+@functools.lru_cache(maxsize=1)
+def _numpy_namespace() -> dict:
+    ns: dict = {}
+    for name in dir(math):
+        if not name.startswith("_"):
+            ns[name] = getattr(np, name, getattr(math, name))
+    ns.update(abs=np.abs, range=range,
+              min=lambda *a: functools.reduce(np.minimum, a),
+              max=lambda *a: functools.reduce(np.maximum, a))
+    return ns
+
+
+def vectorise_scalar_code(fn: Callable) -> Callable:
+    """The same generated code as ``fn`` (a ``math``-module function), with numpy globals.
+
+    Examples
+    --------
+    >>> import types
+    >>> def f(x):
+    ...     return sin(x) + 1.0
+    >>> g = vectorise_scalar_code(types.FunctionType(f.__code__, vars(math)))
+    >>> g(np.zeros(2)).tolist()
+    [1.0, 1.0]
+    """
+    return types.FunctionType(fn.__code__, _numpy_namespace(), fn.__name__, fn.__defaults__)
 
 
 def compile_rows(rows: QpRows) -> Callable[..., tuple]:

@@ -1,12 +1,12 @@
 """Infeasibility of the condensed FTOCP proved by a Farkas certificate, checked here.
 
-The condensed QP of :mod:`mrverify.control.qp_dense` has the rows
+The condensed QP of :mod:`mrverify.control.planner.qp_dense` has the rows
 ``G V <= b_in - E x`` (all inequality rows of the sparse QP, unscaled). By
 Farkas' lemma it is infeasible at ``x`` when some ``y >= 0`` has ``G' y = 0``
 and ``y' (b_in - E x) < 0``.
 
 Where the certificate comes from does not matter to the proof;
-:class:`~mrverify.control.qp_dense.DenseMpcQp` takes the multipliers of the
+:class:`~mrverify.control.planner.qp_dense.DenseMpcQp` takes the multipliers of the
 least-violation problem ``min 0.5 s^2 + 0.5 eps |V|^2`` s.t. ``G V - s <= bu``
 (always feasible; DAQP solves it in microseconds), which meet ``G' y =
 -eps V`` and ``y' bu = -s^2 - eps |V|^2``: a certificate up to a small
