@@ -1,4 +1,4 @@
-"""Command-line interface (see ``shared/docs/INTERFACE.md`` for the contract).
+"""Command-line interface (``docs/cli.md`` is the contract, tested against this parser).
 
 Exit codes: 0 = holds / succeeded; 1 = the design does not satisfy what was
 asked; 2 = bad input or usage (message on stderr naming the file and the key,
@@ -43,6 +43,7 @@ COMMANDS: dict[str, str] = {
     "check": "mrverify.commands.check:run_check",
     "repair": "mrverify.commands.repair:run_repair",
     "sweep": "mrverify.commands.sweep:run_sweep",
+    "report": "mrverify.commands.report:run_report",
 }
 
 
@@ -90,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "tightened constraints and the terminal set X_F of a design.")
     s.add_argument("design", help="design file (TOML)")
     s.add_argument("--format", choices=("table", "json"), default=None,
-                   help="table (default) or json (INTERFACE.md keys); with -o FILE.json, json")
+                   help="table (default) or json (the keys of docs/cli.md); with -o FILE.json, json")
     s.add_argument("-o", "--output", metavar="FILE",
                    help="write to this file (atomically) instead of stdout; checked before the "
                         "sets are computed")
@@ -152,6 +153,10 @@ def build_parser() -> argparse.ArgumentParser:
     from mrverify.commands.falsify import add_arguments as add_falsify_arguments
 
     add_falsify_arguments(c, _positive_int)
+
+    from mrverify.commands.report import add_parser as add_report_parser
+
+    add_report_parser(sub)
 
     d = sub.add_parser("demo", help="the main job on the embedded Segway design",
                        description="Run the embedded default design (the paper's Segway, Example 1) "

@@ -4,7 +4,8 @@ The graph is built from the source with :mod:`ast` (module-level and
 function-level imports, relative imports resolved), not by importing anything.
 Floors, bottom up::
 
-    0  errors, io, progress, timing (low utilities), the package root, data
+    0  errors, exact (the generator's exact arithmetic), io, progress, timing (low
+       utilities), the package root, data
     1  design, sets
     2  tube
     3  control, certify, format
@@ -28,12 +29,12 @@ import pytest
 import mrverify
 
 FLOORS = {
-    "mrverify": 0, "errors": 0, "io": 0, "progress": 0, "timing": 0, "parallel": 0, "data": 0,
+    "mrverify": 0, "errors": 0, "exact": 0, "io": 0, "progress": 0, "timing": 0, "parallel": 0, "data": 0,
     "design": 1, "sets": 1,
     "tube": 2,
     "control": 3, "certify": 3, "format": 3,
     "loop": 4, "check": 4,
-    "falsify": 5, "testing": 5, "studies": 5, "plots": 5, "sweep": 5,
+    "falsify": 5, "testing": 5, "studies": 5, "plots": 5, "sweep": 5, "report": 5,
     "commands": 6, "cli": 6,
 }
 #: Packages whose modules may import each other in a cycle.
@@ -210,13 +211,17 @@ def test_checker_imports_only_format_and_design(graph):
     assert checker_leaks(graph) == []
 
 
-def test_soundness_core_stands_on_errors_alone(graph):
-    """mrverify.sets.core is the lowest room of the generator: it imports only the errors."""
+def test_soundness_core_stands_on_errors_and_exact_alone(graph):
+    """mrverify.exact is the lowest room of the generator: it imports only the errors; the
+    set library's core (directed rounding) imports only the errors and mrverify.exact."""
+    exact = {m: t for m, t in graph.items() if m.startswith("mrverify.exact")}
+    assert set(exact) >= {"mrverify.exact", "mrverify.exact.rationals", "mrverify.exact.linalg"}
+    assert {b for t in exact.values() for b in t if not b.startswith("mrverify.exact")} == \
+        {"mrverify.errors"}
     core = {m: t for m, t in graph.items() if m.startswith("mrverify.sets.core")}
-    assert set(core) >= {"mrverify.sets.core", "mrverify.sets.core.rounding",
-                         "mrverify.sets.core.rational"}
+    assert set(core) >= {"mrverify.sets.core", "mrverify.sets.core.rounding"}
     outside = {b for t in core.values() for b in t if not b.startswith("mrverify.sets.core")}
-    assert outside == {"mrverify.errors"}
+    assert outside == {"mrverify.errors", "mrverify.exact"}
 
 
 # the test of the test: a synthetic package with planted faults ---------------------------

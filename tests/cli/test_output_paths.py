@@ -38,6 +38,7 @@ OPTIONS = [
     (["sweep", SCALAR, "--planner-periods", "0.5"], "-o", [], "file"),
     (["sweep", SCALAR, "--planner-periods", "0.5"], "--plot", [], "file"),
     (["demo"], "--out", [], "dir"),
+    (["report", CERT], "-o", [], "file"),
 ]
 #: where -> (path template, applies to "file", "dir" or both, a part of the message)
 WHERE = {

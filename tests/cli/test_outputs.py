@@ -149,9 +149,9 @@ def test_help_lists_exactly_the_commands_that_exist(capsys):
 
 
 def test_library_and_cli_defaults_agree():
-    from mrverify.control.baselines import LinearMpc
-    from mrverify.control.mpc_nonlinear import NonlinearMpc
-    from mrverify.control.mpc_sets import WEIGHT_SCALINGS
+    from mrverify.control.planner.baselines import LinearMpc
+    from mrverify.control.planner.mpc_nonlinear import NonlinearMpc
+    from mrverify.control.planner.mpc_sets import WEIGHT_SCALINGS
     from mrverify.control.registry import build_controller
     from mrverify.studies import RunSpec, run_one
 
