@@ -2,7 +2,7 @@
 
 This module is the lowest floor: it imports nothing of ``mrverify``, and every
 other module may import it. The CLI maps the hierarchy to the exit codes of
-``shared/docs/INTERFACE.md``: a :class:`BadInput` is exit 2; anything else that
+the CLI reference (``docs/cli.md``): a :class:`BadInput` is exit 2; anything else that
 escapes a command is an internal error (exit 4).
 
 Hierarchy::

@@ -26,20 +26,22 @@ PATTERNS = {
 
 
 def _files() -> list[Path]:
-    out = [ROOT / "README.md"]
+    out = [ROOT / "README.md", ROOT / "mkdocs.yml"]
     out += sorted((ROOT / "certificates").glob("*.json")) + sorted((ROOT / "certificates").glob("*.md"))
     for ext in ("py", "md", "json", "toml"):
         out += sorted((ROOT / "mrverify").rglob(f"*.{ext}"))
     docs = ROOT / "docs"
     if docs.is_dir():
-        out += sorted(p for p in docs.rglob("*") if p.suffix in (".md", ".rst", ".txt"))
+        out += sorted(p for p in docs.rglob("*") if p.suffix in (".md", ".rst", ".txt", ".yml", ".html"))
+    out += sorted((ROOT / "tools").glob("*.py"))
     return out
 
 
 def test_the_scan_sees_the_user_facing_files():
     files = _files()
     names = {p.name for p in files}
-    assert {"README.md", "SPEC.md", "scalar.json", "cli.py"} <= names
+    assert {"README.md", "SPEC.md", "scalar.json", "cli.py", "mkdocs.yml", "cli.md", "index.md",
+            "assumption-2.md", "figures.py"} <= names
     assert len(files) > 150
 
 

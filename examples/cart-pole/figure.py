@@ -2,7 +2,7 @@
 
     python examples/cart-pole/figure.py
 
-Writes ``figures/cart-pole.png`` (one panel per state) and ``figures/cart-pole_theta.png``
+Writes ``docs/figures/cart-pole.png`` (one panel per state) and ``docs/figures/cart-pole_theta.png``
 (theta against the bound of 12 degrees).
 """
 
@@ -17,18 +17,23 @@ from mrverify.design import load_design
 from mrverify.studies import RunSpec, compare
 
 HERE = Path(__file__).resolve().parent
+DOCS_FIGURES = HERE.parents[1] / "docs" / "figures"
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=HERE / "figures")
+    p.add_argument("--out", type=Path, default=DOCS_FIGURES,
+                   help="output directory (default: the documentation's docs/figures)")
     args = p.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     design = load_design(HERE / "cart-pole.toml")
     runs = compare(design, [RunSpec("proposed"), RunSpec("linear-mpc")])
-    plots.states_figure(runs, args.out / "cart-pole.png", title=design.name)
-    plots.constraint_figure(runs, "theta", 0.2094, args.out / "cart-pole_theta.png",
-                            title=f"{design.name}: theta and the bound 0.2094 (12 degrees)")
+    bounds = plots.state_bounds(design)
+    plots.states_figure(runs, args.out / "cart-pole.png", title=design.name,
+                        unit_map=plots.units(design), bounds=bounds)
+    plots.constraint_figure(runs, "theta", bounds["theta"], args.out / "cart-pole_theta.png",
+                            title=f"{design.name}: theta and the bound 0.2094 (12 degrees)",
+                            unit_map=plots.units(design))
     logging.info("wrote %s", args.out / "cart-pole.png")
 
 

@@ -1,4 +1,4 @@
-"""The tube of Example 2 with the box S_e_bar and with the exact ellipsoid (README, Findings 7).
+"""The tube of Example 2 with the box S_e_bar and with the exact ellipsoid (documentation, "Findings on the paper", 7).
 
     python examples/segway/figure_exact_tube.py
 
@@ -18,6 +18,7 @@ from mrverify.tube.sections import tube_sections
 from mrverify.tube.sets_for_design import compute_sets
 
 HERE = Path(__file__).resolve().parent
+DOCS_FIGURES = HERE.parents[1] / "docs" / "figures"
 
 
 def sections(axes: tuple[int, int] = (2, 3)) -> dict:
@@ -32,7 +33,8 @@ def sections(axes: tuple[int, int] = (2, 3)) -> dict:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=HERE / "figures")
+    p.add_argument("--out", type=Path, default=DOCS_FIGURES,
+                   help="output directory (default: the documentation's docs/figures)")
     args = p.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     path = plots.tube_sections_figure(sections(), ("theta", "omega"),

@@ -1,9 +1,9 @@
-"""Properties 1-4 of a design in a user's own pytest suite (the README's example).
+"""Properties 1-4 of a design in a user's own pytest suite (the example of docs/methods/falsification.md).
 
 Run it with ``python -m pytest examples/testing/test_my_design.py``; the
 project's suite runs it too (``tests/falsify/test_testing.py``). The region
 of start states is the one this test is about; campaigns over the whole of
-X_d find violations on this design (README, "Falsification").
+X_d find violations on this design (docs/methods/falsification.md).
 """
 
 from pathlib import Path

@@ -1,6 +1,6 @@
 """``mrverify check CERT``: re-verify a certificate with the independent checker.
 
-Exit codes (INTERFACE.md): 0 every claim ``theorem_1`` rests on is proved and
+Exit codes (docs/cli.md): 0 every claim ``theorem_1`` rests on is proved and
 verified; 1 the certificate is valid but not everything is proved; 2 bad input
 (missing file, not JSON, another schema version, unreadable design); 3 rejected.
 ``--simulate`` adds one closed-loop run of the design's scenario with the

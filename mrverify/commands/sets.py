@@ -1,4 +1,4 @@
-"""``mrverify sets DESIGN``: the computed sets, as a table or as INTERFACE.md JSON."""
+"""``mrverify sets DESIGN``: the computed sets, as a table or as JSON (docs/cli.md)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def _finite(obj):
 
 
 def sets_json(ds) -> dict:
-    """The INTERFACE.md keys of ``mrverify sets --format json`` (plus extras)."""
+    """The keys (docs/cli.md) of ``mrverify sets --format json`` (plus extras)."""
     d = ds.design
     rpi = ds.terminal
     X_F = None

@@ -15,7 +15,7 @@ E_k is the outer polytope of its support in template directions (the coordinate 
 both ways, the facets of S_e_bar and the state-constraint rows) with certified upper
 bounds (``tube_support(..., sound=True)``): it contains E_k by construction
 (``--export-minkowski``: the exact Minkowski sums instead, for a polytopic S_e_bar). The
-tightened input constraints bound the applied input v_k + K x_k (README,
+tightened input constraints bound the applied input v_k + K x_k (docs/design-files.md,
 "Conventions"). X_F is written only when its invariance was proved; otherwise
 ``X_F`` is absent (``.mat``) or null (``.json``) and ``X_F_status`` says why.
 A design file reads any of these sets back, exactly as stored
@@ -63,7 +63,7 @@ def export_tables(ds, *, minkowski: bool = False) -> dict:
 
     ``minkowski=True``: E_k by exact Minkowski sums ``A_K E_{k-1} ⊕ W`` (vertex sums pruned
     by a hull, facet normals of the hull, certified support right-hand sides), as asked
-    with ``--export-minkowski``; its cost grows with the vertex count (README, Performance).
+    with ``--export-minkowski``; its cost grows with the vertex count (docs/performance.md).
     It needs a polytopic W (not ``S_e_outer.kind = "exact"``).
     """
     from mrverify.sets import Polytope

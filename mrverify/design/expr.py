@@ -63,7 +63,7 @@ FUNCTIONS: dict[str, tuple[object, int]] = {
 #: Named constants an expression may use.
 CONSTANTS: dict[str, sympy.Expr] = {"pi": sympy.pi, "E": sympy.E}
 
-#: Resource limits of one expression (documented in the README, "Design files").
+#: Resource limits of one expression (documented in docs/design-files.md).
 LIMITS = {
     "characters": 10_000,      # length of the text
     "nodes": 2_000,            # syntax-tree nodes

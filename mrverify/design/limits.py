@@ -1,4 +1,4 @@
-"""Resource limits of a design file, checked on loading (README, "Design files").
+"""Resource limits of a design file, checked on loading (docs/design-files.md).
 
 Every limit keeps the work a design asks for bounded: nothing a design file
 says allocates beyond the machine or runs without end. A value beyond a

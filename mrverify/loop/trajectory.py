@@ -133,7 +133,7 @@ class Trajectory:
         return tuple(e for e in self.events if e.kind == kind)
 
     def table(self, design: Design) -> tuple[list[str], np.ndarray]:
-        """The INTERFACE.md trajectory columns of ``design`` and their ``(M, C)`` values.
+        """The trajectory columns (docs/cli.md) of ``design`` and their ``(M, C)`` values.
 
         Columns: ``t``; the state names; ``xbar_<state>``; ``u, v, w`` (or
         ``u_1..u_d, v_1..v_d, w_1..w_d`` when d > 1); ``h_e``; ``h_x`` when the
@@ -161,7 +161,7 @@ class Trajectory:
         return writer(path, design)
 
     def to_csv(self, path: str | os.PathLike, design: Design) -> Path:
-        """Write the INTERFACE.md trajectory CSV atomically; returns the path.
+        """Write the trajectory CSV (docs/cli.md) atomically; returns the path.
 
         One row per low-level sample, the columns of :meth:`table`. Numbers are
         written with 17 significant digits in a fixed width
@@ -232,7 +232,7 @@ def read_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray]:
 
 
 def csv_columns(design: Design) -> list[str]:
-    """The trajectory CSV header of ``design`` (INTERFACE.md).
+    """The trajectory CSV header of ``design`` (docs/cli.md).
 
     Examples
     --------

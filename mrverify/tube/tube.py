@@ -216,7 +216,7 @@ def _horizon(N: Any) -> int:
 
 
 def interface_dict(state_pos: Any, state_neg: Any, input_support: Any) -> dict:
-    """The ``tube`` entry of ``mrverify sets --format json`` (INTERFACE.md) from support arrays.
+    """The ``tube`` entry of ``mrverify sets --format json`` (docs/cli.md) from support arrays.
 
     Parameters
     ----------

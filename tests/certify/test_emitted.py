@@ -8,21 +8,21 @@ from pathlib import Path
 
 import pytest
 
-from mrverify.certify.regenerate import DESIGNS
 from mrverify.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 CERTS = sorted(p for p in (ROOT / "certificates").glob("*.json") if p.name != "schema.json")
 
 
-def test_every_example_design_has_a_certificate():
+def test_every_example_design_has_a_certificate(regenerate_tool):
     names = {json.loads(p.read_text())["design"]["path"] for p in CERTS}
-    assert set(DESIGNS) <= names
+    assert set(regenerate_tool.DESIGNS) <= names
 
 
-def test_every_example_design_file_is_regenerated():
+def test_every_example_design_file_is_regenerated(regenerate_tool):
+    designs = set(regenerate_tool.DESIGNS)
     files = {p.relative_to(ROOT).as_posix() for p in (ROOT / "examples").rglob("*.toml")}
-    assert files == set(DESIGNS), f"not in regenerate.DESIGNS: {sorted(files - set(DESIGNS))}"
+    assert files == designs, f"not in regenerate.DESIGNS: {sorted(files - designs)}"
 
 
 @pytest.mark.parametrize("path", CERTS, ids=lambda p: p.stem)
@@ -30,7 +30,7 @@ def test_certificate_is_current(path):
     cert = json.loads(path.read_text())
     design = ROOT / cert["design"]["path"]
     assert hashlib.sha256(design.read_bytes()).hexdigest() == cert["design"]["sha256"], (
-        f"{path.name} is stale: run python -m mrverify.certify.regenerate")
+        f"{path.name} is stale: run python tools/regenerate.py")
 
 
 @pytest.mark.parametrize("path", CERTS, ids=lambda p: p.stem)
@@ -47,17 +47,18 @@ def _statuses(name: str) -> dict:
 
 
 def test_readme_table_matches_the_certificates():
-    """The README's table of claims per design is the certificates' statuses."""
+    """The README's table of claims per design (the front page) is the certificates' statuses."""
     text = (ROOT / "README.md").read_text()
     section = text[text.index("## Certificates"):]
     section = section[: section.index("\n## ", 3)]
     header = next(line for line in section.splitlines() if line.startswith("| design |"))
     short = {"sets": "constraint_sets", "X_F RPI": "terminal_set_rpi", "A1": "assumption_1", "A2": "assumption_2",
              "A3": "assumption_3", "MPC at x(0)": "mpc_initial_feasibility", "P3": "property_3",
-             "P4": "property_4"}
+             "P4": "property_4", "sampled data": "sampled_data"}
     cols = [short.get(c.strip(), c.strip()) for c in header.strip("|").split("|")[1:]]
     rows = [line for line in section.splitlines() if line.startswith("| `")]
     assert len(rows) >= 6
+    assert "theorem_1" in cols and len(cols) == len(set(cols)) >= 12
     for line in rows:
         cells = [c.strip() for c in line.strip("|").split("|")]
         got = _statuses(cells[0].strip("`"))

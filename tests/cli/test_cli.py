@@ -1,4 +1,4 @@
-"""The command-line contract of INTERFACE.md: exit codes, messages, JSON keys, files."""
+"""The command-line contract of docs/cli.md: exit codes, messages, JSON keys, files."""
 
 from __future__ import annotations
 

@@ -191,11 +191,10 @@ def test_exact_decimal(q, text):
 def test_readme_python_api_example_runs():
     import re
 
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Python API"):]
+    section = (ROOT / "docs" / "python-api.md").read_text()
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     scope: dict = {}
-    exec(compile(code, "README.md", "exec"), scope)   # noqa: S102 (our own README)
+    exec(compile(code, "python-api.md", "exec"), scope)   # noqa: S102 (our own docs)
     assert scope["design"].exact["planner.Q"] == (1, Fraction(1, 10))
 
 

@@ -151,13 +151,14 @@ def test_fresh_certify_and_check_agree(name, tmp_path):
 
 
 def test_readme_gallery_table_is_the_emitted_certificates():
+    """The gallery's rows of the README's certificate table (the front page)."""
     text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Gallery"):]
+    section = text[text.index("## Certificates"):]
     section = section[: section.index("\n## ", 3)]
     cols = ["constraint_sets", "S_e_outer", "tube", "terminal_set_rpi", "assumption_1",
             "assumption_2", "assumption_3",
             "mpc_initial_feasibility", "property_3", "property_4", "sampled_data", "theorem_1"]
-    rows = {line.split("|")[1].strip(): [c.strip() for c in line.strip("|").split("|")[1:]]
+    rows = {line.split("|")[1].strip().strip("`"): [c.strip() for c in line.strip("|").split("|")[1:]]
             for line in section.splitlines() if line.startswith("| ") and line.count("|") == 14}
     for name in GALLERY:
         cert = json.loads((ROOT / "certificates" / f"{name}.json").read_text())

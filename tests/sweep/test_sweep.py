@@ -103,10 +103,8 @@ def test_bad_arguments_exit_2_in_one_line(argv, match, capsys):
 
 
 def test_readme_rate_sweep_table_is_the_stored_sweeps():
-    """The README's summary rows are what examples/sweep/<design>.json say."""
-    text = (ROOT / "README.md").read_text()
-    section = text[text.index("## Rate sweep"):]
-    section = section[: section.index("\n## ", 3)]
+    """The documentation's summary rows are what examples/sweep/<design>.json say."""
+    section = (ROOT / "docs" / "methods" / "rate-sweep.md").read_text()
     rows = [line for line in section.splitlines() if line.startswith("| `")]
     assert len(rows) == 8
     for line in rows:

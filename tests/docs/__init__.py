@@ -1,0 +1,1 @@
+"""The documentation: the built site, its links, the CLI reference, the README."""
