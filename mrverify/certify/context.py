@@ -19,9 +19,9 @@ from mrverify.certify.duals import QPoly, box_radius
 from mrverify.certify.error_set import exact_Q_e
 from mrverify.certify.exact import ExactValueMissing, design_array
 from mrverify.certify.model import ExactModel, exact_expr, exact_model
-from mrverify.exact import from_sympy, mat_mul, qs, row_times, to_fraction
+from mrverify.exact import from_sympy, mat_mul, qs, round_row, row_times, to_fraction
 
-__all__ = ["CertContext", "build_context", "box_json", "bound_json"]
+__all__ = ["CertContext", "build_context", "box_json", "bound_json", "shift_row"]
 
 logger = logging.getLogger(__name__)
 
@@ -136,11 +136,40 @@ def _outer_polytope(design: Any, sets: Any) -> QPoly:
                  [to_fraction(v) for v in np.asarray(P.b, float)])
 
 
+#: Bits of a stated X_F row below its largest entry, once rounded (:func:`shift_row`).
+ROW_BITS = 48
+#: A shifted row is kept exact while every numerator and denominator fits in this many bits.
+EXACT_ROW_BITS = 64
+
+
+def shift_row(row: list, AKc: list) -> list:
+    """The stated successor of an X_F row: ``row Ã`` exactly while its numbers fit in
+    :data:`EXACT_ROW_BITS` bits, else ``round_row(row Ã, ROW_BITS)`` (one definition, for the
+    rows :func:`_terminal` states and for the terminal claim that looks them up).
+
+    Examples
+    --------
+    >>> from fractions import Fraction as F
+    >>> shift_row([F(1), F(0)], [[F(7, 8), F(5, 16)], [F(-1, 2), F(1, 4)]])
+    [Fraction(7, 8), Fraction(5, 16)]
+    >>> long = [[F(1, 3**200), F(0)], [F(0), F(1)]]
+    >>> shift_row([F(1), F(1)], long)[0].denominator.bit_length() <= 2 * ROW_BITS
+    True
+    """
+    out = row_times(row, AKc)
+    if all(abs(v.numerator).bit_length() <= EXACT_ROW_BITS
+           and v.denominator.bit_length() <= EXACT_ROW_BITS for v in out):
+        return out
+    return round_row(out, ROW_BITS)
+
+
 def _terminal(sets: Any, C: QPoly, AKc: list) -> QPoly | None:
     """X_F as the certificate states it: each row of the tube floor's X_F recognised as
-    ``C_i A_K^j`` is restated exactly as ``C_i Ã^j`` (Ã the stated centre), so that the
-    invariance multipliers of a shifted row are exact unit vectors; other rows are taken
-    as their binary values. Right-hand sides are the floor's (rows with j = 0: C's own)."""
+    ``C_i A_K^j`` is restated as ``R_ij``, ``R_i0 = C_i`` and ``R_ij = shift_row(R_i,j-1, Ã)``
+    (Ã the stated centre: exact while short, else rounded), so that a shifted row's
+    invariance multiplier is a unit vector plus the exact correction of that one rounding,
+    and no row grows digits with j; other rows are taken as their binary values. Right-hand
+    sides are the floor's (rows with j = 0: C's own)."""
     if sets is None or sets.terminal.status != "converged" or sets.terminal.set is None:
         return None
     P = sets.terminal.set
@@ -168,7 +197,7 @@ def _terminal(sets: Any, C: QPoly, AKc: list) -> QPoly | None:
             if t not in exact:
                 exact[t] = [None] * C.m
             if exact[t][i] is None:
-                exact[t][i] = row_times(exact[t - 1][i], AKc)
+                exact[t][i] = shift_row(exact[t - 1][i], AKc)
         H.append(list(exact[j][i]))
         h.append(C.b[i] if j == 0 else to_fraction(rhs))
     return QPoly(H, h)

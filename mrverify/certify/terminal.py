@@ -15,13 +15,22 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
-from mrverify.certify.context import bound_json, box_json
-from mrverify.certify.duals import QPoly, box_radius, support_evidence
+from mrverify.certify.context import bound_json, box_json, shift_row
+from mrverify.certify.duals import (
+    QPoly,
+    Support,
+    _exact_on_active,
+    _lp_dual,
+    bound_with,
+    box_radius,
+    support_evidence,
+)
 from mrverify.certify.ellipsoid_support import EllipsoidSupport
 from mrverify.certify.record import claim
 from mrverify.certify.tube import _round_ball, uses_ellipsoid
@@ -223,38 +232,164 @@ def mode_refutation(ctx: Any) -> dict | None:
     return None
 
 
-def _facet_evidence(ctx: Any, XF: QPoly, box: list) -> tuple[list, list | None]:
-    """(mu, nu) per facet, or the list of facets whose inequality could not be shown."""
+def _corrector(XF: QPoly, box_ev: list):
+    """``fix(delta)``: multipliers ``y >= 0`` with ``H' y = delta`` exactly, or None.
+
+    Each coordinate ``delta_k e_k`` is taken by a row ``±e_k`` of X_F when it has one (a unit
+    multiplier), else by the exact multipliers of the box of X_F along ``±e_k``; so a
+    direction known up to a small exact residual ``delta`` gets exact multipliers whose
+    extra value ``y' h`` is at most ``Σ_k |delta_k| M_k``.
+    """
+    n = XF.n
+    unit: dict[tuple[int, int], dict] = {}
+    for i, r in enumerate(XF.H):
+        nz = [k for k, v in enumerate(r) if v]
+        if len(nz) == 1 and abs(r[nz[0]]) == 1:
+            unit.setdefault((nz[0], 1 if r[nz[0]] > 0 else -1), {i: Fraction(1)})
+    for k, ev in enumerate(box_ev):
+        if ev is not None:
+            unit.setdefault((k, 1), ev[0].y)
+            unit.setdefault((k, -1), ev[1].y)
+
+    def fix(delta: list) -> dict | None:
+        y: dict[int, Fraction] = {}
+        for k in range(n):
+            if delta[k]:
+                u = unit.get((k, 1 if delta[k] > 0 else -1))
+                if u is None:
+                    return None
+                for i, v in u.items():
+                    y[i] = y.get(i, ZERO) + abs(delta[k]) * v
+        return y
+    return fix
+
+
+@dataclass(frozen=True)
+class Corrected(Support):
+    """Multipliers that include the exact correction of a residual (:func:`_with_correction`)."""
+
+
+def _with_correction(XF: QPoly, y: dict, d: list, fix) -> Support | None:
+    """``y`` plus the exact correction of its residual ``d - H'y`` (None if none exists)."""
+    if any(v < 0 for v in y.values()):
+        return None
+    Hy = row_times([y.get(i, ZERO) for i in range(XF.m)], XF.H)
+    extra = fix([a - b for a, b in zip(d, Hy, strict=True)])
+    if extra is None:
+        return None
+    total = dict(y)
+    for i, v in extra.items():
+        total[i] = total.get(i, ZERO) + v
+    total = {i: v for i, v in total.items() if v}
+    val = bound_with(XF, total, d, [ZERO] * XF.n, [None] * XF.n)     # None unless exact
+    return None if val is None else Corrected(val, total)
+
+
+#: A multiplier whose ``p/q`` text is longer than this is used only when nothing shorter works.
+SHORT_DIGITS = 100
+
+
+def _length(s: Support) -> int:
+    return max(len(qs(v)) for v in (s.value, *s.y.values()))
+
+
+def _short(s: Support) -> bool:
+    return _length(s) <= SHORT_DIGITS
+
+
+def _shortest(found) -> Support | None:
+    """The first of ``found`` that is short, else the shortest of them (None if none)."""
+    best = None
+    for s in found:
+        if _short(s):
+            return s
+        if best is None or _length(s) < _length(best):
+            best = s
+    return best
+
+
+def _multipliers(XF: QPoly, d: list, succ: int | None, fl: tuple, fix):
+    """Exact ``mu >= 0`` with ``H' mu = d`` (for a facet ``d = Ã' H_i``), short ones first: LP
+    duals re-solved exactly on their active rows (tight) when their numbers are short; the
+    successor row ``succ = shift_row(H_i, Ã)`` with the correction of its rounding; LP duals
+    rounded to dyadics with the correction of their residual; the exact re-solve however
+    long (a Cramer quotient). Yields each one found (a :class:`Support`); the caller takes the
+    first short one that proves the facet, else the shortest (:func:`_shortest`)."""
+    yf = _float_duals(fl, d)              # one LP: support_evidence's, without its second solve
+    ex = None
+    if yf is not None:
+        ye = _exact_on_active(XF, yf, d)
+        val = None if ye is None else bound_with(XF, ye, d, [ZERO] * XF.n, [None] * XF.n)
+        ex = None if val is None else Support(val, ye)
+    if ex is not None and _short(ex):
+        yield ex
+    if succ is not None:
+        got = _with_correction(XF, {succ: Fraction(1)}, d, fix)
+        if got is not None:
+            yield got
+    if yf is not None:
+        y = {int(i): dyadic(float(yf[i]), 40) for i in np.flatnonzero(yf > 0)}
+        got = _with_correction(XF, {i: v for i, v in y.items() if v}, d, fix)
+        if got is not None:
+            yield got
+    if ex is not None and not _short(ex):
+        yield ex
+
+
+def _float_duals(fl: tuple, d: list) -> np.ndarray | None:
+    """HiGHS's dual multipliers of max d'x over the float rows (as :func:`support_evidence`)."""
+    if not any(d):
+        return np.zeros(fl[0].shape[0])
+    return _lp_dual(fl[0], fl[1], np.array([float(v) for v in d]))
+
+
+#: What the method says when some facets' multipliers carry a correction.
+CORRECTED = ("; for {} facets, where those are long, the shifted row's unit multiplier or "
+             "dyadic duals plus the exact correction of the residual through the rows ±e_k or "
+             "the box of the set")
+
+
+def _facet_evidence(ctx: Any, XF: QPoly, box: list, box_ev: list) -> tuple[list, list | None, int]:
+    """(mu, nu) per facet, the list of facets whose inequality could not be shown (or None),
+    and how many facets' multipliers carry a correction (:class:`Corrected`)."""
     AKc, R = ctx.model.A_K.centre, ctx.model.A_K.radius
     Tr, p = ctx.model.reset_T, ctx.model.reset_p
     fl, gl = XF.floats(), ctx.S_bar.floats()
     es = EllipsoidSupport(ctx.Q_e) if uses_ellipsoid(ctx) else None
-    facets, bad = [], []
+    index = {tuple(r): i for i, r in enumerate(XF.H)}
+    fix = _corrector(XF, box_ev)
+    fix_g = _corrector(ctx.S_bar, ctx.S_box_ev)
+    facets, bad, corrected = [], [], 0
     for i, (Hi, hi) in enumerate(zip(XF.H, XF.b, strict=True)):
-        mu = support_evidence(XF, row_times(Hi, AKc), floats=fl)
         if es is not None:     # h(T_r S_e, H_i) <= w, exactly: W is the ellipsoid itself
-            w = es.exact(row_times(Hi, Tr))
-            nu = _Stated(w)
-        else:
-            nu = support_evidence(ctx.S_bar, row_times(Hi, Tr), floats=gl)
-        if mu is None or nu is None:
-            bad.append(i)
-            continue
+            nus = [_Stated(es.exact(row_times(Hi, Tr)))]
+        else:                  # the first found (shortest), then the least
+            nus = list(_multipliers(ctx.S_bar, row_times(Hi, Tr), None, gl, fix_g))
+            nus = nus[:1] + [min(nus, key=lambda s: s.value)] if nus else []
         coef = row_times([abs(v) for v in Hi], R)
-        if any(cj and box[j] is None for j, cj in enumerate(coef)):
+        if not nus or any(cj and box[j] is None for j, cj in enumerate(coef)):
             bad.append(i)
             continue
         pert = sum((cj * box[j] for j, cj in enumerate(coef) if cj), ZERO)
-        if mu.value + pert + nu.value + dot(Hi, p) > hi:
+        d = row_times(Hi, AKc)
+        succ = index.get(tuple(shift_row(Hi, AKc)))
+        mu = None
+        for nu in nus:
+            rest = pert + nu.value + dot(Hi, p)
+            mu = _shortest(m for m in _multipliers(XF, d, succ, fl, fix) if m.value + rest <= hi)
+            if mu is not None:
+                break
+        if mu is None:
             bad.append(i)
             continue
         entry = {"mu": [qs(mu.y.get(r, ZERO)) for r in range(XF.m)]}
+        corrected += isinstance(mu, Corrected) or isinstance(nu, Corrected)
         if es is not None:
             entry["w"] = qs(nu.value)
         else:
             entry["nu"] = [qs(nu.y.get(r, ZERO)) for r in range(ctx.S_bar.m)]
         facets.append(entry)
-    return facets, bad or None
+    return facets, (bad or None), corrected
 
 
 class _Stated:
@@ -291,7 +426,7 @@ def claim_terminal_set_rpi(ctx: Any) -> dict:
                                "found" + ("" if ctx.Q_e is not None else
                                           "; S_e is given by an expression, so none is tried"))
     box, box_ev = box_radius(XF)
-    facets, bad = _facet_evidence(ctx, XF, box)
+    facets, bad, corrected = _facet_evidence(ctx, XF, box, box_ev)
     if bad:
         return claim("terminal_set_rpi", status=ClaimStatus.INCONCLUSIVE, method="exact LP duality", **kw,
                      remaining=f"the invariance inequality of facets {bad[:10]} of X_F could "
@@ -301,7 +436,8 @@ def claim_terminal_set_rpi(ctx: Any) -> dict:
         ev["Q_e_inverse"] = [[qs(v) for v in r] for r in EllipsoidSupport(ctx.Q_e).Qinv]
     return claim("terminal_set_rpi", status=ClaimStatus.PROVED, evidence=ev, **kw,
                  method="exact LP-duality multipliers per facet (HiGHS duals re-solved exactly "
-                        "on their active rows); the enclosure radius charged to the box of X_F")
+                        "on their active rows" + (CORRECTED.format(corrected) if corrected else "")
+                        + "); the enclosure radius charged to the box of X_F")
 
 
 def claim_assumption_3(ctx: Any, rpi: dict) -> dict:
@@ -316,13 +452,14 @@ def claim_assumption_3(ctx: Any, rpi: dict) -> dict:
         return claim("assumption_3", status=ClaimStatus.INCONCLUSIVE, method="none", **kw,
                      remaining=_no_set_reason(ctx))
     fl = XF.floats()
+    fix = _corrector(XF, box_radius(XF)[1])
     xs, vs = [], []
     for rows, rhs, dirs, out in ((ctx.X.H, ctx.X.b, None, xs),
                                  (ctx.V.H, ctx.V.b, True, vs)):
         for i, (a, b) in enumerate(zip(rows, rhs, strict=True)):
             c = ctx.input_direction(i) if dirs else list(a)
-            s = support_evidence(XF, c, floats=fl)
-            if s is None or s.value > b:
+            s = _shortest(s for s in _multipliers(XF, c, None, fl, fix) if s.value <= b)
+            if s is None:
                 which = "V" if dirs else "X"
                 return claim("assumption_3", status=ClaimStatus.INCONCLUSIVE, method="exact LP duality",
                              **kw, remaining=f"X_F ⊆ C could not be shown for row {i} of {which}")

@@ -24,7 +24,7 @@ from mrverify.certify.duals import bound_with
 from mrverify.certify.ellipsoid_support import EllipsoidSupport
 from mrverify.certify.record import claim
 from mrverify.errors import ClaimStatus
-from mrverify.exact import ZERO, dot, dyadic, qs, row_times, up
+from mrverify.exact import ZERO, dot, dyadic, qs, row_times, up, up_bits
 
 __all__ = ["claim_tube", "tube_rows", "uses_ellipsoid"]
 
@@ -45,9 +45,11 @@ def tube_rows(ctx: Any) -> list[tuple[dict, list]]:
 
 
 def _round_ball(mid: list, rad: list, bits: int = 60) -> tuple[list, list]:
-    """Shorten the centre to ``bits``-bit dyadics, moving the difference into the radius."""
+    """Shorten the centre to ``bits``-bit dyadics, moving the difference into the radius,
+    and round the radius up to 53-bit dyadics: the ball only grows, and no number the
+    iteration carries gains digits from one step to the next."""
     m2 = [dyadic(float(v), bits) if v else ZERO for v in mid]
-    return m2, [r + abs(a - b) for r, a, b in zip(rad, mid, m2, strict=True)]
+    return m2, [up_bits(r + abs(a - b)) for r, a, b in zip(rad, mid, m2, strict=True)]
 
 
 def _lp_duals(G: np.ndarray, g: np.ndarray, D: np.ndarray) -> np.ndarray:
@@ -55,6 +57,12 @@ def _lp_duals(G: np.ndarray, g: np.ndarray, D: np.ndarray) -> np.ndarray:
     from scipy.optimize import linprog
 
     Y = np.zeros((D.shape[0], G.shape[0]))
+    box = _box_rows(G)
+    if box is not None:             # max d'e over l <= e <= u: y = d_i^+ on +e_i, d_i^- on -e_i
+        plus, minus = box
+        Y[:, plus] = np.maximum(D, 0.0)
+        Y[:, minus] = np.maximum(-D, 0.0)
+        return Y
     for k, d in enumerate(D):
         if not np.any(d):
             continue
@@ -62,6 +70,24 @@ def _lp_duals(G: np.ndarray, g: np.ndarray, D: np.ndarray) -> np.ndarray:
         if res.status == 0:
             Y[k] = np.maximum(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0)
     return Y
+
+
+def _box_rows(G: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """For G the rows +e_i and -e_i of a box (once each, any order): the indices of +e_i and of
+    -e_i, i = 0..n-1; else None."""
+    m, n = G.shape
+    if m != 2 * n:
+        return None
+    plus, minus = np.full(n, -1), np.full(n, -1)
+    for r, row in enumerate(G):
+        nz = np.flatnonzero(row)
+        if len(nz) != 1 or abs(row[nz[0]]) != 1.0:
+            return None
+        which = plus if row[nz[0]] > 0 else minus
+        if which[nz[0]] >= 0:
+            return None
+        which[nz[0]] = r
+    return plus, minus
 
 
 def direction_supports(ctx: Any, c: list) -> tuple[list, list] | None:

@@ -9,8 +9,10 @@ or reader, a positive-definiteness test, an LDL' or an inverse
   :func:`shortest_decimal` of a float's decimal text, :func:`dyadic`,
   :func:`bounded_denominator`, :func:`to_sympy` / :func:`from_sympy`,
   :func:`to_arb` / :func:`arb_to_fraction` / :func:`arb_hull` for python-flint),
-  the ``"p/q"`` text (:func:`qs`, :func:`parse_q`) and outward rounding
-  (:func:`up`, :func:`down`, :func:`round_bits`).
+  the ``"p/q"`` text (:func:`qs`, :func:`parse_q`) and rounding (outward:
+  :func:`up`, :func:`down`, :func:`up_bits`, :func:`down_bits`; nearest:
+  :func:`round_bits`, :func:`round_row`), which keeps every number an iteration
+  carries short.
 * :mod:`.linalg`: exact vectors and matrices of Fractions (:func:`dot`,
   :func:`quad`, :func:`mat_mul`, ...), elementwise rational balls
   (:class:`Ball`), :func:`solve_exact`, :func:`ldl`, :func:`is_pd`,
@@ -63,23 +65,28 @@ from .rationals import (
     arb_to_fraction,
     bounded_denominator,
     down,
+    down_bits,
     dyadic,
+    float_down,
+    float_up,
     from_sympy,
     parse_q,
     qs,
     round_bits,
+    round_row,
     shortest_decimal,
     to_arb,
     to_fraction,
     to_fractions,
     to_sympy,
     up,
+    up_bits,
 )
 
 __all__ = [
     "ZERO", "Ball", "FracMatrix", "arb_hull", "arb_to_fraction", "bounded_denominator", "dot",
-    "down", "dyadic", "from_sympy", "inverse", "inverse_pd", "is_pd", "is_psd", "is_symmetric",
-    "ldl", "mat_abs", "mat_add", "mat_mul", "parse_q", "qs", "quad", "round_bits", "row_times",
-    "shortest_decimal", "solve_exact", "symmetric_part", "to_arb", "to_fraction",
-    "to_fractions", "to_sympy", "up", "vec_abs",
+    "down", "down_bits", "dyadic", "float_down", "float_up", "from_sympy", "inverse", "inverse_pd", "is_pd", "is_psd",
+    "is_symmetric", "ldl", "mat_abs", "mat_add", "mat_mul", "parse_q", "qs", "quad", "round_bits",
+    "round_row", "row_times", "shortest_decimal", "solve_exact", "symmetric_part", "to_arb",
+    "to_fraction", "to_fractions", "to_sympy", "up", "up_bits", "vec_abs",
 ]

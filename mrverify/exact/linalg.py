@@ -32,9 +32,11 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 from typing import Any
 
 import numpy as np
+from flint import fmpq, fmpq_mat
 
 from .rationals import to_fraction, to_fractions
 
@@ -234,18 +236,7 @@ def inverse_pd(M: Any) -> FracMatrix | None:
     True
     """
     S = symmetric_part(M)
-    n = len(S)
-    W = [S[i] + [Fraction(int(i == j)) for j in range(n)] for i in range(n)]
-    for k in range(n):
-        piv = W[k][k]
-        if piv <= 0:
-            return None
-        W[k] = [x / piv for x in W[k]]
-        for i in range(n):
-            if i != k and W[i][k] != 0:
-                f = W[i][k]
-                W[i] = [x - f * y for x, y in zip(W[i], W[k], strict=True)]
-    return [row[n:] for row in W]
+    return inverse(S) if is_pd(S) else None
 
 
 def inverse(M: Any) -> FracMatrix:
@@ -279,6 +270,18 @@ def inverse(M: Any) -> FracMatrix:
     return [row[n:] for row in W]
 
 
+def _fmpq_mat(M: list) -> fmpq_mat:
+    return fmpq_mat(len(M), len(M[0]), [fmpq(x.numerator, x.denominator) for row in M for x in row])
+
+
+def _fmpq_row(v: list, n: int) -> fmpq_mat:
+    return fmpq_mat(1, n, [fmpq(Fraction(x).numerator, Fraction(x).denominator) for x in v])
+
+
+def _from_fmpq_row(M: fmpq_mat) -> list:
+    return [Fraction(int(x.p), int(x.q)) for x in M.entries()]
+
+
 @dataclass(frozen=True)
 class Ball:
     """Elementwise ball ``{M : |M - centre| <= radius}`` of rational matrices."""
@@ -290,15 +293,23 @@ class Ball:
         return np.array([[float(x) for x in row] for row in self.centre])
 
     def row_image(self, mid: list, rad: list) -> tuple[list, list]:
-        """Ball of ``v' M`` over ``v ∈ mid ± rad`` and ``M`` in this ball (exact, outer)."""
-        m = row_times(mid, self.centre)
-        absm = vec_abs(mid)
-        r = row_times(absm, self.radius)
+        """Ball of ``v' M`` over ``v ∈ mid ± rad`` and ``M`` in this ball (exact, outer).
+
+        The same rationals as :func:`row_times` gives, computed in python-flint's ``fmpq_mat``
+        (the centre and radius converted once per ball): an iteration calls this at every step.
+        """
+        C, absC, R = self._flint
+        n = len(mid)
+        m = _fmpq_row(mid, n) * C
+        r = _fmpq_row(vec_abs(mid), n) * R
         if any(rad):
-            r1 = row_times(rad, mat_abs(self.centre))
-            r2 = row_times(rad, self.radius)
-            r = [a + b + c for a, b, c in zip(r, r1, r2, strict=True)]
-        return m, r
+            rq = _fmpq_row(rad, n)
+            r = r + rq * absC + rq * R
+        return _from_fmpq_row(m), _from_fmpq_row(r)
+
+    @cached_property
+    def _flint(self) -> tuple:
+        return (_fmpq_mat(self.centre), _fmpq_mat(mat_abs(self.centre)), _fmpq_mat(self.radius))
 
     def col_image(self, mid: list, rad: list) -> tuple[list, list]:
         """Ball of ``M v`` over ``v ∈ mid ± rad`` and ``M`` in this ball."""

@@ -6,10 +6,15 @@ non-finite float has no rational value and raises
 is the other reading of a float: the rational of its shortest decimal text,
 the literal a user typed (``0.1 -> 1/10``).
 
-Rounding is outward and exact: :func:`up` / :func:`down` to a number of
-significant decimals, :func:`round_bits` / :func:`dyadic` to a number of
-significant bits, :func:`bounded_denominator` to the nearest rational of
-bounded denominator (a short proposal, not a bound).
+Rounding is exact: :func:`up` / :func:`down` (outward) to a number of
+significant decimals, :func:`up_bits` / :func:`down_bits` (outward) and
+:func:`round_bits` / :func:`dyadic` (nearest) to a number of significant bits,
+:func:`round_row` (nearest) of a vector to bits relative to its largest entry,
+:func:`bounded_denominator` to the nearest rational of bounded denominator (a
+short proposal, not a bound). Every quantity an iteration carries (a radius, a
+support, a row) goes through one of them at each step, so that its digits stay
+bounded: a bound is rounded outward, a proposal to nearest with the rounding
+error accounted for by the caller.
 
 Examples
 --------
@@ -32,9 +37,9 @@ from flint import arb, fmpq
 from mrverify.errors import SetError
 
 __all__ = [
-    "arb_hull", "arb_to_fraction", "bounded_denominator", "down", "dyadic", "from_sympy",
-    "parse_q", "qs", "round_bits", "shortest_decimal", "to_arb", "to_fraction", "to_fractions",
-    "to_sympy", "up",
+    "arb_hull", "arb_to_fraction", "bounded_denominator", "down", "down_bits", "dyadic",
+    "float_down", "float_up", "from_sympy", "parse_q", "qs", "round_bits", "round_row", "shortest_decimal", "to_arb",
+    "to_fraction", "to_fractions", "to_sympy", "up", "up_bits",
 ]
 
 
@@ -113,6 +118,59 @@ def round_bits(x: Fraction, bits: int) -> Fraction:
     return Fraction(round(x * scale)) / scale
 
 
+def _bits_scale(x: Fraction, bits: int) -> Fraction:
+    """``2^(bits - e)`` with ``2^(e-1) <= |x| < 2^(e+1)``: ``x`` times it has about ``bits`` bits."""
+    e = abs(x.numerator).bit_length() - x.denominator.bit_length()
+    return Fraction(2) ** (bits - e)
+
+
+def up_bits(x: Fraction, bits: int = 53) -> Fraction:
+    """A dyadic ``>= x`` with about ``bits`` significant bits (outward: for upper bounds).
+
+    Examples
+    --------
+    >>> up_bits(Fraction(1, 3), 4), down_bits(Fraction(1, 3), 4)
+    (Fraction(11, 32), Fraction(5, 16))
+    >>> up_bits(Fraction(-1, 3), 4), up_bits(Fraction(0), 4)
+    (Fraction(-5, 16), Fraction(0, 1))
+    """
+    x = Fraction(x)
+    if x == 0:
+        return x
+    scale = _bits_scale(x, bits)
+    return Fraction(math.ceil(x * scale)) / scale
+
+
+def down_bits(x: Fraction, bits: int = 53) -> Fraction:
+    """A dyadic ``<= x`` with about ``bits`` significant bits (outward: for lower bounds)."""
+    x = Fraction(x)
+    if x == 0:
+        return x
+    scale = _bits_scale(x, bits)
+    return Fraction(math.floor(x * scale)) / scale
+
+
+def round_row(v: list, bits: int = 64) -> list:
+    """The vector ``v`` rounded to nearest on one grid, ``bits`` bits below its largest entry.
+
+    Every entry becomes a multiple of the same power of two, so the row's denominators are
+    one power of two of about ``bits`` bits more than its largest entry needs; entries below
+    ``2^-bits`` of the largest become 0. A proposal, not a bound: the caller accounts for the
+    difference ``v - round_row(v)`` (each entry at most ``2^-bits`` times the largest).
+
+    Examples
+    --------
+    >>> round_row([Fraction(1, 3), Fraction(-1, 7), Fraction(1, 10**30)], 8)
+    [Fraction(171, 512), Fraction(-73, 512), Fraction(0, 1)]
+    """
+    v = [Fraction(x) for x in v]
+    top = max((abs(x) for x in v), default=Fraction(0))
+    if top == 0:
+        return v
+    scale = _bits_scale(top, bits)
+    return [Fraction(round(x * scale)) / scale if x else x for x in v]
+
+
 def _round_decimal(x: Fraction, digits: int, ceil: bool) -> Fraction:
     if x == 0:
         return Fraction(0)
@@ -163,6 +221,36 @@ def parse_q(s: str) -> Fraction:
     return Fraction(int(num), int(den)) if slash else Fraction(int(num))
 
 
+def float_down(r: Fraction | int) -> float:
+    """The largest double ``<= r``.
+
+    Examples
+    --------
+    >>> Fraction(float_down(Fraction(1, 10))) <= Fraction(1, 10) < Fraction(0.1)
+    True
+    >>> float_down(Fraction(1, 2))
+    0.5
+    """
+    f = float(Fraction(r))
+    if Fraction(f) > r:
+        f = math.nextafter(f, -math.inf)
+    return f
+
+
+def float_up(r: Fraction | int) -> float:
+    """The smallest double ``>= r``.
+
+    Examples
+    --------
+    >>> Fraction(float_up(Fraction(1, 3))) >= Fraction(1, 3)
+    True
+    """
+    f = float(Fraction(r))
+    if Fraction(f) < r:
+        f = math.nextafter(f, math.inf)
+    return f
+
+
 def to_sympy(x: Fraction | int) -> sympy.Rational:
     """A rational as a sympy Rational (exactly).
 
@@ -189,10 +277,12 @@ def from_sympy(r: Any) -> Fraction:
 
 
 def to_arb(x: Any) -> arb:
-    """The arb ball of a rational (a Fraction or a sympy Rational): exact when representable,
-    else arb's tight enclosure at the current precision."""
+    """The arb ball of a rational (a Fraction, an int or a sympy Rational): exact when
+    representable, else arb's tight enclosure at the current precision."""
     if isinstance(x, Fraction):
         return arb(fmpq(x.numerator, x.denominator))
+    if isinstance(x, int | np.integer):
+        return arb(int(x))
     return arb(fmpq(int(x.p), int(x.q)))
 
 
