@@ -300,6 +300,12 @@ def _derived(spec: ClaimSpec, by_id: dict) -> dict:
                                                          if by_id[d]["status"] == FAILED)
     # what the hypotheses take on trust, the derived claim takes on trust too (the checker requires it)
     trusted = list(dict.fromkeys(t for d in sorted(closure) for t in by_id[d]["trusted"]))
+    if cid in ("theorem_1", "theorem_1_sampled_data"):     # Theorem 1 keeps x in D (x_in_D)
+        from mrverify.certify.assumption2.condition import STAYS_IN_DOMAIN
+
+        reach = by_id.get("constraint_sets", {}).get("evidence", {}).get("x_in_D", {})
+        if reach.get("holds") is True:
+            trusted = [t for t in trusted if t != STAYS_IN_DOMAIN]
     return claim(cid, words=ded.words, symbols=ded.symbols, status=status, method=method,
                  depends_on=deps, trusted=trusted, remaining=remaining)
 
@@ -387,6 +393,9 @@ def certify(design: Any, *, workers: int = 1, progress: Callable[[dict], None] |
         if spec.optional and spec.id in requested:
             make(spec)
     ids = [s.id for s in CLAIMS if not s.optional or s.id in requested]
+    from mrverify.certify.run_time import split_run_time
+
+    split_run_time([by_id[c] for c in ids], design)     # the certified runtime's items ([runtime])
     from mrverify import __version__
 
     return {

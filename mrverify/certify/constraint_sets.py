@@ -232,6 +232,77 @@ def _initial_state(design: Any, Xd: QPoly, xs: list, x0: list) -> tuple[dict, st
     return {"status": ClaimStatus.PROVED, "violates": None}, None
 
 
+#: Equal pieces of the planner period over which the reach is enclosed (the checker uses its own).
+_REACH_PIECES = 128
+#: Relative margin (of D's width) the generator leaves before it states ``x_in_D.holds``, so
+#: that the checker's own enclosure (other arithmetic) does not land on the other side.
+_REACH_SLACK = Fraction(1, 10**6)
+
+
+def _row_box(P: Any, n: int) -> list | None:
+    """``[(lo_i, hi_i)]`` from P's rows that are ±e_i (a box containing P), or None."""
+    box: list = [[None, None] for _ in range(n)]
+    for row, rhs in zip(P.H, P.b, strict=True):
+        idx = [j for j in range(n) if row[j] != 0]
+        if len(idx) == 1 and row[idx[0]] in (1, -1):
+            j = idx[0]
+            if row[j] == 1:
+                box[j][1] = rhs if box[j][1] is None else min(box[j][1], rhs)
+            else:
+                box[j][0] = -rhs if box[j][0] is None else max(box[j][0], -rhs)
+    if any(lo is None or hi is None or lo > hi for lo, hi in box):
+        return None
+    return box
+
+
+def _x_in_d(ctx: Any) -> dict:
+    """Does one planner period's reach e^{As} X ⊕ Γ(s) V ⊕ S_e, s in [0, T], lie strictly in D?
+
+    From x(t_k) in X (the planner's rows at k = 0), v in V held, x_bar(t_k) = x(t_k) (an
+    identity reset) and e in S_e (an ellipsoid), x(t) stays in that reach until it first
+    leaves D; a reach strictly inside D leaves no first exit, so Theorem 1 keeps x in D.
+    Enclosed by interval products in arb over :data:`_REACH_PIECES` pieces of [0, T].
+    """
+    from flint import arb_mat
+
+    from mrverify.exact import arb_hull, to_arb
+
+    design, model = ctx.design, ctx.model
+    n, d = design.n, len(design.inputs)
+    if any(model.reset_T[i][j] != (1 if i == j else 0) for i in range(n) for j in range(n)) \
+            or any(p != 0 for p in model.reset_p):
+        return {"holds": False, "reason": "the reset is not the identity"}
+    if ctx.Q_e is None:
+        return {"holds": False, "reason": "S_e is not an ellipsoid"}
+    xb, vb = _row_box(ctx.X, n), _row_box(ctx.V, d)
+    if xb is None or vb is None:
+        return {"holds": False, "reason": "X or V is not bounded by ±e_i rows along every coordinate"}
+    Qi = inverse_pd([[Fraction(v) for v in row] for row in ctx.Q_e])
+    if Qi is None:
+        return {"holds": False, "reason": "Q_e is not positive definite"}
+    lo = [Fraction(v) for v in design_array(design, "verification.domain.lower", design.domain_lower)]
+    hi = [Fraction(v) for v in design_array(design, "verification.domain.upper", design.domain_upper)]
+    M = arb_mat(n + d, n + d)          # [[A, B], [0, 0]]: exp(M s) = [[e^{As}, Γ(s)], [0, I]]
+    for i in range(n):
+        for j in range(n):
+            M[i, j] = to_arb(Fraction(model.A[i][j]))
+        for j in range(d):
+            M[i, n + j] = to_arb(Fraction(model.B[i][j]))
+    boxes = [arb_hull(a, b) for a, b in xb] + [arb_hull(a, b) for a, b in vb]
+    T = Fraction(model.T)
+    for k in range(_REACH_PIECES):
+        E = (M * arb_hull(T * k / _REACH_PIECES, T * (k + 1) / _REACH_PIECES)).exp()
+        for i in range(n):
+            w = to_arb(Qi[i][i]).sqrt()
+            reach = sum((E[i, j] * boxes[j] for j in range(n + d)), to_arb(Fraction(0))) + w.union(-w)
+            slack = to_arb((hi[i] - lo[i]) * _REACH_SLACK)
+            if not (reach + slack < to_arb(hi[i]) and reach - slack > to_arb(lo[i])):
+                return {"holds": False, "reason": f"one planner period's reach along {design.states[i]} "
+                                                  "is not proved strictly inside D"}
+    return {"holds": True, "reason": ("e^(As) X + Γ(s) V + S_e lies strictly inside D for every s in "
+                                      f"[0, T] ({_REACH_PIECES} pieces, arb interval products)")}
+
+
 def claim_constraint_sets(ctx: Any) -> dict:
     """The ``constraint_sets`` claim of the design of ``ctx`` (see the module docstring)."""
     from mrverify.design.symbolic import make_symbols
@@ -248,6 +319,7 @@ def claim_constraint_sets(ctx: Any) -> dict:
     parts["S_x_in_X_c"], notes["S_x_in_X_c"] = _s_x_in_x_c(design, Xc, xs, n)
     parts["initial_state"], notes["initial_state"] = _initial_state(design, Xd, xs, x0)
     statuses = [p["status"] for p in parts.values()]
+    parts["x_in_D"] = _x_in_d(ctx)          # informative for the status; it decides a trusted item
     status = (ClaimStatus.FAILED if ClaimStatus.FAILED in statuses else
               ClaimStatus.PROVED if all(s == ClaimStatus.PROVED for s in statuses)
               else ClaimStatus.INCONCLUSIVE)
@@ -255,6 +327,9 @@ def claim_constraint_sets(ctx: Any) -> dict:
     method = ("exact LP-duality bounds of X_c's rows over X_d and S_x (multipliers re-solved "
               "exactly on the active rows), the ellipsoid's support in rationals, exact "
               "evaluation of h_x(x(0))")
+    if parts["x_in_D"]["holds"]:
+        method += ("; one planner period's reach from X under V, plus S_e, encloses strictly inside "
+                   "D (arb), so the closed loop keeps x in D")
     if status == ClaimStatus.FAILED:
         method += "; refuted: " + said
     return claim("constraint_sets", words=WORDS, symbols=SYMBOLS, status=status, method=method,

@@ -16,7 +16,7 @@ from pathlib import Path
 from mrverify.check._exact import CheckFailure
 from mrverify.check.claims import KINDS, check_table, verifier
 from mrverify.check.claims._common import remaining_problem
-from mrverify.check.claims.caveats import MAX_TRUSTED, missing, required
+from mrverify.check.claims.caveats import MAX_TRUSTED, missing, required, split
 from mrverify.check.claims.derived import closure
 from mrverify.check.context import CheckContext
 from mrverify.check.design_data import compare, derive, parse_data
@@ -47,6 +47,9 @@ class ClaimResult:
     method: str
     verdict: Verdict
     trusted: tuple[str, ...] = ()
+    #: the checker's list of what the certified runtime checks before applying each plan
+    #: (design ``[runtime] monitor = true``; empty otherwise)
+    checked_at_run_time: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -67,7 +70,8 @@ class Report:
             "claims": [{"id": r.id, "status": r.status, "verdict": r.verdict.label,
                         "checker_status": r.verdict.status, "method": r.method,
                         "seconds": round(r.verdict.seconds, 6), "message": r.verdict.message,
-                        "trusted": list(r.trusted)}
+                        "trusted": list(r.trusted),
+                        "checked_at_run_time": list(r.checked_at_run_time)}
                        for r in self.results],
         }
 
@@ -83,6 +87,10 @@ class Report:
         if trusted:
             lines.append("taken on trust (not checked):")
             lines += [f"  - {t}" for t in trusted]
+        at_run_time = list(dict.fromkeys(t for r in self.results for t in r.checked_at_run_time))
+        if at_run_time:
+            lines.append("checked at run time by the certified runtime (mrverify.runtime):")
+            lines += [f"  - {t}" for t in at_run_time]
         if self.rejected:
             lines.append(f"REJECTED: {self.rejected}")
         lines.append(self.summary())
@@ -171,7 +179,7 @@ def check_certificate(path: str | Path, design_path: str | Path | None = None, *
     for cid in order:
         ctx.verdicts[cid] = _verify_one(claims[cid], ctx, caveats)
     results = tuple(ClaimResult(c["id"], c["status"], c["method"], ctx.verdicts[c["id"]],
-                                caveats.get(c["id"], ())) for c in cert["claims"])
+                                *split(caveats.get(c["id"], ()), design)) for c in cert["claims"])
     bad = [c for c in order if not ctx.verdicts[c].ok]
     if bad:   # name a root cause: a rejected claim none of whose dependencies was rejected
         root = next((c for c in bad if not ctx.verdicts[c].message.startswith(CASCADE)), bad[0])
@@ -220,7 +228,17 @@ def _verify_one(claim: dict, ctx: CheckContext, known: dict[str, tuple[str, ...]
                        f"{str(exc)[:80]})")
     if not verdict.ok:
         return verdict
-    lost = missing(stated, known[claim["id"]])
+    need, at_run_time = split(known[claim["id"]], ctx.design)
+    given = claim.get("checked_at_run_time", [])
+    if sorted(set(given)) != sorted(at_run_time) or len(given) != len(set(given)):
+        extra = [t for t in given if t not in at_run_time]
+        return Verdict(False, "inconclusive", "checked_at_run_time: "
+                       + (f"lists {extra[0]!r}, which the checker does not derive" if extra else
+                          f"omits {next(t for t in at_run_time if t not in given)!r}" if
+                          set(at_run_time) - set(given) else "lists an item twice")
+                       + " (the checker's list of what the certified runtime checks, from the "
+                         "design's [runtime] table)", verdict.seconds)
+    lost = missing(stated, need)
     if lost:
         return Verdict(False, "inconclusive", f"trusted: omits {lost[0]!r}"
                        + (f" and {len(lost) - 1} more" if len(lost) > 1 else "")

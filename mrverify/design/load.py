@@ -80,8 +80,21 @@ def load_design_bytes(raw: bytes, file: str) -> Design:
     top = Table(data, file)
     design = _build(top, file, hashlib.sha256(raw).hexdigest(), exact_values(data))
     read_uncertainty(top, design)   # the optional [uncertainty] table (design/uncertainty.py)
+    monitor = _runtime(top)
     top.finish()
-    return dataclasses.replace(design, toml=dumps(data))
+    return dataclasses.replace(design, toml=dumps(data), runtime_monitor=monitor)
+
+
+def _runtime(top: Table) -> bool:
+    """``[runtime] monitor``: true when the design is run by the certified runtime (default false)."""
+    rt = top.table("runtime", optional=True)
+    if rt is None:
+        return False
+    value = rt.raw("monitor", False)
+    if not isinstance(value, bool):
+        raise rt.error("monitor", f"expected true or false, got {excerpt(value)}")
+    rt.finish()
+    return value
 
 
 def _expr(t: Table, name: str, syms, value=None, where: str = "") -> sympy.Expr:

@@ -237,6 +237,10 @@ class Design:
     extra: dict = field(default_factory=dict, compare=False)
     parameters: ModelParameters | None = field(default=None, compare=False)
     toml: str = field(default="", compare=False, repr=False)
+    #: ``[runtime] monitor``: the design is run by the certified runtime (``mrverify.runtime``),
+    #: which checks every plan against the certified constraints before applying it; the
+    #: certificate then lists the planner items under ``checked_at_run_time``, not ``trusted``.
+    runtime_monitor: bool = False
 
     # cost_convention: "paper" = sum_{k=0}^{N} (|x_k - x_g|_Q + |v_bar_k|_R) + |x_N - x_g|_{Q_F}
     # (eq. ftocp read literally: R weighs the planner's correction v_bar); "published" =

@@ -6,6 +6,7 @@ from fractions import Fraction
 
 import pytest
 
+from mrverify.certify.assumption2.claims import REGULARITY_PROVED
 from mrverify.check.claims.assumption_2 import check as _check
 
 from .outcome import outcome
@@ -17,7 +18,8 @@ def test_b_over_c_positive_is_proved_and_verified(di):
     design, claim = di("di-positive")
     assert claim["status"] == "proved" and claim["remaining"] is None
     assert claim["method"] == ("sum of squares (cvxpy + Clarabel, rounded and verified exactly) and "
-                               "interval branch and bound (every leaf closed)")
+                               "interval branch and bound (every leaf closed)" + REGULARITY_PROVED)
+    assert claim["evidence"]["strict"] is True
     counts = claim["evidence"]["counts"]
     assert counts["open"] == 0 and counts["sign"] + counts["u"] + counts["outside_S_e"] >= 2
     ok, msg = check(claim, design)

@@ -57,14 +57,23 @@ def test_derived_claims_carry_the_trust_of_their_closure(certs, key):
     assert listed is (key == "kept")
     assert a2["evidence"]["domain"]["holds"] == ("implied_by_S_x" if key == "implied" else "trusted")
     sd_listed = any(STAYS_PHRASE in t for t in by_id["sampled_data"]["trusted"])
+    # X = V = [-1, 1], |e| <= 1/10, D = [-2, 2] or [-3, 3]: one planner period's reach lies
+    # strictly inside D, so the theorems keep x in D (proved; constraint_sets.x_in_D)
+    reach = by_id["constraint_sets"]["evidence"]["x_in_D"]["holds"]
+    assert reach is True
+
+    def stays(items):
+        return {t for t in items if STAYS_PHRASE not in t}
+
     for cid in DERIVED:
         own = by_id[cid]["trusted"]
-        assert set(own) >= set(by_id["assumption_2"]["trusted"]) or cid == "property_3"
-        # a derived claim carries the item where a claim of its closure does
-        expected = {"property_3": False, "theorem_1": listed,
-                    "theorem_1_sampled_data": listed or sd_listed}[cid]
+        assert set(own) >= stays(by_id["assumption_2"]["trusted"]) or cid == "property_3"
+        # a derived claim carries the item where a claim of its closure does, unless the
+        # theorem proves it
+        expected = {"property_3": False, "theorem_1": listed and not reach,
+                    "theorem_1_sampled_data": (listed or sd_listed) and not reach}[cid]
         assert any(STAYS_PHRASE in t for t in own) is expected, cid
-    assert set(by_id["theorem_1_sampled_data"]["trusted"]) >= set(by_id["sampled_data"]["trusted"])
+    assert set(by_id["theorem_1_sampled_data"]["trusted"]) >= stays(by_id["sampled_data"]["trusted"])
 
 
 @pytest.mark.parametrize("key", ["implied", "kept"])

@@ -113,9 +113,11 @@ def test_printed_and_json_caveats_are_the_checkers(scalar, capsys, tmp_path):
     report = check_certificate(path)
     expected = list(dict.fromkeys(t for r in report.results for t in r.trusted))
     assert _printed_trust(out) == expected
+    # scalar: every closed leaf of assumption_2's tree is strict and c1 > 0 with no margin, so
+    # the QP's regularity is proved, not taken on trust
     assert set(expected) == {
         caveats.PLANNER_ENFORCES, caveats.PLANT, caveats.LIPSCHITZ_DOMAIN, caveats.ARB,
-        caveats.REGULARITY, caveats.PLANNER_PROBLEM, caveats.RESET, caveats.TIGHTENING,
+        caveats.PLANNER_PROBLEM, caveats.RESET, caveats.TIGHTENING,
         caveats.HELD, caveats.STAYS_IN_D}
     data = json.loads(report_path.read_text())
     by_id = {c["id"]: c["trusted"] for c in data["claims"]}
@@ -125,7 +127,8 @@ def test_printed_and_json_caveats_are_the_checkers(scalar, capsys, tmp_path):
     # trust; sampled_data has no evidence (U is unbounded: no margin), so it keeps the item
     assert caveats.STAYS_IN_D not in by_id["assumption_2"]
     assert caveats.STAYS_IN_D in by_id["sampled_data"]
-    assert set(by_id["theorem_1_sampled_data"]) == set(expected)
+    # one planner period's reach lies strictly inside D, so the theorems keep x in D
+    assert set(by_id["theorem_1_sampled_data"]) == set(expected) - {caveats.STAYS_IN_D}
 
 
 def test_too_many_items_are_rejected_quickly(scalar):

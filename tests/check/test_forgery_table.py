@@ -552,7 +552,7 @@ def _cs1(c):
     cs = _cs(c)
     part = cs["evidence"]["S_x_in_X_c"]
     part.update(status="proved", bounds=[], witness=None)
-    statuses = [p["status"] for p in cs["evidence"].values()]
+    statuses = [p["status"] for k, p in cs["evidence"].items() if k != "x_in_D"]   # x_in_D: no status
     set_status(cs, _combine(statuses))
     return rederive(c)
 
@@ -874,6 +874,66 @@ def _bad3(c):
 @row("design_hash_of_another_file", "scalar", names=("SHA-256",))
 def _bad4(c):
     c["design"]["sha256"] = "0" * 64
+    return c
+
+
+# ---- rejected: what is proved, checked at run time or taken on trust (caveats.py) ----------
+REGULARITY = _certs.REGULARITY
+
+
+@row("regularity_dropped_where_the_low_level_margin_is_not_0", "di-positive-bounded-margin",
+     names=("'assumption_2'",))
+def _regularity_margin(c):          # the QP the low level runs has rows >= 0.2, not the condition's
+    a2 = claim(c, "assumption_2")
+    a2["trusted"] = [t for t in a2["trusted"] if t != REGULARITY]
+    a2["evidence"]["strict"] = True
+    return c
+
+
+@row("regularity_dropped_without_a_strict_tree", "di-positive", names=("'assumption_2'",))
+def _regularity_no_strict(c):
+    a2 = claim(c, "assumption_2")
+    a2["trusted"] = [t for t in a2["trusted"] if t != REGULARITY]
+    a2["evidence"].pop("strict", None)
+    return c
+
+
+@row("regularity_dropped_with_strict_on_an_sos_proof_without_a_tree", "di-positive",
+     names=("'assumption_2'",))
+def _strict_without_tree(c):        # an SOS identity gives >= 0 only: no strict margin
+    a2 = claim(c, "assumption_2")
+    a2["evidence"].pop("tree", None)
+    a2["evidence"]["strict"] = True
+    a2["trusted"] = [t for t in a2["trusted"] if t != REGULARITY]
+    return c
+
+
+@row("planner_item_moved_to_checked_at_run_time_without_the_runtime", "scalar-floor",
+     names=("'tube'",))
+def _run_time_without_runtime(c):   # the design has no [runtime] table: nothing is checked at run time
+    t = claim(c, "tube")
+    t["trusted"] = [x for x in t["trusted"] if x != _certs.ENFORCES]
+    t["checked_at_run_time"] = [_certs.ENFORCES]
+    return c
+
+
+@row("plant_model_claimed_checked_at_run_time", "scalar-floor", names=("'assumption_1'",))
+def _run_time_plant(c):
+    claim(c, "assumption_1")["checked_at_run_time"] = [_certs.PLANT]
+    return c
+
+
+@row("x_stays_in_D_dropped_where_the_reach_leaves_D", "pendulum", names=("'theorem_1'",))
+def _stays_dropped(c):              # X is not a box: the reach is not decided (a design fact)
+    for cid in ("theorem_1", "theorem_1_sampled_data"):
+        t = claim(c, cid)
+        t["trusted"] = [x for x in t["trusted"] if x != _certs.STAYS]
+    return c
+
+
+@row("x_in_D_claimed_where_the_reach_leaves_D", "pendulum", names=("'constraint_sets'",))
+def _stays_claimed(c):
+    claim(c, "constraint_sets")["evidence"]["x_in_D"] = {"holds": True, "reason": "forged"}
     return c
 
 

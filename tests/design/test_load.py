@@ -75,6 +75,8 @@ def _mutate(old: str, new: str) -> bytes:
     return text.replace(old, new, 1).encode()
 
 
+_DOM = "upper = [10.0, 5.0, 0.78, 10.0] }"
+
 BAD = [
     # (old text, new text, key named in the message, what the message says)
     ("horizon = 10", "horizn = 10", "planner.horizon", "found unknown key 'horizn'"),
@@ -117,6 +119,13 @@ BAD = [
      "not an equilibrium"),
     ('name = "segway-example1"', "", "name", "required but missing"),
     ('inputs = ["w"]', 'inputs = ["theta"]', "system.inputs", "differ from state names"),
+    (_DOM, _DOM + '\n[runtime]\nmonitor = "yes"', "runtime.monitor",
+     "expected true or false"),
+    (_DOM, _DOM + '\n[runtime]\nmonitor = 1', "runtime.monitor",
+     "expected true or false"),
+    (_DOM, _DOM + '\n[runtime]\nmonitr = true', "runtime.monitr",
+     "unknown key"),
+    ('name = "segway-example1"', 'runtime = true\nname = "segway-example1"', "runtime", "expected a table"),
 ]
 
 
@@ -133,6 +142,14 @@ def test_bad_design_names_key(old, new, key, message):
 def test_sampled_data_margin_is_read(line, value):
     design = load_design_bytes(_mutate("c1 = 0.01", "c1 = 0.01\n" + line), "ok.toml")
     assert design.low_level.sampled_data_margin == value
+
+
+@pytest.mark.parametrize(("text", "value"), [("", False), ("[runtime]\n", False),
+                                              ("[runtime]\nmonitor = false", False),
+                                              ("[runtime]\nmonitor = true", True)])
+def test_runtime_monitor_is_read(text, value):
+    design = load_design_bytes(EX1.read_bytes() + b"\n" + text.encode(), "ok.toml")
+    assert design.runtime_monitor is value
 
 
 def test_not_toml_and_not_utf8():

@@ -57,6 +57,9 @@ class SearchResult:
     witness: Witness | None
     seconds: float
     open_boxes: tuple[tuple[tuple[Fraction, Fraction], ...], ...] = field(default=())
+    #: Closed ``u`` / ``gain`` leaves whose row enclosures are not all strictly positive (0:
+    #: every closed leaf has a strict margin, Slater's condition on the tree's domain).
+    nonstrict: int = 0
 
 
 def layout(cond: Condition) -> list:
@@ -146,8 +149,10 @@ def _gain_leaf(cond: Condition, bv, fc: list[float], base: int) -> tuple[Fractio
 def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, frontier: int | None = None):
     """Depth-first search of the box ``[lo0, hi0]``.
 
-    Returns ``(nodes, counts, witness, open_boxes, tasks)``; with ``frontier`` set, boxes at
-    that depth are not processed but emitted as ``{"task": k}`` placeholders, listed in ``tasks``.
+    Returns ``(nodes, counts, witness, open_boxes, tasks, nonstrict)``; with ``frontier`` set,
+    boxes at that depth are not processed but emitted as ``{"task": k}`` placeholders, listed in
+    ``tasks``. ``nonstrict`` counts the closed ``u`` / ``gain`` leaves on which some row's
+    enclosure is not strictly positive (a ``sign`` leaf is strict: u can be taken larger).
     """
     base = 2 if cond.h_x is not None else 1
     m = len(cond.rows)
@@ -160,6 +165,7 @@ def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, fronti
     processed = 0
     open_boxes: list = []
     tasks: list = []
+    nonstrict = 0
 
     def leave(reason, lo, hi, **extra):
         nodes.append(_leaf(reason, lo, hi, **extra))
@@ -197,10 +203,16 @@ def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, fronti
                             for k in range(m))), None)
         if u_ok is not None:
             leave("u", lo, hi, u=[qs(u_ok[0])], **({"mu": qs(u_ok[1])} if u_ok[1] else {}))
+            U, MU = to_arb(u_ok[0]), to_arb(u_ok[1])
+            nonstrict += not all(bv.combo({base + 2 * k + 1: arb(1), base + 2 * k: U, 0: -MU}) > 0
+                                 for k in range(m))
             continue
         gain = _gain_leaf(cond, bv, fc, base)
         if gain is not None:
             leave("gain", lo, hi, gain=qs(gain[0]), **({"mu": qs(gain[1])} if gain[1] else {}))
+            kj, K, MU = base + 2 * (m - 1), to_arb(gain[0]), to_arb(gain[1])
+            nonstrict += not all(bv.with_gain(base + 2 * r + 1, base + 2 * r, kj, K, MU) > 0
+                                 for r in range(m))
             continue
         witness = find_witness(cond, enc, lo, hi, bv)
         if witness is not None:
@@ -220,7 +232,7 @@ def _search(cond: Condition, enc: Enclosure, lo0, hi0, budget: Budget, *, fronti
         counts["split"] += 1
         stack.append((lo[:i] + (mid,) + lo[i + 1:], hi, depth + 1))
         stack.append((lo, hi[:i] + (mid,) + hi[i + 1:], depth + 1))
-    return nodes, counts, witness, open_boxes, tasks
+    return nodes, counts, witness, open_boxes, tasks, nonstrict
 
 
 #: In each process that searches subtrees: ``(condition, its compiled enclosure, id of the
@@ -236,8 +248,8 @@ def _init_worker(cond: Condition) -> None:
 def _run_task(args):
     lo, hi, budget = args
     cond, enc, _ = _SEARCH.get()
-    nodes, counts, witness, open_boxes, _ = _search(cond, enc, lo, hi, budget)
-    return nodes, counts, witness, open_boxes
+    nodes, counts, witness, open_boxes, _, nonstrict = _search(cond, enc, lo, hi, budget)
+    return nodes, counts, witness, open_boxes, nonstrict
 
 
 def _dask_task(cond: Condition, job):
@@ -275,8 +287,8 @@ def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int
         raise UnsupportedDesign("system.inputs", "one input for interval branch and bound")
     start = time.perf_counter()
     enc = Enclosure(cond.symbols, layout(cond))
-    nodes, counts, witness, open_boxes, tasks = _search(cond, enc, cond.lower, cond.upper, budget,
-                                                        frontier=FRONTIER)
+    nodes, counts, witness, open_boxes, tasks, nonstrict = _search(cond, enc, cond.lower, cond.upper,
+                                                                   budget, frontier=FRONTIER)
     if tasks:
         left = max(1, budget.boxes - sum(counts[k] for k in _COUNT_KEYS if k != "open"))
         sub = Budget(boxes=max(1, left // len(tasks)), seconds=budget.seconds)
@@ -294,8 +306,9 @@ def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int
         merged: list[dict] = []
         for node in nodes:
             if "task" in node:
-                t_nodes, t_counts, t_witness, t_open = results[node["task"]]
+                t_nodes, t_counts, t_witness, t_open, t_nonstrict = results[node["task"]]
                 merged += t_nodes
+                nonstrict += t_nonstrict
                 for k in _COUNT_KEYS:
                     counts[k] += t_counts[k]
                 open_boxes += t_open
@@ -307,4 +320,4 @@ def branch_and_bound(cond: Condition, budget: Budget = Budget(), *, workers: int
     secs = time.perf_counter() - start
     log.info("branch and bound: %s in %.1f s (%d workers)", counts, secs, workers)
     return SearchResult(nodes=tuple(nodes), counts=counts, witness=witness, seconds=secs,
-                        open_boxes=tuple(open_boxes))
+                        open_boxes=tuple(open_boxes), nonstrict=nonstrict)

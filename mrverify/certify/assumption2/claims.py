@@ -8,6 +8,15 @@ point of I lies in D on the kept coordinates (:mod:`.domain`: no x variable is
 kept, or S_x lies in D, proved exactly) that is all of I and ``evidence.domain``
 says so; otherwise "the closed loop keeps x in D" is listed under ``trusted``.
 A refutation never needs it (a counterexample in I ∩ D is one in I).
+
+Regularity: where every closed leaf of a complete tree has every row's enclosure strictly
+positive (``evidence.strict``; a ``u`` leaf's u in U, U with interior), the QP has a strictly
+feasible point at every point of I ∩ D (Slater's condition), and its objective
+``|u|^2 + c1 gamma^2`` is strongly convex (c1 > 0); with rows smooth in (x, x_bar, v), its
+solution is then locally Lipschitz (Hager 1979, "Lipschitz continuity for constrained
+processes"; Morris, Powell and Ames 2013 for CLF-CBF QPs). The claim then lists regularity
+as proved, not as trusted, when the low level enforces exactly these rows (its
+``sampled_data_margin`` is 0).
 """
 
 from __future__ import annotations
@@ -31,14 +40,20 @@ __all__ = ["claims", "assumption_2_claim", "trusted_items"]
 
 log = logging.getLogger(__name__)
 
+REGULARITY = ("regularity (not proved): the QP's solution is locally Lipschitz in (x, x_bar, v), "
+              "as the CBF invariance argument needs; grad h_e != 0 where h_e = 0 holds for the "
+              "ellipsoid (h_e = 0 gives e != 0, and grad h_e = -2 Q_e e)")
 _TRUSTED = [
     "the design file's f and g model the plant (x_dot = f(x) + g(x) w)",
     STAYS_IN_DOMAIN,
     "python-flint's arb ball arithmetic is correct",
-    "regularity (not proved): the QP's solution is locally Lipschitz in (x, x_bar, v), "
-    "as the CBF invariance argument needs; grad h_e != 0 where h_e = 0 holds for the ellipsoid "
-    "(h_e = 0 gives e != 0, and grad h_e = -2 Q_e e)",
+    REGULARITY,
 ]
+#: What the method says when regularity is proved (``evidence.strict`` and the design's QP).
+REGULARITY_PROVED = ("; every row is strictly positive on every closed leaf (a strictly feasible u: "
+                     "Slater's condition on I ∩ D) and |u|^2 + c1 gamma^2 is strongly convex "
+                     "(c1 > 0), so the QP's solution is locally Lipschitz (Hager 1979, Lipschitz "
+                     "continuity for constrained processes; Morris, Powell and Ames 2013)")
 _STATEMENT = {
     "words": ("for every x in the verification domain D, every e with h_e(e) >= 0 (and h_x(x) >= 0), "
               "and every v in V, some u in U satisfies every CBF row of the CLF-CBF QP "
@@ -48,11 +63,26 @@ _STATEMENT = {
 }
 
 
-def _trusted(fact: DomainFact | None, status: str) -> list[str]:
-    """The trusted list: STAYS_IN_DOMAIN only where the status rests on I ∩ D and D is not proved."""
+def _trusted(fact: DomainFact | None, status: str, *, regular: bool = False) -> list[str]:
+    """The trusted list: STAYS_IN_DOMAIN only where the status rests on I ∩ D and D is not proved;
+    REGULARITY unless ``regular`` (proved: :func:`regularity_proved`)."""
+    drop = {REGULARITY} if regular else set()
     if status == ClaimStatus.FAILED or (fact is not None and fact.proved):
-        return [t for t in _TRUSTED if t != STAYS_IN_DOMAIN]
-    return list(_TRUSTED)
+        drop.add(STAYS_IN_DOMAIN)
+    return [t for t in _TRUSTED if t not in drop]
+
+
+def regularity_proved(design, cond: Condition, *, strict: bool) -> bool:
+    """Whether regularity of the QP is proved: a strict tree (``strict``), U with interior, the
+    objective strongly convex (c1 > 0, exactly) and the low level's rows those of the condition
+    (``low_level.sampled_data_margin`` exactly 0)."""
+    margin = design.low_level.sampled_data_margin
+    exact_margin = design.exact.get("low_level.sampled_data_margin", Fraction(0))
+    c1 = design.exact.get("low_level.c1")
+    interior = all(lo is None or hi is None or lo < hi for lo, hi in zip(cond.u_lower, cond.u_upper,
+                                                                           strict=True))
+    return (strict and interior and c1 is not None and c1 > 0 and margin != "auto"
+            and exact_margin == 0)
 
 
 #: What an ``assumption_2`` claim takes on trust, given the domain decision and its status.
@@ -163,6 +193,10 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
     if sos is not None:
         evidence["sos"] = sos
     bnb_done = res.counts["open"] == 0 and res.witness is None
+    keep_tree = bnb_done and not (sos is not None and len(res.nodes) > _TREE_KEEP)
+    strict = keep_tree and res.nonstrict == 0
+    if strict:
+        evidence["strict"] = True
     if res.witness is not None:
         status, remaining = ClaimStatus.FAILED, None
         method += f"; refuted by a {res.witness.kind} witness"
@@ -171,6 +205,8 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
         parts = (["sum of squares (cvxpy + Clarabel, rounded and verified exactly)"] if sos is not None else [])
         parts += (["interval branch and bound (every leaf closed)"] if bnb_done else [])
         method = " and ".join(parts)
+        if regularity_proved(design, cond, strict=strict):
+            method += REGULARITY_PROVED
     else:
         status = ClaimStatus.INCONCLUSIVE
         remaining = (f"{res.counts['open']} boxes of the bisection tree are open (budget or the width "
@@ -179,10 +215,12 @@ def assumption_2_claim(design, *, budget: Budget | None = None, workers: int = 1
                      "Assumption 2 is neither proved nor refuted")
     # The tree is kept only where a status rests on it, or small: a refuted or inconclusive
     # claim does not need it, and a large one would swell the certificate (tens of MB).
-    if not bnb_done or (sos is not None and len(res.nodes) > _TREE_KEEP):
+    if not keep_tree:
         del evidence["tree"]
+    regular = status == ClaimStatus.PROVED and regularity_proved(design, cond, strict=strict)
     return {"id": "assumption_2", "statement": _statement(fact), "status": status, "method": method,
-            "depends_on": [], "trusted": _trusted(fact, status), "seconds": time.perf_counter() - start,
+            "depends_on": [], "trusted": _trusted(fact, status, regular=regular),
+            "seconds": time.perf_counter() - start,
             "evidence": evidence, "remaining": remaining}
 
 

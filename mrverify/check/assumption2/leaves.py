@@ -18,8 +18,8 @@ from mrverify.check.assumption2.arb import Tape, q_ball, q_hull
 from mrverify.check.assumption2.derive import Derived
 from mrverify.check.leaf_pool import run_leaves
 
-__all__ = ["Evaluator", "walk_tree", "leaf_problem", "check_point", "check_segment", "witness_problem",
-           "root_problem"]
+__all__ = ["Evaluator", "walk_tree", "leaf_problem", "strict_leaf_problem", "check_point", "check_segment",
+           "witness_problem", "root_problem"]
 
 
 class Evaluator:
@@ -139,8 +139,27 @@ def _box_json(b) -> list[tuple[Fraction, Fraction]]:
     return [(_frac(lo), _frac(hi)) for lo, hi in b]
 
 
-def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> None:
-    """Check that the leaf's reason holds on its box (a :class:`CheckFailure` names what fails)."""
+def _holds(value: arb, strict: bool) -> bool:
+    """``value > 0`` (``strict``) or ``value >= 0``, proved for the whole ball."""
+    return bool(value > 0) if strict else bool(value >= 0)
+
+
+def _relation(value: arb, strict: bool) -> tuple[str, str] | None:
+    """None when the row holds; else ``(relation, note)`` of what is not proved (``>= 0``
+    first, so a row that fails outright is named as it would be without ``strict``)."""
+    if not _holds(value, False):
+        return ">=", ""
+    if strict and not _holds(value, True):
+        return ">", " (evidence.strict: every row > 0)"
+    return None
+
+
+def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi, strict: bool = False) -> None:
+    """Check that the leaf's reason holds on its box (a :class:`CheckFailure` names what fails).
+
+    ``strict``: every row of a ``u`` or ``gain`` leaf must be proved ``> 0`` (not ``>= 0``) on
+    the box (a ``sign`` leaf is strict as it is: u can be taken larger).
+    """
     reason = node["leaf"]
     bx = ev.box(box)
     one = arb(1)
@@ -176,9 +195,10 @@ def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> None:
             raise CheckFailure("u is not in U", key="u")
         U = q_ball(u)
         for ka, kp in ev.k_row:
-            if not (bx.lin([(kp, one), (ka, U), (0, -MU)]) >= 0):
-                raise CheckFailure(f"psi + a u - mu h_e >= 0 is not proved on the box for u = {node['u'][0]}",
-                                   key="box")
+            rel = _relation(bx.lin([(kp, one), (ka, U), (0, -MU)]), strict)
+            if rel is not None:
+                raise CheckFailure(f"psi + a u - mu h_e {rel[0]} 0 is not proved on the box for "
+                                   f"u = {node['u'][0]}{rel[1]}", key="box")
         return
     if reason == "gain":
         k = _frac(node["gain"])
@@ -190,9 +210,10 @@ def _leaf_ok(ev: Evaluator, node: dict, box, u_lo, u_hi) -> None:
         if (u_lo is not None and not u_box >= q_ball(u_lo)) or (u_hi is not None and not u_box <= q_ball(u_hi)):
             raise CheckFailure("u = k L_g h_e is not proved inside U on the box", key="box")
         for ka, kp in ev.k_row:
-            if not (bx.gain_row(kp, ka, kj, K, MU) >= 0):
-                raise CheckFailure(f"psi + a k L_g h_e - mu h_e >= 0 is not proved on the box for "
-                                   f"k = {node['gain']}", key="box")
+            rel = _relation(bx.gain_row(kp, ka, kj, K, MU), strict)
+            if rel is not None:
+                raise CheckFailure(f"psi + a k L_g h_e - mu h_e {rel[0]} 0 is not proved on the box for "
+                                   f"k = {node['gain']}{rel[1]}", key="box")
         return
     raise CheckFailure(f"unknown leaf reason {reason!r}", key="leaf")
 
@@ -203,8 +224,14 @@ def leaf_problem(ev: Evaluator, idx: int, node: dict, box) -> None:
         _leaf_ok(ev, node, box, ev.der.u_lower, ev.der.u_upper)
 
 
+def strict_leaf_problem(ev: Evaluator, idx: int, node: dict, box) -> None:
+    """As :func:`leaf_problem`, with every row proved strictly positive (``evidence.strict``)."""
+    with within(f"tree node {idx} ({node['leaf']}): ", key=f"tree[{idx}]"):
+        _leaf_ok(ev, node, box, ev.der.u_lower, ev.der.u_upper, strict=True)
+
+
 def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str | None = None,
-              design=None, shift: dict | None = None) -> tuple[int, int]:
+              design=None, shift: dict | None = None, strict: bool = False) -> tuple[int, int]:
     """Check the cover and every closed leaf; returns (leaves, open leaves), or raises a
     :class:`CheckFailure` naming the first node that fails.
 
@@ -212,7 +239,8 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str |
     processes or on the Dask scheduler ``dask`` (:mod:`mrverify.check.leaf_pool`), each
     worker building its own Evaluator from ``ev``'s derivation (any row shift, as for the
     sampled-data margin, is already in it). The result does not depend on either.
-    ``design`` and ``shift`` are accepted for older callers and not used.
+    ``design`` and ``shift`` are accepted for older callers and not used. ``strict``: every
+    closed leaf's rows must be proved strictly positive (:func:`strict_leaf_problem`).
     """
     stack = [list(root)]
     leaves = opened = 0
@@ -246,7 +274,8 @@ def walk_tree(ev: Evaluator, nodes: list, root, *, workers: int = 1, dask: str |
     if stack:
         raise CheckFailure(f"the tree ends with {len(stack)} boxes of the domain not covered",
                            key="tree")
-    run_leaves(ev, closed, Evaluator, leaf_problem, workers=workers, dask=dask)
+    run_leaves(ev, closed, Evaluator, strict_leaf_problem if strict else leaf_problem,
+               workers=workers, dask=dask)
     return leaves, opened
 
 

@@ -10,6 +10,8 @@
    claim covers all of I only where the checker proves I lies in D; otherwise
    ``trusted`` must say that the closed loop keeps x in D (not needed for ``failed``).
 3. An SOS certificate, when present, is verified exactly (:mod:`mrverify.check.assumption2.sos`).
+   With ``evidence.strict``, every closed leaf's rows must be proved ``> 0`` (the strict margin
+   the regularity of the QP rests on; see :mod:`mrverify.check.claims.caveats`).
 4. ``proved`` needs a tree with no open leaf or a verified SOS certificate; ``failed`` needs a witness (point or segment)
    that the checker proves; ``inconclusive`` needs a ``remaining`` text and no
    witness.
@@ -44,9 +46,11 @@ def check(claim: dict, design, *, workers: int = 1, dask: str | None = None) -> 
     in_d = check_domain(claim, der)
     evaluator = Evaluator(der)
     leaves = opened = 0
+    strict = ev.get("strict") is True      # walk the tree with > 0 (without a tree: nothing to say)
     if "tree" in ev:
         with within(key="evidence"):
-            leaves, opened = walk_tree(evaluator, ev["tree"], root, workers=workers, dask=dask)
+            leaves, opened = walk_tree(evaluator, ev["tree"], root, workers=workers, dask=dask,
+                                       strict=strict)
     sos_ok = False
     if "sos" in ev:
         with within("sos: ", key="evidence"):

@@ -9,6 +9,12 @@ checker's list. Extra items of the certificate are accepted (a claim that takes 
 trust claims less) and not printed. A derived claim takes on trust what every claim it
 rests on (transitively) does.
 
+For a design run by the certified runtime (``[runtime] monitor = true``) the planner's
+items (:data:`RUN_TIME`) are not taken on trust but checked at run time: :func:`split`
+moves them to the claim's ``checked_at_run_time`` list, which must equal the certificate's
+(as a set: an item claimed checked that the checker does not derive is a rejection, and so
+is one left out).
+
 The texts are the checker's own copies; a certificate that words a caveat differently is
 rejected, so a reader can rely on the printed words.
 """
@@ -22,7 +28,9 @@ from mrverify.check.assumption2.domain import STAYS_PHRASE, domain_proved
 
 __all__ = ["MAX_TRUSTED", "required", "missing", "PLANT", "LIPSCHITZ_DOMAIN", "RESET",
            "PLANNER_ENFORCES", "PLANNER_PROBLEM", "STAYS_IN_D", "ARB", "REGULARITY",
-           "TIGHTENING", "HELD", "ENVELOPE_STAYS", "ENVELOPE_REGULARITY"]
+           "TIGHTENING", "HELD", "ENVELOPE_STAYS", "ENVELOPE_REGULARITY", "regularity_proved",
+           "RUN_TIME", "split",
+           "THEOREMS", "stays_in_d_proved"]
 
 #: The most items a claim's ``trusted`` list may have (more is a rejection).
 MAX_TRUSTED = 1000
@@ -82,11 +90,43 @@ def _decided(claim: dict, ctx: Any, flows: bool) -> bool:
         return False
 
 
+def regularity_proved(claim: dict, ctx: Any) -> bool:
+    """Whether the checker takes the QP's regularity as proved for this ``assumption_2`` claim.
+
+    From the design and the verified evidence only: the claim is ``proved`` with a complete tree
+    (no ``open`` leaf; the verifier checks that it covers the root box) whose every closed leaf
+    is checked with every row strictly positive (``evidence.strict``, which
+    the verifier re-evaluates with ``> 0``; a leaf that is not strict rejects the claim), so a
+    strictly feasible u exists at every point of I ∩ D (Slater's condition; U must have
+    interior, from the checker's derivation); the objective |u|^2 + c1 gamma^2 is strongly
+    convex (c1 > 0, the design's exact value); and the low level enforces exactly these rows
+    (``low_level.sampled_data_margin`` exactly 0). Then the QP's solution is locally
+    Lipschitz (Hager 1979; Morris, Powell and Ames 2013).
+    """
+    ev = claim.get("evidence") or {}
+    if claim.get("status") != "proved" or ev.get("strict") is not True or "tree" not in ev:
+        return False
+    if any(node.get("leaf") == "open" for node in ev["tree"]):
+        return False            # proved by SOS; the tree's open boxes show no strict margin
+    design = ctx.design
+    c1 = design.exact.get("low_level.c1")
+    if c1 is None or not c1 > 0:
+        return False
+    if design.low_level.sampled_data_margin == "auto" or \
+            design.exact.get("low_level.sampled_data_margin", 0) != 0:
+        return False
+    der = _a2_derivation(ctx)
+    if der is None:
+        return False
+    lo, hi = der.u_lower, der.u_upper          # one input (the condition's)
+    return lo is None or hi is None or lo < hi
+
+
 def _assumption_2(claim: dict, ctx: Any) -> list[str]:
     out = [PLANT]
     if claim["status"] != "failed" and not _domain_proved(claim, ctx, flows=False):
         out.append(STAYS_IN_D)
-    return out + [ARB, REGULARITY]
+    return out + [ARB] + ([] if regularity_proved(claim, ctx) else [REGULARITY])
 
 
 def _sampled_data(claim: dict, ctx: Any) -> list[str]:
@@ -128,7 +168,48 @@ def required(claim: dict, ctx: Any, closure: Iterable[str] = (),
     items = list(own(claim, ctx)) if own is not None else []
     for dep in sorted(closure):
         items += list((known or {}).get(dep, ()))
+    if cid in THEOREMS and STAYS_IN_D in items and stays_in_d_proved(ctx):
+        items = [t for t in items if t != STAYS_IN_D]
     return tuple(dict.fromkeys(items))
+
+
+#: The derived claims that conclude on the closed loop, where "x stays in D" can be deduced.
+THEOREMS = ("theorem_1", "theorem_1_sampled_data")
+
+
+def stays_in_d_proved(ctx: Any) -> bool:
+    """Whether the checker proves that Theorem 1 keeps x in D (cached): one planner period's
+    reach from X under V, plus S_e, lies strictly inside D (:mod:`.stays_in_d`), so up to the
+    first time x would leave D it lies in D's interior, and there is no such time. Derived from
+    the checked ``data`` only. The claims on I ∩ D themselves (``assumption_2``,
+    ``sampled_data``) keep the item: they are about points, not the loop."""
+    cache = ctx._cache
+    if "stays_in_d" not in cache:
+        from mrverify.check.claims.stays_in_d import decide
+
+        try:
+            cache["stays_in_d"] = decide(ctx.data)[0]
+        except (ValueError, ZeroDivisionError, TypeError, ArithmeticError, IndexError):
+            cache["stays_in_d"] = False
+    return cache["stays_in_d"]
+
+
+#: The items the certified runtime (``mrverify.runtime``) checks before applying each plan.
+RUN_TIME = (PLANNER_ENFORCES, PLANNER_PROBLEM, RESET)
+
+
+def split(items: Iterable[str], design: Any) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """``(trusted, checked_at_run_time)`` of the checker's list ``items`` for ``design``.
+
+    A design with ``[runtime] monitor = true`` is run by the certified runtime, which checks
+    the planner's items (:data:`RUN_TIME`) before applying each plan: they leave ``trusted``
+    for ``checked_at_run_time``. Any other design checks nothing at run time. Derived from the
+    design only, never from the certificate.
+    """
+    items = tuple(items)
+    if not getattr(design, "runtime_monitor", False):
+        return items, ()
+    return (tuple(t for t in items if t not in RUN_TIME), tuple(t for t in items if t in RUN_TIME))
 
 
 def missing(stated: Iterable[str], needed: Iterable[str]) -> list[str]:

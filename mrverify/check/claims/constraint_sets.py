@@ -20,6 +20,10 @@ status, verified as follows:
   >= 0; ``failed``: ``violates`` names a row of X_d that x(0) violates, or S_x with
   h_x(x(0)) < 0.
 
+* ``x_in_D`` (optional, not part of the status): whether one planner period's reach lies
+  strictly inside D, so that Theorem 1 keeps x in D (:mod:`.stays_in_d`, the checker's own
+  decision; a stated ``holds: true`` it does not reach is a rejection).
+
 ``inconclusive`` parts are accepted, and so is an ``inconclusive`` claim with evidence ``{}``.
 The claim's status must be the combination of its parts' (failed if one failed, proved if all
 are, else inconclusive).
@@ -298,6 +302,20 @@ def _x0(part: dict, sets: dict) -> str:
     return "x(0) ∈ S_x ∩ X_d not decided"
 
 
+def _x_in_d(part: dict, ctx: Any) -> str:
+    """``x_in_D`` (informative for the status): a stated ``holds`` the checker's own decision
+    (:mod:`mrverify.check.claims.stays_in_d`) does not reach is a rejection; ``false`` where
+    the checker proves it is accepted (it claims less; the checker's decision decides the
+    trusted item either way)."""
+    from mrverify.check.claims.stays_in_d import decide
+
+    proved, why = decide(ctx.data)
+    if part["holds"] is True and not proved:
+        raise CheckFailure(f"x_in_D: holds is true but the checker does not prove it ({why})",
+                           key="evidence.x_in_D.holds")
+    return f"x stays in D: {why}" if proved else "x stays in D: not proved"
+
+
 def _combine(statuses: list[str]) -> str:
     if "failed" in statuses:
         return "failed"
@@ -319,6 +337,8 @@ def verify(claim: dict, ctx: Any) -> Verdict:
                 _x0(ev["initial_state"], sets)]
         expected = _combine([ev[p]["status"] for p in PARTS])
         status = claim["status"]
+        if "x_in_D" in ev:
+            said.append(_x_in_d(ev["x_in_D"], ctx))
         if status != expected:
             raise CheckFailure(f"status: stated '{status}', its parts give '{expected}'")
     except CheckFailure as exc:

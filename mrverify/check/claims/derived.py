@@ -5,7 +5,10 @@ proved iff all are proved, failed if one failed, else inconclusive; it must equa
 the stated status. Evidence is ``{}``. Its ``trusted`` list must contain every
 item its dependencies (transitively) list, and every item of the checker's own lists of
 those claims (:mod:`.caveats`, applied by :mod:`mrverify.check.verify`): a derived claim
-cannot rest on less than its hypotheses do (``x stays in D``, for example, reaches theorem_1).
+cannot rest on less than its hypotheses do (``x stays in D``, for example, reaches theorem_1),
+except where the theorem proves the item itself: ``x stays in D`` for ``theorem_1`` and
+``theorem_1_sampled_data`` when one planner period's reach lies strictly inside D
+(:func:`.caveats.stays_in_d_proved`).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import time
 
 from mrverify.check.claims._common import combine
+from mrverify.check.claims.caveats import STAYS_IN_D, THEOREMS, stays_in_d_proved
 from mrverify.check.verdict import Verdict
 
 __all__ = ["verify", "closure"]
@@ -57,6 +61,8 @@ def verify(claim: dict, ctx) -> Verdict:
     start = time.perf_counter()
     deps = closure(claim["id"], ctx.claims)
     have = set(claim.get("trusted", []))
+    if claim["id"] in THEOREMS and stays_in_d_proved(ctx):
+        have.add(STAYS_IN_D)        # Theorem 1 keeps x in D: proved, not inherited (caveats.py)
     dropped = list(dict.fromkeys(t for c in deps for t in ctx.claims[c].get("trusted", [])
                                  if t not in have))
     if dropped:
