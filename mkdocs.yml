@@ -43,6 +43,7 @@ nav:
       - Sampled data: methods/sampled-data.md
       - Falsification: methods/falsification.md
       - Rate sweep: methods/rate-sweep.md
+  - Deployment: deployment.md
   - Findings on the paper: findings.md
   - Gallery: gallery.md
   - Performance: performance.md

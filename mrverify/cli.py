@@ -44,6 +44,7 @@ COMMANDS: dict[str, str] = {
     "repair": "mrverify.commands.repair:run_repair",
     "sweep": "mrverify.commands.sweep:run_sweep",
     "report": "mrverify.commands.report:run_report",
+    "export": "mrverify.commands.export:run_export",
 }
 
 
@@ -83,6 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
     p.add_argument("--debug", action="store_true",
                    help="on an internal error (exit 4), print the full traceback")
+    from mrverify.commands._engine import add_engine_argument
+
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -122,8 +125,16 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--integrator", choices=("rk4", "euler10"), default="rk4",
                    help="rk4: classical Runge-Kutta, 2 sub-steps per low-level period (default); "
                         "euler10: forward Euler with 10 sub-steps, as the published code")
+    add_engine_argument(m, "the low-level flow")
     m.add_argument("--replay", metavar="CEX", help="re-run a counterexample file of "
                    "`check --falsify` (exit 1 when it still violates); -o and --plot apply")
+    m.add_argument("--certificate", metavar="CERT",
+                   help="run the certified runtime: the controller built from this certificate "
+                        "of DESIGN (verified first; theorem_1 must be proved), every plan checked "
+                        "by the plan monitor; exit 2 when it cannot be built")
+    m.add_argument("--theorem", choices=("theorem_1", "theorem_1_sampled_data"),
+                   default="theorem_1",
+                   help="with --certificate: the claim that must be proved (default theorem_1)")
 
     from mrverify.commands.certify import add_parser as add_certify_parser
 
@@ -158,12 +169,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_report_parser(sub)
 
+    from mrverify.commands.export import add_parser as add_export_parser
+
+    add_export_parser(sub)
+
     d = sub.add_parser("demo", help="the main job on the embedded Segway design",
                        description="Run the embedded default design (the paper's Segway, Example 1) "
                                    "end to end: sets, closed loop, plots; say where the files went.")
     d.add_argument("--out", default="mrverify-out", metavar="DIR",
                    help="output directory (default: ./mrverify-out)")
     d.add_argument("--duration", type=_positive_float, metavar="S", help="simulated seconds")
+    add_engine_argument(d, "the low-level flow of the closed-loop runs")
     return p
 
 

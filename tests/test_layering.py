@@ -9,7 +9,7 @@ Floors, bottom up::
     1  design, sets
     2  tube
     3  control, certify, format
-    4  loop, check
+    4  loop, check, runtime
     5  falsify, testing, studies, plots
     6  commands, cli
 
@@ -33,8 +33,8 @@ FLOORS = {
     "design": 1, "sets": 1,
     "tube": 2,
     "control": 3, "certify": 3, "format": 3,
-    "loop": 4, "check": 4,
-    "falsify": 5, "testing": 5, "studies": 5, "plots": 5, "sweep": 5, "report": 5,
+    "loop": 4, "check": 4, "runtime": 4,
+    "falsify": 5, "export": 5, "testing": 5, "studies": 5, "plots": 5, "sweep": 5, "report": 5,
     "commands": 6, "cli": 6,
 }
 #: Packages whose modules may import each other in a cycle.

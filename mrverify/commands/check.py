@@ -9,6 +9,13 @@ separately and never changes the checker's verdict (a violation makes the
 exit code 1 when the certificate would otherwise give 0). The checker package
 itself never imports the simulator; this command does.
 
+The run (``--simulate``) and the campaign (``--falsify``) attack what would be deployed: the
+certified runtime (:mod:`mrverify.runtime`: the controller built from the certificate's exact
+data, every plan checked by the plan monitor) whenever it can be built, i.e. when the checker
+verifies the certificate and ``theorem_1`` is proved. Otherwise (exit 1 of the checker) the
+output says that the runtime could not be built and why, and the controller built from the
+design file runs, as it always has; ``--controller linear-mpc`` always runs the baseline.
+
 ``--workers W`` and ``--dask ADDRESS|local[:N]`` serve both the checker (the leaves of
 Assumption 2's bisection trees are re-evaluated there, with the same verdicts) and
 ``--falsify``'s trials. An unusable ``--dask`` is bad input before any work.
@@ -26,19 +33,52 @@ from mrverify.io import atomic_write_text, json_float, json_text
 logger = logging.getLogger(__name__)
 
 
-def _simulate(design_file: str) -> tuple[dict, str]:
+def _simulate(design_file: str, engine: str = "auto") -> tuple[dict, str]:
+    from mrverify.commands._engine import resolve_engine, with_engine_note
     from mrverify.commands.simulate import summarise
     from mrverify.design import load_design
     from mrverify.loop.properties import monitor_properties
     from mrverify.studies import run_one
 
     design = load_design(design_file)
-    traj, label = run_one(design, "proposed")
+    used, note = resolve_engine(engine, design, "proposed")
+    traj, label = run_one(design, "proposed", engine=used)
+    traj = with_engine_note(traj, note)
     text, ok = summarise(traj, design, label)
     props = monitor_properties(traj, design)
     return ({"controller": "proposed", "passed": bool(ok), "note": "evidence, not proof",
              "properties": {k: {"passed": bool(r.passed), "worst_margin": json_float(r.worst_margin)}
                             for k, r in props.items()}}, text)
+
+
+def _simulate_certified(runtime, engine: str = "auto") -> tuple[dict, str]:
+    """``_simulate``'s run with the certified runtime, its monitor's counts in both outputs."""
+    from mrverify.commands.simulate import summarise
+    from mrverify.loop.properties import monitor_properties
+    from mrverify.runtime import monitor_counts
+
+    traj = runtime.simulate(engine=engine)
+    text, ok = summarise(traj, runtime.design, runtime.label)
+    counts = monitor_counts(traj)
+    props = monitor_properties(traj, runtime.design)
+    return ({"controller": "certified", "passed": bool(ok), "note": "evidence, not proof",
+             "monitor": {"checked": counts.checked, "refused": counts.refused,
+                         "refusals": list(counts.notes)},
+             "properties": {k: {"passed": bool(r.passed), "worst_margin": json_float(r.worst_margin)}
+                            for k, r in props.items()}}, text + "\n  " + counts.summary())
+
+
+def _runtime(args, report) -> tuple[object | None, str]:
+    """The certified runtime of the checked certificate, or None and why it cannot be built."""
+    from mrverify.errors import BadInput
+    from mrverify.runtime import load_certified
+
+    if report.exit_code != 0:
+        return None, f"theorem_1 is not proved ({report.summary()})"
+    try:
+        return load_certified(args.certificate, report.design, report=report), ""
+    except BadInput as exc:
+        return None, str(exc)
 
 
 def _dask_option(args) -> str | None:
@@ -81,8 +121,17 @@ def run_check(args) -> int:
     out = report.to_dict()
     sys.stdout.write(report.table() + "\n")
     code = report.exit_code
+    runtime, why = None, ""
+    if (args.simulate or getattr(args, "falsify", None)) and report.design is not None and code != 3:
+        runtime, why = _runtime(args, report)
+        out["runtime"] = ({"built": True, "certificate": str(args.certificate)} if runtime is not None
+                          else {"built": False, "reason": why})
+        if runtime is None:
+            sys.stdout.write(f"\nthe certified runtime could not be built: {why}; the runs below "
+                             "use the controller built from the design file\n")
     if args.simulate and report.design is not None and code != 3:
-        sim, text = _simulate(report.design)
+        sim, text = (_simulate(report.design, getattr(args, "engine", "auto")) if runtime is None
+                     else _simulate_certified(runtime, getattr(args, "engine", "auto") or "auto"))
         out["simulation"] = sim
         sys.stdout.write("\nclosed-loop run (evidence, not proof):\n" + text + "\n")
         if not sim["passed"] and code == 0:
@@ -90,7 +139,9 @@ def run_check(args) -> int:
     if getattr(args, "falsify", None) and report.design is not None and code != 3:
         from mrverify.commands.falsify import run_falsify
 
-        out["falsification"], code = run_falsify(args, report.design, code)
+        certified = runtime is not None and args.controller == "proposed"
+        out["falsification"], code = run_falsify(
+            args, report.design, code, certificate=str(args.certificate) if certified else None)
     out["exit_code"] = code
     if args.json:
         atomic_write_text(args.json, json_text(out))

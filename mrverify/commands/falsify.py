@@ -18,6 +18,8 @@ CONTROLLERS = ("proposed", "linear-mpc")
 
 def add_arguments(parser, positive_int) -> None:
     """The falsification options of ``mrverify check``."""
+    from mrverify.commands._engine import add_engine_argument
+
     g = parser.add_argument_group("falsification (evidence, not proof)")
     g.add_argument("--falsify", type=positive_int, metavar="N",
                    help="run N trials attacking Properties 1-4 (random search, then CMA-ES or "
@@ -32,10 +34,8 @@ def add_arguments(parser, positive_int) -> None:
                    help="run the checker's Assumption 2 leaves and the trials on a Dask cluster "
                         "(scheduler address, or local[:N] for N local worker processes); needs "
                         "the 'dask' extra")
-    g.add_argument("--engine", choices=("auto", "python", "numba"), default="auto",
-                   help="the trials' low-level flow: auto (default: compiled with numba where "
-                        "installed and the design allows it), python, or numba (exit 2 where it "
-                        "does not apply); the report names it")
+    add_engine_argument(g, "the low-level flow of --simulate's run and of the trials (the "
+                           "report names it)")
     g.add_argument("--junit", metavar="FILE", help="write JUnit XML (one case per property)")
     g.add_argument("--falsify-json", metavar="FILE", help="write the full campaign report")
     g.add_argument("--falsify-duration", type=float, metavar="S",
@@ -51,8 +51,12 @@ def _progress(report) -> None:
     sys.stderr.flush()
 
 
-def run_falsify(args, design_path: str, code: int) -> tuple[dict, int]:
-    """Run the campaign of ``args`` on ``design_path``; returns (report data, exit code)."""
+def run_falsify(args, design_path: str, code: int, *,
+                certificate: str | None = None) -> tuple[dict, int]:
+    """Run the campaign of ``args`` on ``design_path``; returns (report data, exit code).
+
+    With ``certificate`` the trials run its certified runtime (:mod:`mrverify.runtime`) and
+    the report counts the plans its monitor refused."""
     from mrverify.errors import UsageError
     from mrverify.falsify.campaign import run_campaign
     from mrverify.falsify.counterexample import write_counterexamples
@@ -64,7 +68,8 @@ def run_falsify(args, design_path: str, code: int) -> tuple[dict, int]:
     report = run_campaign(design_path, controller=args.controller, trials=args.falsify,
                           seed=args.seed, workers=args.workers, duration=duration,
                           dask=getattr(args, "dask", None), engine=getattr(args, "engine", "auto"),
-                          progress=_progress if sys.stderr.isatty() else None)
+                          progress=_progress if sys.stderr.isatty() else None,
+                          certificate=certificate)
     files = write_counterexamples(report, args.counterexamples)
     data = report_json(report, files)
     if args.junit:
@@ -86,6 +91,10 @@ def summary(data: dict) -> str:
             f"{', INTERRUPTED' if data['interrupted'] else ''}): {data['violating_trials']} "
             f"violating trials (evidence, not proof)")
     lines = [head]
+    if "runtime" in data:
+        rt = data["runtime"]
+        lines.append(f"  certified runtime: the plan monitor refused {rt['monitor_refused']} plans "
+                     f"in {rt['trials_with_refusals']} trials")
     for p, r in data["properties"].items():
         verdict = "VIOLATED" if r["violated"] else "no violation found"
         lines.append(f"  {p}: {verdict}; worst margin {r['worst_margin']} (trial "

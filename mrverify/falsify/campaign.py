@@ -164,7 +164,8 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
                  batch: int = 16, random_fraction: float = 0.5, optimiser: str = "auto",
                  attacked: tuple[str, ...] | None = None, tol: float = DEFAULT_TOL,
                  stop_on_violation: bool = False, errors: bool | None = None,
-                 dask: str | None = None, engine: str = "auto", progress: Callable[[CampaignReport], None] | None = None) -> CampaignReport:
+                 dask: str | None = None, engine: str = "auto", progress: Callable[[CampaignReport], None] | None = None,
+                 certificate: str | None = None) -> CampaignReport:
     """Run a falsification campaign of ``trials`` trials on the design file ``design_path``.
 
     Parameters
@@ -203,6 +204,10 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
         it (:attr:`Setup.engine`) and the same seed and engine give the same report.
     progress : callable, optional
         Called with the report after every round of batches.
+    certificate : str, optional
+        A certificate of the design: the trials run its certified runtime
+        (:func:`mrverify.runtime.load_certified`, with ``controller`` ``"proposed"`` only), and
+        the report counts the plans its monitor refused.
     """
     from mrverify.design import load_design
 
@@ -219,7 +224,10 @@ def run_campaign(design_path: str, *, controller: str = "proposed", trials: int 
     duration = float(design.duration if duration is None else duration)
     setup = Setup(str(design_path), controller, duration, batch, float(tol),
                   tuple(attacked) if attacked else default_attacked(controller), errors,
-                  engine=campaign_engine(design, controller, engine))
+                  engine=campaign_engine(design, controller, engine),
+                  certificate=None if certificate is None else str(certificate))
+    if certificate is not None and controller != "proposed":
+        raise ValueError(f"a certificate's runtime is the proposed controller; got {controller!r}")
     report = CampaignReport(setup, int(seed), int(trials), optimiser)
     runner = _Runner(setup, workers, dask)
     # serially the trials run here: BLAS on one thread for the whole campaign (pool and local

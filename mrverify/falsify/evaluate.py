@@ -149,6 +149,9 @@ class Setup:
     #: agrees to 1e-9, not bit for bit, so a counterexample records it and its replay uses it;
     #: never ``"auto"``, whose choice depends on the kernel cache)
     engine: str = "python"
+    #: a certificate file: the trials run its certified runtime (:mod:`mrverify.runtime`), each
+    #: plan checked by the plan monitor; None runs the strategy ``controller`` as built today
+    certificate: str | None = None
 
     @property
     def attacks_errors(self) -> bool:
@@ -168,6 +171,8 @@ class TrialResult:
     robustness: Robustness
     digest: str
     stopped: bool
+    #: plans the certified runtime's monitor refused in this trial (0 without a certificate)
+    refused: int = 0
 
     @property
     def objective(self) -> float:
@@ -191,10 +196,17 @@ class Evaluator:
                              f"got {setup.engine!r}")
         self.setup = setup
         self.design = design = load_design(setup.design_path)
-        planner, self.low_level, self.label = build_controller(
-            design, setup.controller, sampled_data_margin=controller_margin(design, setup.controller))
-        self.planners = [planner] + [_clone(planner, design, setup.controller)
-                                     for _ in range(max(1, setup.lanes) - 1)]
+        if setup.certificate is not None:
+            from mrverify.runtime import load_certified
+
+            rt = load_certified(setup.certificate, setup.design_path)
+            planner, self.low_level, self.label = rt.planner, rt.low_level, rt.label
+            self.planners = [planner] + [rt.clone_planner() for _ in range(max(1, setup.lanes) - 1)]
+        else:
+            planner, self.low_level, self.label = build_controller(
+                design, setup.controller, sampled_data_margin=controller_margin(design, setup.controller))
+            self.planners = [planner] + [_clone(planner, design, setup.controller)
+                                         for _ in range(max(1, setup.lanes) - 1)]
         self._space: AttackSpace | None = None
 
     @property
@@ -255,8 +267,17 @@ class Evaluator:
             for (i, src, theta), inp, traj in zip(chunk, inputs, self.simulate(inputs), strict=True):
                 rob = robustness(traj, self.design, tol=self.setup.tol, attacked=self.setup.attacked)
                 out.append(TrialResult(i, src, tuple(theta), inp, rob, trajectory_digest(traj),
-                                       bool(traj.stopped)))
+                                       bool(traj.stopped), self._refused(traj)))
         return out
+
+
+    def _refused(self, traj: Trajectory) -> int:
+        """The plans the certified runtime's monitor refused in ``traj`` (0 without one)."""
+        if self.setup.certificate is None:
+            return 0
+        from mrverify.runtime import monitor_counts
+
+        return monitor_counts(traj).refused
 
 
 def _model_uncertainty(design, inputs: list[TrialInput]) -> dict:

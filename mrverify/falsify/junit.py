@@ -41,8 +41,22 @@ def report_json(report: CampaignReport, counterexamples: dict[str, str] | None =
             "violating_trials": len(report.violations), "properties": props,
             "trials": [{"index": t.index, "source": t.source,
                         "objective": json_float(t.objective), "violated": list(t.robustness.violated),
-                        **t.inputs.to_json(), "digest": t.digest} for t in report.trials],
+                        **t.inputs.to_json(), "digest": t.digest,
+                        **({"monitor_refused": t.refused} if s.certificate else {})}
+                       for t in report.trials],
+            **_runtime(report),
             "note": "simulated trials: evidence, not proof; no violation found proves nothing"}
+
+
+def _runtime(report: CampaignReport) -> dict:
+    """The certified runtime's part of the report: the certificate and the plans its monitor
+    refused (in total; per trial under ``trials``); nothing when no certificate was run."""
+    s = report.setup
+    if s.certificate is None:
+        return {}
+    return {"runtime": {"certificate": s.certificate,
+                        "monitor_refused": sum(t.refused for t in report.trials),
+                        "trials_with_refusals": sum(1 for t in report.trials if t.refused)}}
 
 
 def write_json_report(path: str | Path, data: dict) -> Path:

@@ -39,6 +39,7 @@ OPTIONS = [
     (["sweep", SCALAR, "--planner-periods", "0.5"], "--plot", [], "file"),
     (["demo"], "--out", [], "dir"),
     (["report", CERT], "-o", [], "file"),
+    (["export", CERT], "-o", [], "dir"),
 ]
 #: where -> (path template, applies to "file", "dir" or both, a part of the message)
 WHERE = {
@@ -109,6 +110,7 @@ def test_every_output_option_of_the_parser_is_in_the_table():
                if a.dest in ("output", "plot", "out", "json", "export", "junit", "falsify_json",
                              "counterexamples", "certificate") and opt.startswith("-")}
     tabled = {(argv[0], {"--output": "-o"}.get(option, option)) for argv, option, _, _ in OPTIONS}
+    outputs -= {("simulate", "--certificate")}     # an input there: the certificate to run
     assert {(n, {"--output": "-o"}.get(o, o)) for n, o in outputs} <= tabled
 
 

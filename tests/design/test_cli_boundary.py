@@ -67,7 +67,8 @@ def test_internal_error_in_a_real_process_is_exit_4_not_1(tmp_path):
 
 def test_commands_table_dispatches_every_command():
     parser = cli.build_parser()
-    required = {"repair": ["-o", "r.toml"], "sweep": ["--planner-periods", "0.1"]}
+    required = {"repair": ["-o", "r.toml"], "sweep": ["--planner-periods", "0.1"],
+                "export": ["-o", "out"]}
     for name, target in cli.COMMANDS.items():
         module, function = target.split(":")
         assert callable(getattr(__import__(module, fromlist=[function]), function))
