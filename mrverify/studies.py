@@ -37,10 +37,11 @@ class RunSpec:
 
 def run_one(design: Design, controller: str, *, rate_hz: float | None = None,
             horizon: int | None = None, duration: float | None = None,
-            integrator: str = "rk4", weights: str = "per-time"):
+            integrator: str = "rk4", weights: str = "per-time", engine: str = "auto"):
     """Build ``controller`` (:func:`mrverify.control.registry.build_controller`) and simulate it.
 
-    Returns ``(trajectory, label)``; progress is reported on stderr or the log.
+    ``engine`` is :func:`mrverify.loop.hybrid.simulate`'s. Returns ``(trajectory, label)``;
+    progress is reported on stderr or the log.
     """
     from mrverify.certify.assumption2.sampled import controller_margin
     from mrverify.control.registry import build_controller
@@ -52,7 +53,7 @@ def run_one(design: Design, controller: str, *, rate_hz: float | None = None,
                                            weights=weights, sampled_data_margin=margin)
     logger.info("simulating %s for %g s: %s", design.name, duration or design.duration, label)
     traj = simulate(design, planner, low, duration=duration, integrator=integrator,
-                    progress=Progress(label, logger=logger))
+                    progress=Progress(label, logger=logger), engine=engine)
     return traj, label
 
 

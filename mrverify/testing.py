@@ -9,7 +9,9 @@ ranges, and the trial's seed for its sensor noise and jitter (so a failing
 example hypothesis shrinks and prints replays bit for bit).
 :func:`assert_properties` simulates one trial and fails with the property,
 the constraint, the time and the margin. A passing test is evidence about
-the trials hypothesis drew, not a proof.
+the trials hypothesis drew, not a proof. Trials run the low-level flow compiled
+with numba wherever it applies, as campaigns do (``engine="auto"`` of
+:func:`~mrverify.falsify.evaluate.campaign_engine`), else in Python.
 
 Example (``examples/testing/test_my_design.py``)::
 
@@ -39,6 +41,22 @@ __all__ = ["assert_properties", "initial_states", "trials"]
 _EVALUATORS: dict[Setup, Evaluator] = {}
 
 
+_ENGINES: dict[tuple, str] = {}
+
+
+def _engine(path: str, controller: str) -> str:
+    """The campaigns' ``auto`` engine for the design file (numba wherever the compiled flow
+    applies: :func:`mrverify.falsify.evaluate.campaign_engine`), once per file version."""
+    from mrverify.design import load_design
+    from mrverify.falsify.evaluate import campaign_engine
+
+    st = os.stat(path)
+    key = (os.path.abspath(path), st.st_mtime_ns, st.st_size, controller)
+    if key not in _ENGINES:
+        _ENGINES[key] = campaign_engine(load_design(path), controller, "auto")
+    return _ENGINES[key]
+
+
 def _evaluator(design, controller: str, duration: float | None, errors: bool | None,
                tol: float = DEFAULT_TOL, attacked=None, box=None) -> Evaluator:
     path = str(getattr(design, "path", design))
@@ -51,7 +69,8 @@ def _evaluator(design, controller: str, duration: float | None, errors: bool | N
         duration = load_design(path).duration
     setup = Setup(os.fspath(path), controller, float(duration), 1, float(tol),
                   tuple(attacked) if attacked else default_attacked(controller), errors,
-                  None if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1]))))
+                  None if box is None else (tuple(map(float, box[0])), tuple(map(float, box[1]))),
+                  engine=_engine(path, controller))
     ev = _EVALUATORS.get(setup)
     if ev is None:
         ev = _EVALUATORS[setup] = Evaluator(setup)

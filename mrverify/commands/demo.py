@@ -15,6 +15,7 @@ logger = logging.getLogger(__name__)
 
 
 def run_demo(args) -> int:
+    from mrverify.commands._engine import resolve_engine, with_engine_note
     from mrverify.commands.sets import sets_json, sets_table
     from mrverify.commands.simulate import summarise
     from mrverify.plots import design_figures
@@ -33,7 +34,9 @@ def run_demo(args) -> int:
 
     runs, texts, all_ok = {}, [], True
     for controller in ("proposed", "linear-mpc"):
-        traj, label = run_one(design, controller, duration=args.duration)
+        engine, note = resolve_engine(getattr(args, "engine", "auto"), design, controller)
+        traj, label = run_one(design, controller, duration=args.duration, engine=engine)
+        traj = with_engine_note(traj, note)
         text, ok = summarise(traj, design, label)
         texts.append(text)
         all_ok &= ok if controller == "proposed" else True

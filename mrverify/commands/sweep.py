@@ -46,8 +46,14 @@ def run_sweep(args) -> int:
     check_output_file(args.output, "-o")
     check_output_file(args.plot, "--plot")
     design = load_design(args.design)
+    engine = "python"
+    if args.simulate:
+        from mrverify.commands._engine import resolve_engine
+
+        engine, note = resolve_engine(args.engine, design, "proposed")
+        logger.info("sweep: closed-loop runs with engine %s%s", engine, f" ({note})" if note else "")
     result = sweep(design, periods, lows, simulate=args.simulate, duration=args.duration,
-                   workers=args.workers, dask=args.dask)
+                   workers=args.workers, dask=args.dask, engine=engine)
     sys.stdout.write(sweep_table(result))
     if args.output:
         atomic_write_text(args.output, json.dumps(sweep_json(result), indent=1) + "\n")
@@ -76,6 +82,9 @@ def add_parser(sub, positive_int) -> None:
                    help="also run the proposed strategy's closed loop at each rate")
     w.add_argument("--duration", type=float, default=None, metavar="S",
                    help="seconds of each simulation (default: the design's)")
+    from mrverify.commands._engine import add_engine_argument
+
+    add_engine_argument(w, "with --simulate, the low-level flow of each run")
     w.add_argument("--workers", type=positive_int, default=1, metavar="W",
                    help="processes, one combination each (default 1)")
     w.add_argument("--dask", metavar="ADDRESS", default=None,

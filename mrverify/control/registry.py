@@ -322,7 +322,7 @@ def _with_solver(build, solver: str):
     except ImportError as exc:
         if solver != "daqp":
             raise
-        raise UnsupportedDesign("solver", f"daqp needs the package (pip install "
-                                          f"'mrverify[fast]'): {exc}") from None
+        raise UnsupportedDesign("solver", f"daqp needs the package (a dependency of "
+                                          f"mrverify: reinstall mrverify): {exc}") from None
     except DaqpUnsuitable as exc:
         raise UnsupportedDesign("solver", f"daqp takes small well-conditioned QPs: {exc}") from None

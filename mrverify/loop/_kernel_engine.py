@@ -1,6 +1,7 @@
 """Engine selection for the hybrid loop, and one planner period run by the compiled kernel.
 
-:func:`select_kernel` decides, for ``engine`` "auto", "python" or "numba", whether the
+:func:`select_kernel` (:func:`choose_kernel`, with the reason when it is not) decides, for
+``engine`` "auto", "python" or "numba", whether the
 low-level flow of :func:`mrverify.loop.hybrid.simulate` (and of the batched simulator) runs
 in :mod:`mrverify.loop.compiled`; :func:`flow_compiled` is the scalar loop's
 ``_flow`` done by the kernel, with the same logs and events. :func:`planning_flow`
@@ -20,7 +21,8 @@ from mrverify.loop import compiled
 from mrverify.loop.integrate import PlanningFlow
 from mrverify.loop.trajectory import Event
 
-__all__ = ["AUTO_COMPILE_SAMPLES", "flow_compiled", "joined", "planning_flow", "select_kernel"]
+__all__ = ["ASKED_PYTHON", "AUTO_COMPILE_SAMPLES", "UNCERTAIN", "choose_kernel", "flow_compiled", "joined",
+           "planning_flow", "select_kernel"]
 
 logger = logging.getLogger(__name__)
 
@@ -50,10 +52,28 @@ AUTO_COMPILE_SAMPLES = 200_000
 
 def select_kernel(engine: str, design: Design, low_level, integrator: str, substeps: int, total: int):
     """The compiled flow for ``engine`` ("auto", "python", "numba"), or None for the scalar loop."""
+    return choose_kernel(engine, design, low_level, integrator, substeps, total)[0]
+
+
+#: The reason :func:`choose_kernel` gives for ``engine="python"``.
+ASKED_PYTHON = "asked for"
+#: Why the compiled flow does not run a design's declared uncertainty.
+UNCERTAIN = "the compiled flow has no parameters, sensor noise or jitter"
+
+
+def choose_kernel(engine: str, design: Design, low_level, integrator: str, substeps: int,
+                  total: int) -> tuple[object | None, str]:
+    """``(kernel, "")``, or ``(None, why the scalar loop runs)`` (the reason a summary prints).
+
+    Raises
+    ------
+    UsageError
+        ``engine == "numba"`` where the compiled flow does not apply or does not build.
+    """
     if engine not in ("auto", "python", "numba"):
         raise ValueError(f"engine must be 'auto', 'python' or 'numba', got {engine!r}")
     if engine == "python":
-        return None
+        return None, ASKED_PYTHON
     ok, reason = compiled.available(design, low_level, integrator)
     if ok:
         build = engine == "numba" or total >= AUTO_COMPILE_SAMPLES
@@ -63,13 +83,13 @@ def select_kernel(engine: str, design: Design, low_level, integrator: str, subst
             reason = f"the kernel did not build: {type(exc).__name__}: {excerpt(str(exc))}"
         else:
             if k is not None:
-                return k
+                return k, ""
             reason = (f"the kernel is not compiled yet and {total} samples are fewer than the "
                       f"{AUTO_COMPILE_SAMPLES} that pay for compiling it (engine='numba' does)")
     if engine == "numba":
         raise UsageError(f"engine 'numba': {reason}")
     logger.debug("low-level flow in Python: %s", reason)
-    return None
+    return None, reason
 
 
 def flow_compiled(kern, x_plus: np.ndarray, seq: np.ndarray, v: np.ndarray, i0: int, i1: int,

@@ -59,6 +59,7 @@ from mrverify.control.low_level.protocol import LowLevel
 from mrverify.control.planner.protocol import Planner
 from mrverify.design.schema import Design
 from mrverify.loop import hybrid
+from mrverify.loop._kernel_engine import UNCERTAIN, choose_kernel
 from mrverify.loop.integrate import PlanningFlow, make_step
 from mrverify.loop.trajectory import Event, Trajectory
 from mrverify.loop.uncertain import BatchUncertainty
@@ -228,10 +229,11 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         unc.gstep = vectorise_scalar_code(make_step(design, integrator=integrator, substeps=substeps,
                                                     general=True))
     flow = PlanningFlow(design.A, design.B, dt, m)
-    kern = (None if unc.active and engine != "numba"
-            else hybrid._kernel(engine, design, low_level, integrator, substeps, total * B))
+    kern, engine_note = ((None, UNCERTAIN) if unc.active and engine != "numba"
+                         else choose_kernel(engine, design, low_level, integrator, substeps,
+                                            total * B))
     if kern is not None and unc.active:
-        raise ValueError("engine 'numba': the compiled flow has no parameters, sensor noise or jitter")
+        raise ValueError(f"engine 'numba': {UNCERTAIN}")
     solve, table = hybrid._low_level_fn(low_level, n, d)
     vqp: Callable | None = _batch_solver(low_level)
     if vqp is None:
@@ -286,7 +288,8 @@ def simulate_batch(design: Design, planners: Sequence[Planner], low_level: LowLe
         traj = hybrid._assemble(design, ln.X[:M], ln.XB[:M], ln.U[:M], ln.G[:M],
                                 ln.C[:M], ln.Q[:M], table, ln.plans,
                                 ln.events, ln.x, ln.xbar_end, M * dt, label, period, ln.stop,
-                                wall / B)
+                                wall / B, engine="python" if kern is None else "numba",
+                                engine_note=engine_note)
         out.append(dataclasses.replace(traj, t=ln.T[:M].copy()) if unc.jitter else traj)
     return out
 

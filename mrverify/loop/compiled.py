@@ -20,7 +20,7 @@ Scope (:func:`available` says why when it does not apply):
   ``solver == "closed_form"`` (d = 1) -- or is None (u = 0, the baselines); the OSQP
   path (d > 1) and low levels without a kernel form are not compiled;
 * integrators ``"rk4"`` (any sub-steps) and ``"euler10"``;
-* numba must be importable (the ``fast`` extra).
+* numba must be importable (a dependency of mrverify).
 
 Agreement with the Python path (``tests/loop/test_compiled.py``): the step and
 the rows are the same text as the scalar simulator's, the closed form the same
@@ -90,7 +90,7 @@ def _numba_reason() -> str:
     try:
         import numba  # noqa: F401
     except ImportError as exc:
-        return f"numba is not installed (pip install 'mrverify[fast]'): {exc}"
+        return f"numba is not installed (a dependency of mrverify: reinstall mrverify): {exc}"
     return ""
 
 

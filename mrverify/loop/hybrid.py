@@ -26,8 +26,13 @@ from mrverify.control.low_level.protocol import STATUS_TABLE, LowLevel
 from mrverify.control.planner.protocol import Planner
 from mrverify.design.schema import Design
 from mrverify.errors import LowLevelStatus
-from mrverify.loop._kernel_engine import AUTO_COMPILE_SAMPLES, flow_compiled, joined, planning_flow
-from mrverify.loop._kernel_engine import select_kernel as _kernel
+from mrverify.loop._kernel_engine import (
+    AUTO_COMPILE_SAMPLES,
+    choose_kernel,
+    flow_compiled,
+    joined,
+    planning_flow,
+)
 from mrverify.loop.barriers import (
     constraint_labels,
     h_e_function,
@@ -115,7 +120,8 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         low level is supported and the kernel is compiled already (in this
         process or the cache) or the run has at least
         :data:`AUTO_COMPILE_SAMPLES` samples; else, with the reason logged at
-        debug, the scalar loop. Both give the same Trajectory.
+        debug, the scalar loop. Both give the same Trajectory, whose ``engine`` and
+        ``engine_note`` say which ran and why the kernel did not.
 
     Returns
     -------
@@ -156,7 +162,7 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         raise ValueError(f"x0 must be a finite vector of shape ({n},), got {x_init.tolist()}")
     step = make_step(design, integrator=integrator, substeps=substeps)
     flow = planning_flow(design, dt, m)
-    kern = _kernel(engine, design, low_level, integrator, substeps, total)
+    kern, engine_note = choose_kernel(engine, design, low_level, integrator, substeps, total)
     solve, table = _low_level_fn(low_level, n, d) if kern is None else (None, kern.table)
     T_r, p_r = design.reset_T, design.reset_p
     events: list[Event] = []
@@ -222,7 +228,8 @@ def simulate(design: Design, planner: Planner, low_level: LowLevel | None = None
         logger.warning("low-level QP not optimal at %d of %d samples", n_bad, len(xs))
     return _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x, xbar_end, i1 * dt,
                      integrator if integrator == "euler10" else f"rk4/{substeps}",
-                     period, stop_reason, clock() - start_wall)
+                     period, stop_reason, clock() - start_wall,
+                     engine="python" if kern is None else "numba", engine_note=engine_note)
 
 
 def _flow(x: tuple, seq: list[tuple], vt: tuple, i0: int, i1: int, dt: float, solve, step,
@@ -370,7 +377,8 @@ def _clearly_inside(H, points: np.ndarray) -> np.ndarray:
 
 
 def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_end, xbar_end,
-              t_end, integrator, period, stop_reason, wall) -> Trajectory:
+              t_end, integrator, period, stop_reason, wall, *, engine: str = "python",
+              engine_note: str = "") -> Trajectory:
     n, d = design.n, design.d
     M = len(xs)
     # asarray: the Trajectory freezes a copy of every array (one copy, not two)
@@ -407,4 +415,5 @@ def _assemble(design, xs, xbs, us, gs, codes, qtimes, table, plans, events, x_en
         h_e_minus=hem, t_end=float(t_end), x_end=x_end, xbar_end=xbar_end,
         h_e_end=float(h_e((x_end - xbar_end)[None, :])[0]) if np.all(np.isfinite(x_end)) else math.nan,
         events=tuple(events), integrator=integrator, low_level_period=design.low_level_period,
-        planner_period=period, stopped=bool(stop_reason), stop_reason=stop_reason, wall_time=wall)
+        planner_period=period, stopped=bool(stop_reason), stop_reason=stop_reason, wall_time=wall,
+        engine=engine, engine_note=engine_note)

@@ -76,6 +76,8 @@ class Trajectory:
     integrator : str; low_level_period, planner_period : float
     stopped : bool (the run ended early); stop_reason : str
     wall_time : float, seconds for the whole run
+    engine : str, who ran the low-level flow (``"numba"``: the compiled kernel, or ``"python"``)
+    engine_note : str, why the compiled kernel did not run (``""`` when it did)
     """
 
     states: tuple[str, ...]
@@ -117,6 +119,8 @@ class Trajectory:
     stopped: bool
     stop_reason: str
     wall_time: float
+    engine: str = "python"
+    engine_note: str = ""
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -77,7 +77,7 @@ def design_at(design: Design, planner_period: Decimal, low_level_period: Decimal
 
 
 def sweep_point(toml_text: str, path: str, planner_period: str, low_level_period: str,
-                simulate: bool, duration: float | None) -> SweepRow:
+                simulate: bool, duration: float | None, engine: str = "auto") -> SweepRow:
     """Certify (and simulate) one combination; runs in a worker process."""
     from mrverify.certify import certify
     from mrverify.design import design_from_toml
@@ -93,15 +93,15 @@ def sweep_point(toml_text: str, path: str, planner_period: str, low_level_period
     claims = tuple((c["id"], c["status"]) for c in cert["claims"])
     safe, note, failures = None, "", None
     if simulate:
-        safe, note, failures = _simulate(design, duration)
+        safe, note, failures = _simulate(design, duration, engine)
     return SweepRow(T, dt, claims, safe, note, planner_failures=failures)
 
 
-def _simulate(design: Design, duration: float | None) -> tuple[bool, str, int]:
+def _simulate(design: Design, duration: float | None, engine: str = "auto") -> tuple[bool, str, int]:
     from mrverify.loop.properties import all_passed, monitor_properties
     from mrverify.studies import run_one
 
-    traj, _ = run_one(design, "proposed", duration=duration)
+    traj, _ = run_one(design, "proposed", duration=duration, engine=engine)
     props = monitor_properties(traj, design)
     failed = [name for name, res in props.items() if not res.passed]
     ok = all_passed(props) and not traj.stopped
@@ -114,16 +114,17 @@ def _simulate(design: Design, duration: float | None) -> tuple[bool, str, int]:
 
 def sweep(design: Design, planner_periods: Sequence[str], low_level_periods: Sequence[str] | None = None,
           *, simulate: bool = False, duration: float | None = None, workers: int = 1,
-          dask: str | None = None) -> SweepResult:
+          dask: str | None = None, engine: str = "auto") -> SweepResult:
     """Certify ``design`` at every (T, dt); ``workers`` processes (1: in this process).
 
     Periods are decimal strings (kept exact). ``low_level_periods`` defaults to the
     design's. ``duration`` bounds each simulation (default: the design's). ``dask``: a
     scheduler address, or ``local[:N]`` for a local cluster (as ``check --falsify``), in
-    place of ``workers``; the rows are the same.
+    place of ``workers``; the rows are the same. ``engine`` is the simulations' low-level
+    flow (:func:`mrverify.loop.hybrid.simulate`'s).
     """
     lows = list(low_level_periods) if low_level_periods else [_decimal_of(design)]
-    jobs = [(design.to_toml(), design.path, str(T), str(dt), simulate, duration)
+    jobs = [(design.to_toml(), design.path, str(T), str(dt), simulate, duration, engine)
             for T in planner_periods for dt in lows]
     if dask is not None:
         from mrverify.parallel import dask_client

@@ -158,7 +158,7 @@ def test_the_sweep_lists_its_columns_in_the_table_order(monkeypatch, scalar_desi
     """sweep() orders the columns by the table, whatever order the rows list claims in."""
     backwards = tuple((cid, ClaimStatus.PROVED) for cid in reversed(CLAIM_IDS[:5]))
 
-    def fake_point(toml_text, path, T, dt, simulate, duration):
+    def fake_point(toml_text, path, T, dt, simulate, duration, engine):
         return SweepRow(Decimal(T), Decimal(dt), backwards)
 
     monkeypatch.setattr(sweep_mod, "sweep_point", fake_point)

@@ -9,6 +9,8 @@ import pytest
 
 #: Trajectory fields that are wall-clock measurements, not results.
 TIMING = {"wall_time", "qp_solve_time", "plan_call_time", "plan_wall_time", "plan_solve_time"}
+#: Which engine ran and why: they differ between the runs compared by construction.
+ENGINE = {"engine", "engine_note"}
 TOL = 1e-9
 
 
@@ -16,7 +18,7 @@ def assert_same(ref, run, tol=TOL):
     """Every logged signal of ``run`` within ``tol`` of ``ref`` (timings excepted), events equal."""
     compared = 0
     for f in dataclasses.fields(ref):
-        if f.name in TIMING:
+        if f.name in TIMING | ENGINE:
             continue
         a, b = getattr(ref, f.name), getattr(run, f.name)
         compared += 1

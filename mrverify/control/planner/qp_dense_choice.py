@@ -63,7 +63,8 @@ def make_planner_qp(backend: str, solver: str, sets: MpcSets, weights: MpcWeight
     elif solver == "daqp":
         return DenseMpcQp(sets, weights)
     elif not daqp_installed():
-        logger.info("daqp not installed (extra 'fast'): the MPC QP is solved by Clarabel")
+        logger.info("daqp not importable (a dependency of mrverify): the MPC QP is solved by "
+                    "Clarabel")
         return ClarabelMpcQp(sets, weights)
     clar = ClarabelMpcQp(sets, weights)
     fits, why = dense_fit(clar.data, sets, auto=True)
