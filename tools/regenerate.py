@@ -47,6 +47,8 @@ DESIGNS = (
     "examples/assumption2/pendulum-gain.toml",
     "examples/uncertainty/first-order-lag.toml",
     "examples/uncertainty/double-integrator-jitter.toml",
+    "examples/chains/integrator-8.toml",
+    "examples/chains/coupled-8.toml",
 )
 
 
@@ -58,7 +60,7 @@ def certificate_path(root: Path, name: str) -> Path:
     return root / "certificates" / f"{name}.json"
 
 
-_A2 = ("A test design of Assumption 2's methods (README, section \"Assumption 2\"): only its "
+_A2 = ("A test design of Assumption 2's methods (docs, methods: Assumption 2): only its "
        "`assumption_2` and `sampled_data` claims are what the design is about; its planner part "
        "is not tuned for Theorem 1. ")
 
