@@ -22,6 +22,11 @@ def summarise(traj, design: Design, label: str) -> tuple[str, bool]:
     lines = [f"{label}: {len(traj.t)} samples, {len(traj.plan_t)} planner solves "
              f"({int(np.sum(~traj.plan_ok))} not optimal), wall time {traj.wall_time:.2f} s, "
              f"engine {traj.engine}" + (f" ({traj.engine_note})" if traj.engine_note else "")]
+    from mrverify.design.uncertainty import uncertainty_of
+
+    if uncertainty_of(design).declared:
+        lines.append("  the nominal plant: the design's [uncertainty] table is drawn only by "
+                     "falsification campaigns (check --falsify), not by one run")
     if traj.stopped:
         lines.append(f"  run stopped early: {traj.stop_reason}")
     lines.append(f"  final state {np.array2string(traj.x_end, precision=4)} at t = {traj.t_end:g} s")
