@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import ctypes
 import importlib.util
-import json
 import shutil
 import subprocess
 import sys
@@ -21,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.runtime._shipped import proved_certificates
+
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parent / "data"
 CFLAGS = ["-Wall", "-Wextra", "-Werror", "-std=c99", "-ffp-contract=off", "-O2"]
@@ -29,18 +30,6 @@ CFLAGS = ["-Wall", "-Wextra", "-Werror", "-std=c99", "-ffp-contract=off", "-O2"]
 def compiler() -> str | None:
     """The system C compiler (``cc``, else ``gcc``), or None."""
     return shutil.which("cc") or shutil.which("gcc")
-
-
-def proved_certificates() -> list[Path]:
-    """Shipped certificates whose theorem_1 is stated proved (the export re-checks them)."""
-    out = []
-    for path in sorted((ROOT / "certificates").glob("*.json")):
-        if path.name == "schema.json":
-            continue
-        claims = {c["id"]: c for c in json.loads(path.read_text())["claims"]}
-        if claims.get("theorem_1", {}).get("status") == "proved":
-            out.append(path)
-    return out
 
 
 @dataclass
@@ -111,8 +100,7 @@ def two_state_certificate(tmp_path_factory) -> tuple[Path, Path]:
 @pytest.fixture(scope="session")
 def cases(tmp_path_factory, two_state_certificate) -> list[Case]:
     out = []
-    for cert in proved_certificates():
-        design = ROOT / json.loads(cert.read_text())["design"]["path"]
+    for cert, design in proved_certificates():
         out.append(_case(cert.stem, cert, design, tmp_path_factory.mktemp(cert.stem)))
     cert, design = two_state_certificate
     out.append(_case("two-lags-floor", cert, design, tmp_path_factory.mktemp("two-lags-export")))
