@@ -21,6 +21,7 @@ A few functions have a matching name but are float numerics or thin wrappers; ea
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -136,14 +137,20 @@ def offenders(root: Path = PKG) -> dict[tuple[str, str], str]:
     return out
 
 
+@functools.cache
+def package_offenders() -> dict[tuple[str, str], str]:
+    """:func:`offenders` of the package, parsed once for the two tests that read them."""
+    return offenders()
+
+
 def test_no_exact_arithmetic_outside_its_home():
-    found = {k: v for k, v in offenders().items() if k not in ALLOWED}
+    found = {k: v for k, v in package_offenders().items() if k not in ALLOWED}
     assert found == {}, "exact arithmetic outside mrverify/exact/ (use mrverify.exact): " + \
         "; ".join(f"{p}:{f} ({why})" for (p, f), why in sorted(found.items()))
 
 
 def test_every_allowance_is_still_needed():
-    found = offenders()
+    found = package_offenders()
     assert sorted(k for k in ALLOWED if k not in found) == []
 
 

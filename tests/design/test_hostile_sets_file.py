@@ -9,9 +9,11 @@ symlink, a FIFO, a directory), files beyond the size limit and ``.mat`` files
 whose variables are not real numeric structs or inflate beyond the limit. Each
 row is ``mrverify sets DESIGN``: exit 2, one line naming the design file and
 ``sets.X_d``, no traceback, within :data:`REFUSAL_SECONDS`; the rows that attack
-resources run in a subprocess with 1 GiB of address space and a timeout (their
-budget adds the process's measured start-up), the others in this process under
-an alarm.
+resources run in a process of their own with 1 GiB of address space and a
+timeout, forked from one started interpreter (:func:`tests.hostile.run_forked`;
+their budget adds the measured start-up of a ``python -m mrverify.cli``
+subprocess, and their seconds count the driver's start-up), the others in this
+process under an alarm.
 """
 
 from __future__ import annotations
@@ -29,11 +31,14 @@ from scipy.io import savemat
 
 from mrverify.cli import main
 from mrverify.design import load_design
-from tests.hostile import REFUSAL_SECONDS, run_cli, run_main
+from tests.hostile import REFUSAL_SECONDS, run_cli, run_forked, run_main
 
 ROOT = Path(__file__).resolve().parents[2]
 SCALAR = ROOT / "examples" / "scalar" / "scalar.toml"
 X_D = 'X_d = { lower = [-1.0], upper = [1.0] }'
+#: What the driver of :func:`tests.hostile.run_forked` imports before it forks a run: the
+#: command and the modules its reading of a sets file imports.
+SETS_MODULES = ("mrverify.commands.sets", "mrverify.design.set_file", "mrverify.tube.sets_for_design")
 
 
 @pytest.fixture(scope="module")
@@ -211,7 +216,8 @@ def test_hostile_sets_file_is_refused_naming_the_key(base, row, capsys):
     argv = ["sets", str(design), "--format", "json"]
     if row in RESOURCE_ROWS:
         budget = REFUSAL_SECONDS + base["startup"]
-        proc, seconds = run_cli(argv, base["tmp"], timeout=max(60.0, 3 * budget))
+        proc, seconds = run_forked(argv, base["tmp"], timeout=max(60.0, 3 * budget),
+                                   modules=SETS_MODULES)
         code, out, err = proc.returncode, proc.stdout, proc.stderr
     else:
         budget = REFUSAL_SECONDS

@@ -5,9 +5,11 @@ over. Each must end in exit 2 naming the key (or exit 1 where a real re-run
 finds the trouble), in one line without a traceback, within
 :data:`REFUSAL_SECONDS`. The rows that attack resources (a 200 MB file,
 ``/dev/zero``, a symlink to it, a FIFO, a directory, deep nesting, a huge
-vector) run the CLI in a subprocess with 1 GiB of address space and a timeout
-(their budget is :data:`REFUSAL_SECONDS` plus the measured start-up of the
-process: imports, on a shared machine, are not the reader's work); the others
+vector) run the CLI in a process of its own with 1 GiB of address space and a
+timeout, forked from one started interpreter (:func:`tests.hostile.run_forked`;
+their budget is :data:`REFUSAL_SECONDS` plus the measured start-up of a
+``python -m mrverify.cli`` subprocess: imports, on a shared machine, are not the
+reader's work, and the forked run's seconds count its driver's start-up); the others
 call :func:`mrverify.cli.main` in this process under an alarm of
 :data:`REFUSAL_SECONDS`. The two files that used to give a wrong ``NOT
 violated`` and exit 0 (a re-run stopped on a non-finite state, a property the
@@ -34,12 +36,20 @@ from mrverify.falsify.counterexample import (
     write_counterexample,
 )
 from mrverify.falsify.evaluate import Evaluator, Setup, campaign_strategies, default_attacked
-from tests.hostile import REFUSAL_SECONDS, run_cli, run_main
+from tests.hostile import REFUSAL_SECONDS, run_cli, run_forked, run_main
 
 ROOT = Path(__file__).resolve().parents[2]
 SCALAR = ROOT / "examples" / "scalar" / "scalar.toml"
 #: Seconds for a row whose file is valid and is re-run.
 RERUN_SECONDS = 120.0
+#: What the driver of :func:`tests.hostile.run_forked` imports before it forks a run.
+SIMULATE = ("mrverify.commands.simulate",)
+
+
+def run_simulate(argv: list[str], cwd: Path, timeout: float):
+    """``mrverify ARGV`` in its own process (forked from a started driver, under the limits of
+    :func:`tests.hostile.run_cli`; its seconds include the driver's start-up)."""
+    return run_forked(argv, cwd, timeout, modules=SIMULATE)
 
 
 def _written(tmp: Path, design: Path, controller: str) -> dict:
@@ -226,7 +236,7 @@ def test_hostile_counterexample_is_refused_naming_the_key(base, row, capsys):
     argv = ["simulate", str(base["design"]), "--replay", str(path)]
     if row in RESOURCE_ROWS:
         budget = REFUSAL_SECONDS + base["startup"]
-        proc, seconds = run_cli(argv, base["tmp"], timeout=max(60.0, 3 * budget))
+        proc, seconds = run_simulate(argv, base["tmp"], timeout=max(60.0, 3 * budget))
         got, out, err = proc.returncode, proc.stdout, proc.stderr
     else:
         budget = REFUSAL_SECONDS
@@ -243,7 +253,7 @@ def test_hostile_design_file_of_a_replay_is_refused(base):
     cex = base["tmp"] / "valid-for-design-row.json"
     cex.write_text(_text(base["proposed"]))
     for design in ("/dev/zero", str(base["tmp"])):
-        proc, seconds = run_cli(["simulate", design, "--replay", str(cex)], base["tmp"], timeout=60)
+        proc, seconds = run_simulate(["simulate", design, "--replay", str(cex)], base["tmp"], timeout=60)
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
         assert "expected a regular file" in proc.stderr
         assert seconds < REFUSAL_SECONDS + base["startup"]
@@ -253,7 +263,7 @@ def test_the_writers_own_file_replays_identically(base):
     """The control row: the unmutated file re-runs, bit for bit."""
     cex = base["tmp"] / "valid.json"
     cex.write_text(_text(base["proposed"]))
-    proc, _ = run_cli(["-q", "simulate", str(base["design"]), "--replay", str(cex)], base["tmp"],
+    proc, _ = run_simulate(["-q", "simulate", str(base["design"]), "--replay", str(cex)], base["tmp"],
                       timeout=RERUN_SECONDS)
     assert proc.returncode in (0, 1), proc.stderr
     assert "identical to the recorded one" in proc.stdout
@@ -266,7 +276,7 @@ def test_rerun_stopped_on_a_non_finite_state_is_not_a_pass(base):
     data = _set(data, "property", "property_4")
     cex = base["tmp"] / "nonfinite.json"
     cex.write_text(_text(data))
-    proc, _ = run_cli(["-q", "simulate", str(base["cube"]), "--replay", str(cex)], base["tmp"],
+    proc, _ = run_simulate(["-q", "simulate", str(base["cube"]), "--replay", str(cex)], base["tmp"],
                       timeout=RERUN_SECONDS)
     assert proc.returncode == 1, proc.stdout + proc.stderr
     assert "NOT violated" not in proc.stdout and "STOPPED" in proc.stdout
@@ -278,7 +288,7 @@ def test_property_the_controller_never_had_is_bad_input(base):
     data = _set(_set(base["linear-mpc"], "property", "property_2"), "margin", -1392.0)
     cex = base["tmp"] / "linear-property-2.json"
     cex.write_text(_text(data))
-    proc, _ = run_cli(["simulate", str(base["design"]), "--replay", str(cex)], base["tmp"], timeout=60)
+    proc, _ = run_simulate(["simulate", str(base["design"]), "--replay", str(cex)], base["tmp"], timeout=60)
     assert proc.returncode == 2 and "NOT violated" not in proc.stdout
     assert "key 'property'" in proc.stderr and "linear-mpc" in proc.stderr
 

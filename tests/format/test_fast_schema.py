@@ -159,10 +159,28 @@ def _paths(doc, limit=4000):
     return out
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(name=st.sampled_from(SMALL), pick=st.integers(0, 10**9), op=st.sampled_from(
-    ["replace", "delete", "extra", "wrap", "duplicate"]), value=JSON)
+MUTATIONS = {"name": st.sampled_from(SMALL), "pick": st.integers(0, 10**9),
+             "op": st.sampled_from(["replace", "delete", "extra", "wrap", "duplicate"]),
+             "value": JSON}
+
+
+# The property (same accept/reject as jsonschema on every mutated document) does not depend on
+# how many documents are drawn; jsonschema takes about 0.7 s on pendulum-gain, so the default run
+# draws 50 (about 8 s) and the study below, marked slow, the 150 this test drew before.
+@settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(**MUTATIONS)
 def test_mutated_certificates_same_acceptance(name, pick, op, value):
+    _mutated_same_acceptance(name, pick, op, value)
+
+
+@pytest.mark.slow
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(**MUTATIONS)
+def test_mutated_certificates_same_acceptance_study(name, pick, op, value):
+    _mutated_same_acceptance(name, pick, op, value)
+
+
+def _mutated_same_acceptance(name, pick, op, value) -> None:
     cert = json.loads(shipped(name))
     paths = _paths(cert)
     path = paths[pick % len(paths)]

@@ -1,7 +1,8 @@
 """Hostile certificates: every one is exit 2 or 3, in bounded time and memory, with no traceback.
 
 Each case writes a file (or names a device, a FIFO, a directory), runs ``mrverify check`` in
-a subprocess limited to 1 GiB of address space and a wall-clock timeout, and requires exit
+its own process limited to 1 GiB of address space and a wall-clock timeout (forked from one
+started interpreter, :func:`tests.hostile.run_forked`), and requires exit
 2 (unreadable: the file as a whole is beyond the reader's limits or not JSON) or 3 (rejected,
 naming the key). The limits are ``mrverify.format.LIMITS`` and the schema's ``maxItems`` /
 ``maxLength`` (SPEC.md, "Limits").
@@ -13,8 +14,6 @@ import copy
 import json
 import os
 import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -30,7 +29,7 @@ from mrverify.format import (
     read_regular_file,
     validate,
 )
-from tests.hostile import limit_memory
+from tests.hostile import run_forked
 
 ROOT = Path(__file__).resolve().parents[2]
 CERTS = ROOT / "certificates"
@@ -40,11 +39,9 @@ FAST = 10             # the measured time must be below this (seconds, subproces
 
 
 def run_check(*args: str, cwd: Path | None = None) -> tuple[subprocess.CompletedProcess, float]:
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "mrverify.cli", "check", *args],
-                          capture_output=True, text=True, timeout=TIMEOUT, cwd=cwd or ROOT,
-                          preexec_fn=limit_memory)
-    return proc, time.perf_counter() - t0
+    """``mrverify check ARGS`` in its own process under 1 GiB (forked from a started driver:
+    the seconds include the driver's start-up, imports of the check command included)."""
+    return run_forked(["check", *args], cwd or ROOT, TIMEOUT, modules=("mrverify.commands.check",))
 
 
 def base() -> dict:
