@@ -462,7 +462,7 @@ def c_header(inp: ExportInputs, version: str) -> str:
     """The text of ``mrverify_cert.h``."""
     t, qp = inp.table, inp.form
     return _HEADER.format(
-        version=version, design_name=inp.design.name, cert_sha=t.certificate_sha256,
+        version=version, design_name=inp.comment_name, cert_sha=t.certificate_sha256,
         design_sha=t.design_sha256, n=t.n, d=t.d, horizon=t.horizon, inputs=t.inputs,
         rows=len(t.rows), width=max(t.n, t.d), qp_values=len(qp.rows.layout),
         qp_names=", ".join(qp.rows.names), qp_m=len(qp.rows.names), v_rows=len(inp.V_rows))

@@ -63,6 +63,24 @@ class ExportInputs:
     K_nearest: tuple[float, ...]
     margin: float
 
+    @property
+    def comment_name(self) -> str:
+        """The design's name as the generated code's comments and docstrings show it.
+
+        The name is free text in the design file; here every character other than a letter,
+        a digit or one of `` -_.,()`` becomes ``_``, so that nothing in it can close a C
+        comment or a Python docstring.
+
+        Examples
+        --------
+        >>> import types
+        >>> bad = types.SimpleNamespace(design=types.SimpleNamespace(name="x */ 'q' y"))
+        >>> ExportInputs.comment_name.fget(bad)
+        'x __ _q_ y'
+        """
+        return "".join(c if c.isascii() and (c.isalnum() or c in " -_.,()") else "_"
+                       for c in self.design.name)
+
 
 def load_for_export(certificate: str | Path, design: str | Path | None = None) -> ExportInputs:
     """Verify ``certificate`` with the checker and gather what the export writes.
