@@ -63,8 +63,10 @@ if TYPE_CHECKING:   # imported where used: reading and refusing a file needs nei
     from mrverify.falsify.attack import TrialInput
     from mrverify.falsify.evaluate import Setup, TrialResult
 
-__all__ = ["COUNTEREXAMPLE_BYTES", "SCHEMA", "Counterexample", "check_against",
-           "read_counterexample", "write_counterexample", "write_counterexamples"]
+
+__all__ = ["COUNTEREXAMPLE_BYTES", "SCHEMA", "Counterexample", "check_against", "file_sha256",
+           "read_counterexample", "read_design_bytes", "write_counterexample",
+           "write_counterexamples"]
 
 SCHEMA = "mrverify-counterexample/1"
 #: Largest counterexample file read (bytes); one holds a few vectors of at most 12 entries.
@@ -84,8 +86,8 @@ _THETA = 4 * LIMITS["states"] + 1 + LIMITS["inputs"] + 32
 _TEXT = 1000                          # longest free text (constraint names)
 
 
-def file_sha256(path: str | Path) -> str:
-    """SHA-256 of a design file's bytes (a regular file within the design-file limit).
+def read_design_bytes(path: str | Path) -> bytes:
+    """A design file's bytes (a regular file within the design-file limit).
 
     Raises
     ------
@@ -93,12 +95,16 @@ def file_sha256(path: str | Path) -> str:
         When it is not a regular file, is too large or cannot be read.
     """
     try:
-        raw = read_regular_file(path, limit=LIMITS["file_bytes"], what="the design file")
+        return read_regular_file(path, limit=LIMITS["file_bytes"], what="the design file")
     except FileRefused as exc:
         raise DesignError(str(path), "<file>", str(exc)) from None
     except OSError as exc:
         raise DesignError(str(path), "<file>", f"cannot be read: {exc.strerror or exc}") from None
-    return hashlib.sha256(raw).hexdigest()
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a design file's bytes (:func:`read_design_bytes`)."""
+    return hashlib.sha256(read_design_bytes(path)).hexdigest()
 
 
 @dataclass(frozen=True)

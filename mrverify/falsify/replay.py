@@ -25,7 +25,12 @@ from pathlib import Path
 import numpy as np
 
 from mrverify.errors import DesignError
-from mrverify.falsify.counterexample import Counterexample, check_against, read_counterexample
+from mrverify.falsify.counterexample import (
+    Counterexample,
+    check_against,
+    read_counterexample,
+    read_design_bytes,
+)
 
 __all__ = ["ReplayResult", "replay"]
 
@@ -114,17 +119,10 @@ def replay(cex_path: str | Path, *, design_path: str | Path | None = None) -> Re
         reset, property, uncertainty, engine), or a design file whose hash differs.
     """
     from mrverify.design import load_design_bytes
-    from mrverify.design.limits import LIMITS
-    from mrverify.io import FileRefused, read_regular_file
 
     cex = read_counterexample(cex_path)
     path = str(design_path) if design_path is not None else cex.design_path
-    try:
-        raw = read_regular_file(path, limit=LIMITS["file_bytes"], what="the design file")
-    except FileRefused as exc:
-        raise DesignError(str(path), "<file>", str(exc)) from None
-    except OSError as exc:
-        raise DesignError(str(path), "<file>", f"cannot be read: {exc.strerror or exc}") from None
+    raw = read_design_bytes(path)
     if hashlib.sha256(raw).hexdigest() != cex.design_sha256:
         raise DesignError(str(path), "(file)", f"the design file the counterexample was found on "
                           f"(sha256 {cex.design_sha256[:12]}...)")

@@ -14,6 +14,7 @@ import copy
 import hashlib
 import json
 import shutil
+from functools import cache
 from pathlib import Path
 
 DATA = Path(__file__).parent / "data"
@@ -57,14 +58,19 @@ TRUSTED = {
 }
 
 
-def closure(cid: str) -> list[str]:
-    seen, stack = [], list(DEPS[cid])
+def _walk(deps_of, cid: str) -> list[str]:
+    """The claims ``cid`` rests on, transitively (``deps_of(c)``: those ``c`` names)."""
+    seen, stack = [], list(deps_of(cid))
     while stack:
         d = stack.pop()
         if d not in seen:
             seen.append(d)
-            stack.extend(DEPS[d])
+            stack.extend(deps_of(d))
     return seen
+
+
+def closure(cid: str) -> list[str]:
+    return _walk(DEPS.__getitem__, cid)
 
 
 def trusted_of(cid: str) -> list[str]:
@@ -185,13 +191,18 @@ def check_edited(tmp: Path, name: str, edit):
 def closure_of(cert: dict, cid: str) -> list[str]:
     """The claims ``cid`` rests on in ``cert``, transitively."""
     by_id = {c["id"]: c for c in cert["claims"]}
-    seen, stack = [], list(by_id[cid]["depends_on"])
-    while stack:
-        c = stack.pop()
-        if c not in seen:
-            seen.append(c)
-            stack.extend(by_id[c]["depends_on"])
-    return seen
+    return _walk(lambda c: by_id[c]["depends_on"], cid)
+
+
+@cache
+def baseline(name: str) -> int:
+    """The live checker's exit code on the shipped certificate ``name`` (2: not readable)."""
+    from mrverify.check import CheckInputError, check_certificate
+
+    try:
+        return check_certificate(ROOT / "certificates" / f"{name}.json").exit_code
+    except CheckInputError:
+        return 2
 
 
 def find(cert: dict, cid: str) -> dict:

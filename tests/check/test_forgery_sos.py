@@ -35,6 +35,7 @@ from mrverify.check.assumption2.derive import derive
 from mrverify.check.assumption2.sos import MAX_GRAM, check_sos, psd_exact
 from mrverify.design import load_design
 from mrverify.format import dumps
+from tests.check._certs import closure_of
 
 ROOT = Path(__file__).resolve().parents[2]
 CERTS = ROOT / "certificates"
@@ -271,19 +272,9 @@ def with_forged_a2(cert: dict, sos: dict) -> dict:
     if ev.get("domain", {}).get("holds") == "trusted" and STAYS not in c["trusted"]:
         c["trusted"].append(STAYS)
     claims = {x["id"]: x for x in bad["claims"]}
-
-    def closure(cid):
-        seen, stack = [], list(claims[cid]["depends_on"])
-        while stack:
-            d = stack.pop()
-            if d not in seen:
-                seen.append(d)
-                stack.extend(claims[d]["depends_on"])
-        return seen
-
     for cid in DERIVED:
         d = claims[cid]
-        deps = closure(cid)
+        deps = closure_of(bad, cid)
         st = [claims[x]["status"] for x in deps]
         d["status"] = "failed" if "failed" in st else ("proved" if all(s == "proved" for s in st) else "inconclusive")
         d["remaining"] = None if d["status"] != "inconclusive" else "waits for " + ", ".join(

@@ -83,13 +83,6 @@ def rederive(cert: dict) -> dict:
     return cert
 
 
-@cache
-def baseline(name: str) -> int:
-    """The live checker's exit code on the shipped certificate (2 or 3: not usable)."""
-    try:
-        return check_certificate(CERTS / f"{name}.json").exit_code
-    except CheckInputError:
-        return 2
 
 
 def run(cert: dict | str, tmp_path: Path):
@@ -946,9 +939,9 @@ def _params():
 
 @pytest.mark.parametrize(("cert", "forge", "expect", "names"), list(_params()))
 def test_forgery_is_rejected(cert, forge, expect, names, tmp_path):
-    if baseline(cert) not in (0, 1):
+    if _certs.baseline(cert) not in (0, 1):
         pytest.skip(f"certificates/{cert}.json is not accepted by the live checker "
-                    f"(exit {baseline(cert)}): regenerate the certificates first")
+                    f"(exit {_certs.baseline(cert)}): regenerate the certificates first")
     report = run(forge(shipped(cert)), tmp_path)
     if expect == 2:
         assert report is None, f"accepted as input: exit {report.exit_code}"

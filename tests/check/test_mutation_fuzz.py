@@ -40,6 +40,7 @@ from hypothesis import strategies as st
 
 import mrverify
 from mrverify.check import CheckInputError, check_certificate
+from tests.check._certs import baseline
 
 ROOT = Path(mrverify.__file__).resolve().parents[1]
 CERTS = ROOT / "certificates"
@@ -94,12 +95,6 @@ def original(name: str) -> dict:
     return cert
 
 
-@cache
-def baseline(name: str) -> int:
-    try:
-        return check_certificate(CERTS / f"{name}.json").exit_code
-    except CheckInputError:
-        return 2
 
 
 def usable(names) -> tuple[str, ...]:
